@@ -1,0 +1,3 @@
+from hid.cli.main import main
+
+main()

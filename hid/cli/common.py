@@ -1,0 +1,128 @@
+"""Shared CLI plumbing: error handling, JSON output, progress bars, option types.
+
+Library code never imports this module (nor typer) and never exits the process.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import typer
+
+from hid.errors import HidError
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 1
+
+
+def err(msg: str) -> None:
+    """One line on stderr."""
+    typer.echo(msg, err=True)
+
+
+def handle_errors(func: Callable) -> Callable:
+    """Turn hid errors into one stderr line and exit code 2, never a traceback.
+
+    Set HID_DEBUG=1 to see the traceback of an unexpected error.
+    """
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except typer.Exit:
+            raise
+        except HidError as exc:
+            err(f"error: {_one_line(exc)}")
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+            name = getattr(exc, "filename", "") or ""
+            err(f"error: {name}: {exc.strerror or exc}; check the path")
+            raise typer.Exit(EXIT_BAD_INPUT) from None
+        except KeyboardInterrupt:
+            err("interrupted; nothing was written")
+            raise typer.Exit(130) from None
+        except Exception as exc:  # noqa: BLE001 - last line of defence for the CLI
+            if os.environ.get("HID_DEBUG"):
+                raise
+            err(f"internal error: {type(exc).__name__}: {_one_line(exc)} "
+                "(set HID_DEBUG=1 for the traceback and please report it)")
+            raise typer.Exit(EXIT_INTERNAL) from None
+
+    return wrapper
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _jsonable(obj: Any) -> Any:
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover
+        np = None
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if np is not None:
+        if isinstance(obj, np.ndarray):
+            return _jsonable(obj.tolist())
+        if isinstance(obj, np.generic):
+            return _jsonable(obj.item())
+    if isinstance(obj, complex):
+        return {"re": obj.real, "im": obj.imag}
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def print_json(obj: Any) -> None:
+    """Print a result summary as JSON on stdout (NaN/inf become null)."""
+    sys.stdout.write(json.dumps(_jsonable(obj), indent=2) + "\n")
+
+
+@contextmanager
+def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[float], None]]:
+    """A progress bar on stderr; yields ``update(fraction)`` with fraction in [0, 1]."""
+    if not enabled or not sys.stderr.isatty():
+        yield lambda fraction, *a: None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn(
+            "{task.percentage:>3.0f}%"), TimeElapsedColumn(),
+            console=Console(stderr=True), transient=True) as prog:
+        task = prog.add_task(description, total=1.0)
+        yield lambda fraction, *a: prog.update(task, completed=min(max(fraction, 0.0), 1.0))
+
+
+def parse_assignments(items: list[str] | None, what: str) -> dict[str, str]:
+    """Parse ``NAME=VALUE`` options into a dict; a malformed item is a HidError."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise HidError(f"{what} '{item}' is not NAME=VALUE (for example R=3.58)")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def parse_range(text: str, what: str) -> tuple[float, float]:
+    """Parse ``LO:HI`` into floats, LO < HI."""
+    lo, sep, hi = text.partition(":")
+    try:
+        a, b = float(lo), float(hi)
+    except ValueError:
+        raise HidError(f"{what} '{text}' is not LO:HI (for example 0.5:40)") from None
+    if not sep or not a < b:
+        raise HidError(f"{what} '{text}' needs LO < HI (for example 0.5:40)")
+    return a, b

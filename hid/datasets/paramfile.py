@@ -1,0 +1,181 @@
+"""Read and write ``hid.params/1`` parameter files (TOML), strictly validated.
+
+Shape::
+
+    schema = "hid.params/1"
+    actuator = "electromagnetic"        # or "hydraulic"
+    [parameters.m]
+    value = 2.275
+    unit = "kg"
+    std = 0.004                          # optional
+    status = "estimated"                 # estimated | known | assumed | unidentifiable
+    [correlation]                        # optional
+    names = ["m", "k"]
+    matrix = [[1.0, 0.1], [0.1, 1.0]]
+    [sensors.displacement]               # optional: how the lab reads a sensor
+    unit = "in"
+    m_per_unit = 0.0254
+    [provenance]                         # inputs with sha256, hid version, date, options
+    [diagnostics]                        # fit diagnostics (free form)
+    [identifiability]                    # identifiability verdicts (free form)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hid.errors import SchemaError
+from hid.fileio import write_text_atomic
+from hid.models.params import (
+    DELAY_PREFIX,
+    DELAY_UNIT,
+    STATUSES,
+    Parameter,
+    ParameterSet,
+    parameter_table,
+)
+
+SCHEMA = "hid.params/1"
+TOP_KEYS = {"schema", "actuator", "parameters", "correlation", "sensors", "provenance",
+            "diagnostics", "identifiability"}
+PARAM_KEYS = {"value", "unit", "std", "status", "note"}
+
+
+def read_params(path: str | os.PathLike) -> ParameterSet:
+    """Read and validate a parameter file; :class:`SchemaError` names the key at fault."""
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SchemaError(f"{p}: no such parameter file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SchemaError(f"{p}: not valid TOML ({exc}); fix the syntax") from None
+    return params_from_dict(doc, str(p))
+
+
+def params_from_dict(doc: dict[str, Any], where: str = "<params>") -> ParameterSet:
+    """Validate a parsed parameter document and build the :class:`ParameterSet`."""
+    schema = doc.get("schema")
+    if schema != SCHEMA:
+        raise SchemaError(f"{where}: schema is {schema!r}; this hid reads {SCHEMA!r}")
+    unknown = set(doc) - TOP_KEYS
+    if unknown:
+        raise SchemaError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; "
+                          f"allowed: {', '.join(sorted(TOP_KEYS))}")
+    actuator = doc.get("actuator")
+    if actuator not in ("electromagnetic", "hydraulic"):
+        raise SchemaError(f"{where}: actuator is {actuator!r}; use 'electromagnetic' or "
+                          "'hydraulic'")
+    table = parameter_table(actuator)
+    raw = doc.get("parameters")
+    if not isinstance(raw, dict) or not raw:
+        raise SchemaError(f"{where}: missing [parameters] table")
+    ps = ParameterSet(actuator)
+    for name, entry in raw.items():
+        ps.parameters[name] = _parameter(name, entry, table, where)
+    missing = [n for n, spec in table.items() if spec[3] and n not in ps.parameters]
+    if missing:
+        raise SchemaError(f"{where}: missing required parameter(s) {', '.join(missing)} for "
+                          f"a {actuator} actuator; add [parameters.{missing[0]}]")
+    _read_correlation(doc.get("correlation"), ps, where)
+    for key in ("sensors", "provenance", "diagnostics", "identifiability"):
+        val = doc.get(key, {})
+        if not isinstance(val, dict):
+            raise SchemaError(f"{where}: [{key}] must be a table")
+        setattr(ps, key, val)
+    return ps
+
+
+def _parameter(name: str, entry: Any, table: dict, where: str) -> Parameter:
+    key = f"parameters.{name}"
+    is_delay = name.startswith(DELAY_PREFIX) and len(name) > len(DELAY_PREFIX)
+    if name not in table and not is_delay:
+        raise SchemaError(f"{where}: unknown parameter [{key}]; known: "
+                          f"{', '.join(table)} and tau_<path> delays")
+    if not isinstance(entry, dict):
+        raise SchemaError(f"{where}: [{key}] must be a table with value and unit")
+    extra = set(entry) - PARAM_KEYS
+    if extra:
+        raise SchemaError(f"{where}: [{key}] has unknown key(s) {', '.join(sorted(extra))}")
+    if "value" not in entry or "unit" not in entry:
+        raise SchemaError(f"{where}: [{key}] needs both 'value' and 'unit'")
+    value = entry["value"]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise SchemaError(f"{where}: {key}.value = {value!r} is not a finite number")
+    unit = DELAY_UNIT if is_delay else table[name][0]
+    if entry["unit"] != unit:
+        raise SchemaError(f"{where}: {key}.unit is {entry['unit']!r}; expected {unit!r} (SI)")
+    positive = True if is_delay else table[name][2]
+    if is_delay and value < 0:
+        raise SchemaError(f"{where}: {key}.value = {value} must be >= 0 s")
+    if not is_delay and positive and value <= 0:
+        raise SchemaError(f"{where}: {key}.value = {value} is non-physical; it must be > 0")
+    if not is_delay and not positive and value < 0:
+        raise SchemaError(f"{where}: {key}.value = {value} is non-physical; it must be >= 0")
+    std = entry.get("std")
+    if std is not None and (isinstance(std, bool) or not isinstance(std, int | float)
+                            or not std >= 0):
+        raise SchemaError(f"{where}: {key}.std = {std!r} must be a number >= 0")
+    status = entry.get("status", "estimated")
+    if status not in STATUSES:
+        raise SchemaError(f"{where}: {key}.status = {status!r}; use one of {', '.join(STATUSES)}")
+    return Parameter(name, float(value), unit, None if std is None else float(std), status,
+                     str(entry.get("note", "")))
+
+
+def _read_correlation(corr: Any, ps: ParameterSet, where: str) -> None:
+    if corr is None:
+        return
+    if not isinstance(corr, dict) or set(corr) != {"names", "matrix"}:
+        raise SchemaError(f"{where}: [correlation] needs exactly 'names' and 'matrix'")
+    names = list(corr["names"])
+    bad = [n for n in names if n not in ps.parameters]
+    if bad:
+        raise SchemaError(f"{where}: correlation.names has unknown parameter(s) {bad}")
+    try:
+        mat = np.asarray(corr["matrix"], dtype=float)
+    except (TypeError, ValueError):
+        raise SchemaError(f"{where}: correlation.matrix is not a numeric matrix") from None
+    if mat.shape != (len(names), len(names)):
+        raise SchemaError(f"{where}: correlation.matrix is {mat.shape}; expected "
+                          f"{len(names)}x{len(names)} for its names")
+    if not np.allclose(mat, mat.T, atol=1e-9) or np.any(np.abs(mat) > 1 + 1e-9):
+        raise SchemaError(f"{where}: correlation.matrix must be symmetric with |r| <= 1")
+    ps.correlation_names, ps.correlation = names, mat
+
+
+def params_to_toml(ps: ParameterSet) -> str:
+    """The TOML text of a parameter set."""
+    import tomli_w
+
+    doc: dict[str, Any] = {"schema": SCHEMA}
+    doc.update(_clean(ps.summary()))
+    return tomli_w.dumps(doc)
+
+
+def write_params(ps: ParameterSet, path: str | os.PathLike, force: bool = False) -> Path:
+    """Write a parameter file atomically (refuses to overwrite unless ``force``)."""
+    text = params_to_toml(ps)
+    params_from_dict(tomllib.loads(text), str(path))  # never write what we cannot read
+    return write_text_atomic(path, text, force)
+
+
+def _clean(obj: Any) -> Any:
+    """Make a summary TOML-safe: numpy to Python, drop None (TOML has no null)."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj if v is not None]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)
+    return obj

@@ -1,0 +1,187 @@
+"""The data model of what a lab records: recordings (time series), FRFs, sessions.
+
+Everything is SI inside: a :class:`Channel` holds SI samples and remembers the unit its
+file used. A measured FRF and a model's prediction are the same :class:`FRF` type, so
+fitting, comparing, plotting and reporting share one code path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hid.errors import DataFormatError, MissingChannelError
+
+ROLES = ("stimulus", "displacement", "velocity", "current", "acceleration", "force")
+MODES = ("voltage", "current", "current-off")
+STIMULI = ("decay", "multisine", "random", "sweep", "sine", "square", "other")
+
+#: one-letter codes used in path names such as ``xs_v`` (displacement over stimulus,
+#: voltage mode); ``u`` is the coil voltage of an impedance measurement
+ROLE_LETTER = {"displacement": "x", "velocity": "v", "acceleration": "a", "current": "i",
+               "stimulus": "s", "force": "f", "voltage": "u"}
+MODE_LETTER = {"voltage": "v", "current": "c", "current-off": "o"}
+
+
+def path_name(output: str, input: str, mode: str) -> str:
+    """Name of a measured path: displacement over stimulus in current mode is 'xs_c'."""
+    return f"{ROLE_LETTER[output]}{ROLE_LETTER[input]}_{MODE_LETTER[mode]}"
+
+
+@dataclass
+class Channel:
+    """One uniformly sampled channel, samples in SI."""
+
+    name: str
+    role: str
+    data: np.ndarray
+    unit: str
+    original_unit: str
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.role not in ROLES:
+            raise DataFormatError(
+                f"channel '{self.name}': role '{self.role}' is not one of {', '.join(ROLES)}"
+            )
+        self.data = np.asarray(self.data, dtype=float)
+
+
+@dataclass
+class Recording:
+    """Uniformly sampled channels recorded together in one amplifier mode."""
+
+    name: str
+    fs: float
+    channels: list[Channel]
+    mode: str = "voltage"
+    stimulus: str = "other"
+    t0: float = 0.0
+    metadata: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+    problems: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise DataFormatError(
+                f"recording '{self.name}': mode '{self.mode}' is not one of {', '.join(MODES)}"
+            )
+        if self.stimulus not in STIMULI:
+            raise DataFormatError(
+                f"recording '{self.name}': stimulus '{self.stimulus}' is not one of "
+                f"{', '.join(STIMULI)}"
+            )
+        if not self.fs > 0:
+            raise DataFormatError(f"recording '{self.name}': sample rate {self.fs} must be > 0")
+        lengths = {len(c.data) for c in self.channels}
+        if len(lengths) > 1:
+            raise DataFormatError(
+                f"recording '{self.name}': channels have different lengths {sorted(lengths)}"
+            )
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.channels[0].data) if self.channels else 0
+
+    @property
+    def duration(self) -> float:
+        """Duration in seconds (n_samples / fs)."""
+        return self.n_samples / self.fs
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.t0 + np.arange(self.n_samples) / self.fs
+
+    @property
+    def roles(self) -> list[str]:
+        return [c.role for c in self.channels]
+
+    def has(self, role: str) -> bool:
+        return any(c.role == role for c in self.channels)
+
+    def channel(self, role: str) -> Channel:
+        """The first channel with ``role``; :class:`MissingChannelError` if there is none."""
+        for c in self.channels:
+            if c.role == role:
+                return c
+        where = f"{self.source}: " if self.source else ""
+        raise MissingChannelError(
+            f"{where}recording '{self.name}' has no {role} channel (it has: "
+            f"{', '.join(self.roles) or 'none'}); record a '{role} [unit]' column"
+        )
+
+    def __getitem__(self, role: str) -> np.ndarray:
+        return self.channel(role).data
+
+
+@dataclass
+class FRF:
+    """A frequency response: measured, or predicted by a model.
+
+    ``response`` is output/input in SI (for example m/V). ``variance`` is the variance
+    of each complex line, E|H - E H|^2, when the estimator knows it.
+    """
+
+    freq_hz: np.ndarray
+    response: np.ndarray
+    input: str
+    output: str
+    mode: str = "voltage"
+    coherence: np.ndarray | None = None
+    variance: np.ndarray | None = None
+    name: str = ""
+    metadata: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        self.freq_hz = np.asarray(self.freq_hz, dtype=float)
+        self.response = np.asarray(self.response, dtype=complex)
+        if self.freq_hz.shape != self.response.shape or self.freq_hz.ndim != 1:
+            raise DataFormatError(
+                f"FRF '{self.name}': frequency and response lengths differ "
+                f"({self.freq_hz.shape} vs {self.response.shape})"
+            )
+        for arr_name in ("coherence", "variance"):
+            arr = getattr(self, arr_name)
+            if arr is not None:
+                arr = np.asarray(arr, dtype=float)
+                if arr.shape != self.freq_hz.shape:
+                    raise DataFormatError(f"FRF '{self.name}': {arr_name} length differs")
+                setattr(self, arr_name, arr)
+        if self.mode not in MODES:
+            raise DataFormatError(f"FRF '{self.name}': mode '{self.mode}' is not one of {MODES}")
+
+    @property
+    def omega(self) -> np.ndarray:
+        return 2 * np.pi * self.freq_hz
+
+    @property
+    def path(self) -> str:
+        """Path name such as 'xs_c' (see :func:`path_name`)."""
+        return path_name(self.output, self.input, self.mode)
+
+    def band(self, lo_hz: float, hi_hz: float) -> FRF:
+        """The lines with lo_hz <= f <= hi_hz, as a new FRF."""
+        keep = (self.freq_hz >= lo_hz) & (self.freq_hz <= hi_hz)
+        return FRF(
+            self.freq_hz[keep], self.response[keep], self.input, self.output, self.mode,
+            None if self.coherence is None else self.coherence[keep],
+            None if self.variance is None else self.variance[keep],
+            self.name, dict(self.metadata), self.source,
+        )
+
+
+@dataclass
+class Session:
+    """A whole test session: several recordings and FRFs with metadata and provenance."""
+
+    recordings: list[Recording] = field(default_factory=list)
+    frfs: list[FRF] = field(default_factory=list)
+    metadata: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+    def extend(self, other: Session) -> None:
+        self.recordings.extend(other.recordings)
+        self.frfs.extend(other.frfs)

@@ -1,0 +1,108 @@
+"""Displacement-control laws and their closed loops (thesis chapters 3, 4, 6; appendix C).
+
+One definition of every controller, used by design (s-domain) and simulation (time
+domain). ``Kp`` is in volts **at the coil** per metre of displacement error (eq 3.21);
+the controller's own output is ``u_coil / G_v``.
+
+Coil voltage for each scheme (r reference, x applied displacement, F measured
+interface force, ``k_ff`` the stiffness the feedforward assumes)::
+
+    none : u = Kp (r - x)
+    ff_r : u = Kp (r - x) + (R/Bl) k_ff r        (section 6.1)
+    ff_x : u = Kp (r - x) + (R/Bl) k_ff x        (section 6.2)
+    ff_if: u = Kp (r - x) + (R/Bl) F             (section 6.4, load-cell force)
+
+For ff_r and ff_x the assumed stiffness is the total static stiffness the actuator
+works against, ``k_ff = E_F (k_actuator + K_specimen)`` (eq 6.10, 7.7, 7.8), with E_F the
+over/under-estimation factor. ff_if compensates only the measured interface force
+(Fig. 6.9, eq 6.19), so the actuator's own centring stiffness is left to the feedback.
+
+With the plant ``x P(s) = Bl u - Z(s) F``, ``Z = R + L s``, ``P = Z (m s^2 + c s + k) +
+Bl^2 s`` and ``F = S(s) x + F_ext``, ``S = M s^2 + C s + K``, the closed loop is
+``x = (N_r r - N_f F_ext) / D`` with, for each scheme,
+
+    none : D = P + Z S + Bl Kp                 N_r = Bl Kp           N_f = Z
+    ff_r : D = P + Z S + Bl Kp                 N_r = Bl Kp + R k_ff  N_f = Z
+    ff_x : D = P + Z S + Bl Kp - R k_ff        N_r = Bl Kp           N_f = Z
+    ff_if: D = P + L s S + Bl Kp               N_r = Bl Kp           N_f = L s
+
+PID (section 6.7) replaces ``Kp`` by ``Kp + Ki/s + Kd s``; the polynomials are then
+multiplied through by s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hid.errors import DesignError
+from hid.models.electromagnetic import EMActuator
+from hid.models.polynomial import padd, pmul, trim
+from hid.models.specimens import Specimen
+
+SCHEMES = ("none", "ff_r", "ff_x", "ff_if")
+
+
+def feedforward_stiffness(act: EMActuator, spec: Specimen, error_factor: float = 1.0) -> float:
+    """k_ff = E_F (k_actuator + K_specimen), the stiffness ff_r and ff_x compensate."""
+    return error_factor * (act.k + spec.K)
+
+
+def coil_voltage(scheme: str, kp: float, r: float, x: float, force: float, k_ff: float,
+                 R: float, Bl: float) -> float:
+    """The coil voltage a P controller with feedforward ``scheme`` applies (time domain)."""
+    u = kp * (r - x)
+    if scheme == "none":
+        return u
+    if scheme == "ff_r":
+        return u + R / Bl * k_ff * r
+    if scheme == "ff_x":
+        return u + R / Bl * k_ff * x
+    if scheme == "ff_if":
+        return u + R / Bl * force
+    raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)}")
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """x = (num_r r - num_f F_ext) / den, polynomials in s (highest power first)."""
+
+    num_r: np.ndarray
+    num_f: np.ndarray
+    den: np.ndarray
+
+    def poles(self) -> np.ndarray:
+        return np.roots(self.den)
+
+
+def closed_loop(act: EMActuator, kp: float, scheme: str = "none",
+                spec: Specimen | None = None, error_factor: float = 1.0,
+                ki: float = 0.0, kd: float = 0.0) -> ClosedLoop:
+    """The closed loop of ``act`` + specimen under a P/PID controller with ``scheme``.
+
+    The actuator is in voltage mode with the plain coil (R + L s); delays are not
+    included here (see :mod:`hid.design.delay`).
+    """
+    if scheme not in SCHEMES:
+        raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)}")
+    spec = spec or Specimen()
+    Bl, R, L = act.Bl, act.R, act.L
+    Z = np.array([L, R])
+    P = padd(pmul(Z, act.mech_poly("voltage")), np.array([Bl ** 2, 0.0]))
+    k_ff = feedforward_stiffness(act, spec, error_factor)
+    # controller C(s) = (kd s^2 + kp s + ki) / s when PID, else kp
+    pid = ki != 0.0 or kd != 0.0
+    ctrl_num = np.array([kd, kp, ki]) if pid else np.array([kp])
+    sfac = np.array([1.0, 0.0]) if pid else np.array([1.0])
+    if scheme == "ff_if":
+        base = padd(P, pmul(np.array([L, 0.0]), spec.poly()))
+        nf = np.array([L, 0.0])
+    else:
+        base = padd(P, pmul(Z, spec.poly()))
+        nf = Z
+    ff_r = R * k_ff if scheme == "ff_r" else 0.0
+    ff_x = R * k_ff if scheme == "ff_x" else 0.0
+    den = padd(pmul(base, sfac), Bl * ctrl_num, -ff_x * sfac)
+    num_r = padd(Bl * ctrl_num, ff_r * sfac)
+    return ClosedLoop(trim(num_r), trim(pmul(nf, sfac)), trim(den))

@@ -1,0 +1,184 @@
+"""The electromagnetic (voice-coil) actuator of thesis section 3.4.
+
+Equations (SI)::
+
+    m x'' + c x' + k x = Bl i - F           (coil and moving parts)
+    u - Bl x' = L di/dt + R i               (coil circuit; u = G_v * stimulus)
+
+In **voltage** mode the amplifier imposes the coil voltage ``u = G_v s`` and the damping
+is ``c = c_m + K_d`` (mechanical plus eddy-current). In **current** mode it imposes the
+coil current ``i = G_c s``: back EMF and inductance drop out and the damping is ``c_m``.
+In **current-off** mode the coil is open: a free decay with ``m, c_m, k``.
+
+Path names are ``<output><input>_<mode>`` with x displacement, v velocity,
+a acceleration, i coil current, s stimulus, u coil voltage, and mode c/v/o (see
+:func:`hid.datasets.recording.path_name`). Each path may carry its own pure delay
+``tau_<path>`` from the parameter set.
+
+The coil is ``R + L s`` or, with ``L2`` and ``R2`` (extended coil model for coils that
+are not a pure inductance at high frequency), ``R + L s + (R2 L2 s)/(R2 + L2 s)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from hid.errors import DesignError
+from hid.models.params import ParameterSet
+from hid.models.polynomial import freqresp, padd, pmul, trim
+
+#: every path the model predicts
+PATHS = ("xs_c", "vs_c", "as_c", "is_c", "xi_c", "vi_c", "ai_c",
+         "xs_v", "vs_v", "as_v", "is_v", "xi_v", "vi_v", "ai_v", "ui_v")
+
+_OUT_POWER = {"x": 0, "v": 1, "a": 2}
+
+
+@dataclass(frozen=True)
+class EMActuator:
+    """Physical parameters of an electromagnetic actuator (SI), plus per-path delays."""
+
+    m: float
+    c_m: float
+    K_d: float
+    k: float
+    Bl: float
+    L: float
+    R: float
+    G_c: float = 1.0
+    G_v: float = 1.0
+    L2: float | None = None
+    R2: float | None = None
+    delays: dict[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def from_params(cls, ps: ParameterSet) -> EMActuator:
+        """Build from a parameter set; a missing required parameter is a DesignError."""
+        if ps.actuator != "electromagnetic":
+            raise DesignError(f"parameter set is for a {ps.actuator} actuator, not electromagnetic")
+        need = ("m", "c_m", "K_d", "k", "Bl", "L", "R")
+        missing = [n for n in need if n not in ps]
+        if missing:
+            raise DesignError(f"parameter set lacks {', '.join(missing)}")
+        return cls(ps["m"], ps["c_m"], ps["K_d"], ps["k"], ps["Bl"], ps["L"], ps["R"],
+                   ps.get("G_c", 1.0), ps.get("G_v", 1.0), ps.get("L2"), ps.get("R2"),
+                   dict(ps.delays))
+
+    @property
+    def c(self) -> float:
+        """Total damping in voltage mode, c_m + K_d."""
+        return self.c_m + self.K_d
+
+    def damping(self, mode: str) -> float:
+        return self.c if mode == "voltage" else self.c_m
+
+    def with_specimen(self, K: float = 0.0, C: float = 0.0, M: float = 0.0) -> EMActuator:
+        """The actuator with a rigidly attached linear specimen (stiffness, damping, mass).
+
+        Specimen damping is added to the mechanical damping, so it counts in every mode.
+        """
+        return replace(self, m=self.m + M, c_m=self.c_m + C, k=self.k + K)
+
+    def delay(self, path: str) -> float:
+        return float(self.delays.get(path, 0.0))
+
+    # -- polynomials ------------------------------------------------------------
+    def mech_poly(self, mode: str = "voltage") -> np.ndarray:
+        """m s^2 + c s + k with the damping of ``mode``."""
+        return np.array([self.m, self.damping(mode), self.k])
+
+    def coil_poly(self) -> tuple[np.ndarray, np.ndarray]:
+        """Coil impedance Z_e(s) as (numerator, denominator)."""
+        zl = np.array([self.L, self.R])
+        if self.L2 is None or self.R2 is None:
+            return zl, np.array([1.0])
+        den = np.array([self.L2, self.R2])
+        return padd(pmul(zl, den), np.array([self.R2 * self.L2, 0.0])), den
+
+    def char_poly(self) -> np.ndarray:
+        """Voltage-mode open-loop denominator Z_num M + Bl^2 s Z_den.
+
+        For the plain coil this is eq 3.20's
+        ``mL s^3 + (mR + cL) s^2 + (kL + cR + Bl^2) s + kR``.
+        """
+        zn, zd = self.coil_poly()
+        return trim(padd(pmul(zn, self.mech_poly("voltage")),
+                         pmul(np.array([self.Bl ** 2, 0.0]), zd)))
+
+    def tf(self, path: str) -> tuple[np.ndarray, np.ndarray]:
+        """(num, den) of a path without its delay; see the module doc for names."""
+        if path not in PATHS:
+            raise DesignError(f"unknown path '{path}'; known: {', '.join(PATHS)}")
+        out, inp, mode = path[0], path[1], path[3]
+        if mode == "c":
+            mech = self.mech_poly("current")
+            if out == "i":  # current monitor over stimulus: the amplifier gain
+                return np.array([self.G_c]), np.array([1.0])
+            gain = self.Bl * (self.G_c if inp == "s" else 1.0)
+            return np.r_[gain, np.zeros(_OUT_POWER[out])], mech
+        mech = self.mech_poly("voltage")
+        zn, zd = self.coil_poly()
+        den = self.char_poly()
+        if path == "ui_v":  # electrical impedance, coil voltage over current
+            return den, trim(pmul(mech, zd))
+        if inp == "i":
+            return np.r_[self.Bl, np.zeros(_OUT_POWER[out])], mech
+        if out == "i":
+            return trim(self.G_v * pmul(mech, zd)), den
+        num = self.G_v * self.Bl * pmul(zd, np.r_[1.0, np.zeros(_OUT_POWER[out])])
+        return trim(num), den
+
+    def response(self, path: str, freq_hz: np.ndarray, delay: bool = True) -> np.ndarray:
+        """Complex frequency response of ``path`` at ``freq_hz``, with its delay by default."""
+        num, den = self.tf(path)
+        return freqresp(num, den, 2 * np.pi * np.asarray(freq_hz, dtype=float),
+                        self.delay(path) if delay else 0.0)
+
+    def frf(self, path: str, freq_hz: np.ndarray, delay: bool = True):
+        """The model's prediction as an :class:`~hid.datasets.recording.FRF`."""
+        from hid.datasets.recording import FRF
+
+        roles = {"x": "displacement", "v": "velocity", "a": "acceleration", "i": "current",
+                 "s": "stimulus", "u": "voltage"}
+        modes = {"c": "current", "v": "voltage", "o": "current-off"}
+        return FRF(np.asarray(freq_hz, float), self.response(path, freq_hz, delay),
+                   roles[path[1]], roles[path[0]], modes[path[3]], name=f"model {path}")
+
+    # -- state space --------------------------------------------------------------
+    def state_space(self, mode: str = "voltage") -> tuple[np.ndarray, ...]:
+        """Continuous (A, B, C, D) with inputs [stimulus, interface force F].
+
+        voltage mode: states [x, x', i]; current and current-off: states [x, x']
+        (current-off ignores the stimulus). Outputs: [x, x', x'', i].
+        """
+        m, k, Bl = self.m, self.k, self.Bl
+        if mode == "voltage":
+            if self.L2 is not None:
+                raise DesignError("state_space: the extended coil model is frequency-domain only")
+            c, L, R = self.c, self.L, self.R
+            A = np.array([[0, 1, 0], [-k / m, -c / m, Bl / m], [0, -Bl / L, -R / L]])
+            B = np.array([[0, 0], [0, -1 / m], [self.G_v / L, 0]])
+            C = np.vstack([np.eye(3)[:2], A[1], np.eye(3)[2]])
+            D = np.array([[0, 0], [0, 0], B[1], [0, 0]])
+            return A, B, C, D
+        if mode not in ("current", "current-off"):
+            raise DesignError(f"mode '{mode}' is not voltage, current or current-off")
+        gc = self.G_c if mode == "current" else 0.0
+        c = self.c_m
+        A = np.array([[0, 1], [-k / m, -c / m]])
+        B = np.array([[0, 0], [Bl * gc / m, -1 / m]])
+        C = np.vstack([np.eye(2), A[1], [0, 0]])
+        D = np.array([[0, 0], [0, 0], B[1], [gc, 0]])
+        return A, B, C, D
+
+    def poles(self, mode: str = "voltage") -> np.ndarray:
+        return np.linalg.eigvals(self.state_space(mode)[0])
+
+
+def thesis_actuator() -> EMActuator:
+    """The actuator of thesis chapter 5 (c_m 5, c 11 N s/m) with its ~2 ms delays."""
+    from hid.models.params import thesis_parameters
+
+    return EMActuator.from_params(thesis_parameters())

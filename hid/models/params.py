@@ -1,0 +1,147 @@
+"""Physical parameter sets: value, unit, standard deviation and status of each parameter.
+
+This is the in-memory shape of a ``hid.params/1`` parameter file (see
+:mod:`hid.datasets.paramfile` for reading and writing it). Values are SI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+STATUSES = ("estimated", "known", "assumed", "unidentifiable")
+
+#: electromagnetic actuator: name -> (SI unit, description, must be > 0, required)
+EM_PARAMETERS: dict[str, tuple[str, str, bool, bool]] = {
+    "m": ("kg", "moving mass", True, True),
+    "c_m": ("N s/m", "mechanical damping (current mode)", False, True),
+    "K_d": ("N s/m", "eddy-current damping; voltage-mode damping c = c_m + K_d", False, True),
+    "k": ("N/m", "actuator stiffness (centring rubber bands)", False, True),
+    "Bl": ("N/A", "force constant", True, True),
+    "L": ("H", "coil inductance", True, True),
+    "R": ("ohm", "coil resistance", True, True),
+    "G_c": ("A/V", "amplifier gain in current mode (coil A per stimulus unit)", True, True),
+    "G_v": ("V/V", "amplifier gain in voltage mode (coil V per stimulus V)", True, True),
+    "L2": ("H", "extended coil model: parallel inductance", True, False),
+    "R2": ("ohm", "extended coil model: parallel resistance", True, False),
+}
+
+#: hydraulic actuator (thesis eq 3.12, 3.13)
+HYD_PARAMETERS: dict[str, tuple[str, str, bool, bool]] = {
+    "K_act": ("m/(V s^4)", "actuator gain K_actgain of eq 3.12", True, True),
+    "p": ("1/s", "reciprocal of the inherent actuator delay", True, True),
+    "zeta_a": ("1", "oil-column damping ratio", True, True),
+    "omega_a": ("rad/s", "oil-column eigenfrequency", True, True),
+}
+
+DELAY_PREFIX = "tau_"
+DELAY_UNIT = "s"
+
+
+def parameter_table(actuator: str) -> dict[str, tuple[str, str, bool, bool]]:
+    """The parameter table for an actuator kind ('electromagnetic' or 'hydraulic')."""
+    return EM_PARAMETERS if actuator == "electromagnetic" else HYD_PARAMETERS
+
+
+@dataclass
+class Parameter:
+    """One parameter: SI value, unit, optional standard deviation and status."""
+
+    name: str
+    value: float
+    unit: str
+    std: float | None = None
+    status: str = "estimated"
+    note: str = ""
+
+    def interval95(self) -> tuple[float, float] | None:
+        if self.std is None:
+            return None
+        return (self.value - 1.96 * self.std, self.value + 1.96 * self.std)
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"value": float(self.value), "unit": self.unit}
+        if self.std is not None:
+            d["std"] = float(self.std)
+        d["status"] = self.status
+        if self.note:
+            d["note"] = self.note
+        return d
+
+
+@dataclass
+class ParameterSet:
+    """The parameters of one actuator, with correlations, sensors and provenance."""
+
+    actuator: str = "electromagnetic"
+    parameters: dict[str, Parameter] = field(default_factory=dict)
+    correlation_names: list[str] = field(default_factory=list)
+    correlation: np.ndarray | None = None
+    sensors: dict[str, dict[str, Any]] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+    identifiability: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> float:
+        return self.parameters[name].value
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.parameters
+
+    def get(self, name: str, default: float | None = None) -> float | None:
+        p = self.parameters.get(name)
+        return default if p is None else p.value
+
+    def set(self, name: str, value: float, unit: str | None = None, std: float | None = None,
+            status: str = "estimated", note: str = "") -> None:
+        if unit is None:
+            unit = DELAY_UNIT if name.startswith(DELAY_PREFIX) else parameter_table(
+                self.actuator)[name][0]
+        self.parameters[name] = Parameter(name, float(value), unit, std, status, note)
+
+    @property
+    def delays(self) -> dict[str, float]:
+        """Per-path delays in seconds, keyed by path name ('xs_v', ...)."""
+        return {n[len(DELAY_PREFIX):]: p.value for n, p in self.parameters.items()
+                if n.startswith(DELAY_PREFIX)}
+
+    def values(self) -> dict[str, float]:
+        return {n: p.value for n, p in self.parameters.items()}
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-safe dict of the same content as the parameter file."""
+        out: dict[str, Any] = {
+            "actuator": self.actuator,
+            "parameters": {n: p.to_dict() for n, p in self.parameters.items()},
+        }
+        if self.correlation is not None:
+            out["correlation"] = {"names": list(self.correlation_names),
+                                  "matrix": np.asarray(self.correlation).tolist()}
+        if self.sensors:
+            out["sensors"] = self.sensors
+        if self.identifiability:
+            out["identifiability"] = self.identifiability
+        if self.diagnostics:
+            out["diagnostics"] = self.diagnostics
+        if self.provenance:
+            out["provenance"] = self.provenance
+        return out
+
+
+def thesis_parameters() -> ParameterSet:
+    """The electromagnetic actuator identified in thesis chapter 5 (SI).
+
+    m 2.275 kg, c_m 5 N s/m, c = c_m + K_d = 11 N s/m, k 210 N/m, Bl 26.31 N/A,
+    R 3.58 ohm, L 0.08 H, G_c 4.25, G_v 25, delays of about 2 ms on every path.
+    """
+    ps = ParameterSet("electromagnetic")
+    for name, value in [("m", 2.275), ("c_m", 5.0), ("K_d", 6.0), ("k", 210.0),
+                        ("Bl", 26.31), ("L", 0.08), ("R", 3.58), ("G_c", 4.25),
+                        ("G_v", 25.0)]:
+        ps.set(name, value, status="known")
+    for path, tau in [("xs_c", 2.0e-3), ("xi_v", 1.5e-3), ("is_v", 1.8e-3), ("xs_v", 2.2e-3)]:
+        ps.set(DELAY_PREFIX + path, tau, status="known")
+    ps.sensors["displacement"] = {"unit": "in", "m_per_unit": 0.0254}
+    return ps

@@ -1,0 +1,33 @@
+"""Linear specimens attached to the actuator: a spring, or a mass-spring-damper.
+
+The interaction force is ``F = (M s^2 + C s + K) x``. Nonlinear specimens used in
+simulation (stiffening spring, one-sided contact, friction) live in
+:mod:`hid.models.nonlinear`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Specimen:
+    """F = M x'' + C x' + K x (SI). A plain spring has M = C = 0."""
+
+    K: float = 0.0
+    C: float = 0.0
+    M: float = 0.0
+
+    def poly(self) -> np.ndarray:
+        """M s^2 + C s + K."""
+        return np.array([self.M, self.C, self.K])
+
+    def force(self, x: float, v: float = 0.0, a: float = 0.0) -> float:
+        return self.M * a + self.C * v + self.K * x
+
+
+def spring(k: float) -> Specimen:
+    """A linear spring of stiffness k (N/m)."""
+    return Specimen(K=float(k))

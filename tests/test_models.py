@@ -1,0 +1,86 @@
+"""The actuator physics against independent truths: state-space eigenvalues, scipy.signal."""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from hid.models import EMActuator, HydraulicActuator, closed_loop, spring, thesis_actuator
+from hid.models.control import SCHEMES, coil_voltage, feedforward_stiffness
+
+REL = 1e-9  # polynomial algebra vs linear algebra: round-off only
+FREQS = np.array([0.2, 1.53, 6.0, 25.0, 90.0])
+
+
+@pytest.mark.parametrize("mode", ["voltage", "current"])
+@pytest.mark.parametrize("out", range(4))
+def test_paths_match_state_space(mode, out):
+    act = thesis_actuator()
+    A, B, C, D = act.state_space(mode)
+    sys = signal.StateSpace(A, B[:, :1], C[out:out + 1], D[out:out + 1, :1])
+    _, h = signal.freqresp(sys, 2 * np.pi * FREQS)
+    path = f"{'xvai'[out]}s_{mode[0]}"
+    np.testing.assert_allclose(act.response(path, FREQS, delay=False), h, rtol=REL)
+
+
+def test_thesis_eq_5_10_current_over_voltage():
+    """i/u = G_v (m s^2 + c s + k) / (L m s^3 + (cL + mR) s^2 + (Bl^2 + kL + cR) s + kR)."""
+    a = thesis_actuator()
+    s = 2j * np.pi * FREQS
+    c = a.c_m + a.K_d
+    expect = a.G_v * (a.m * s**2 + c * s + a.k) / (
+        a.L * a.m * s**3 + (c * a.L + a.m * a.R) * s**2 + (a.Bl**2 + a.k * a.L + c * a.R) * s
+        + a.k * a.R)
+    np.testing.assert_allclose(a.response("is_v", FREQS, delay=False), expect, rtol=REL)
+
+
+def test_delay_is_pure_phase():
+    a = thesis_actuator()
+    h0 = a.response("xs_v", FREQS, delay=False)
+    h1 = a.response("xs_v", FREQS)
+    np.testing.assert_allclose(np.abs(h1), np.abs(h0), rtol=REL)
+    np.testing.assert_allclose(np.angle(h1 / h0), -2 * np.pi * FREQS * a.delay("xs_v"),
+                               atol=1e-12)
+
+
+def test_impedance_is_coil_plus_motional():
+    a = thesis_actuator()
+    s = 2j * np.pi * FREQS
+    z = a.R + a.L * s + a.Bl**2 * s / (a.m * s**2 + a.c * s + a.k)
+    np.testing.assert_allclose(a.response("ui_v", FREQS), z, rtol=REL)
+
+
+def test_extended_coil_reduces_to_plain_when_parallel_branch_vanishes():
+    a = thesis_actuator()
+    b = EMActuator(**{**a.__dict__, "L2": 1e-12, "R2": 1e6})
+    np.testing.assert_allclose(b.response("xs_v", FREQS), a.response("xs_v", FREQS), rtol=1e-6)
+
+
+def _closed_loop_state_matrix(act, kp, scheme, K, E_F=1.0):
+    """Closed loop built from the state space and the time-domain control law."""
+    A, B, C, D = act.state_space("voltage")
+    k_ff = feedforward_stiffness(act, spring(K), E_F)
+    # u_coil = G_v * s; the law gives coil volts as a linear function of x (r = 0)
+    du_dx = coil_voltage(scheme, kp, 0.0, 1.0, K * 1.0, k_ff, act.R, act.Bl)
+    Acl = A.copy()
+    Acl[:, 0] += B[:, 0] / act.G_v * du_dx + B[:, 1] * K
+    return Acl
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("K", [0.0, 5670.0, 1e5])
+def test_closed_loop_poles_equal_state_space_eigenvalues(scheme, K):
+    act = thesis_actuator()
+    kp, E_F = 900.0, 1.7
+    cl = closed_loop(act, kp, scheme, spring(K), error_factor=E_F)
+    ev = np.sort_complex(np.linalg.eigvals(_closed_loop_state_matrix(act, kp, scheme, K, E_F)))
+    np.testing.assert_allclose(np.sort_complex(cl.poles()), ev, rtol=1e-7)
+
+
+def test_hydraulic_closed_loop_matches_eq_3_15():
+    h = HydraulicActuator(K_act=2e9, p=100.0, zeta_a=0.1, omega_a=150.0)
+    k, kp = 30.0, 0.4
+    num, den = h.closed_loop(k, kp)
+    p, z, w = h.p, h.zeta_a, h.omega_a
+    expect = [1, p + 2 * z * w, k + 2 * p * z * w + w**2, k * (p + 2 * z * w) + p * w**2,
+              kp * h.K_act + 2 * z * w * p * k]
+    np.testing.assert_allclose(den, expect, rtol=REL)
