@@ -15,6 +15,8 @@ import numpy as np
 from hid.errors import DataFormatError, MissingChannelError
 
 ROLES = ("stimulus", "displacement", "velocity", "current", "acceleration", "force")
+#: further roles for computed channels (simulation outputs); readers accept only ROLES
+COMPUTED_ROLES = ("reference", "voltage", "response", "ground_acceleration", "other")
 MODES = ("voltage", "current", "current-off")
 STIMULI = ("decay", "multisine", "random", "sweep", "sine", "square", "other")
 
@@ -42,7 +44,7 @@ class Channel:
     metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.role not in ROLES:
+        if self.role not in ROLES + COMPUTED_ROLES:
             raise DataFormatError(
                 f"channel '{self.name}': role '{self.role}' is not one of {', '.join(ROLES)}"
             )

@@ -1,0 +1,85 @@
+"""Read ``hid.structure/1`` files (TOML): a chain, or M, C, K matrices.
+
+Chain form::
+
+    schema = "hid.structure/1"
+    masses = [3.502, 3.502, 3.502]          # kg, ground to top
+    stiffnesses = [4028.0, 4028.0, 4028.0]  # N/m, spring i joins mass i to mass i-1
+    dampings = [17.5, 17.5, 17.5]           # N s/m, dashpots beside the springs
+    physical_spring = 1                     # which spring is the physical specimen
+
+Matrix form: ``M``, ``C``, ``K`` (lists of rows, SI), ``physical_dofs = [i]`` or
+``[i, j]`` (1-based DOFs the physical spring joins), ``physical_stiffness`` (N/m),
+optional ``physical_damping`` and ``influence`` (ground-motion vector).
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hid.errors import SchemaError
+from hid.models.structure import Structure, chain
+
+SCHEMA = "hid.structure/1"
+CHAIN_KEYS = {"schema", "masses", "stiffnesses", "dampings", "physical_spring", "name"}
+MATRIX_KEYS = {"schema", "M", "C", "K", "physical_dofs", "physical_stiffness",
+               "physical_damping", "influence", "name"}
+
+
+def read_structure(path: str | os.PathLike) -> Structure:
+    """Read and validate a structure file."""
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise SchemaError(f"{p}: no such structure file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SchemaError(f"{p}: not valid TOML ({exc})") from None
+    return structure_from_dict(doc, str(p))
+
+
+def structure_from_dict(doc: dict[str, Any], where: str = "<structure>") -> Structure:
+    if doc.get("schema") != SCHEMA:
+        raise SchemaError(f"{where}: schema is {doc.get('schema')!r}; expected {SCHEMA!r}")
+    try:
+        if "masses" in doc:
+            _no_extra(doc, CHAIN_KEYS, where)
+            return chain(doc["masses"], doc["stiffnesses"], doc.get("dampings"),
+                         doc.get("physical_spring", 1))
+        if "M" in doc:
+            _no_extra(doc, MATRIX_KEYS, where)
+            return _matrices(doc, where)
+    except KeyError as exc:
+        raise SchemaError(f"{where}: missing key {exc}") from None
+    except SchemaError as exc:
+        raise SchemaError(f"{where}: {exc}") from None
+    raise SchemaError(f"{where}: give either masses/stiffnesses/dampings or M/C/K")
+
+
+def _no_extra(doc: dict, allowed: set, where: str) -> None:
+    extra = set(doc) - allowed
+    if extra:
+        raise SchemaError(f"{where}: unknown key(s) {', '.join(sorted(extra))}; "
+                          f"allowed: {', '.join(sorted(allowed))}")
+
+
+def _matrices(doc: dict, where: str) -> Structure:
+    M, K = (np.asarray(doc[k], float) for k in ("M", "K"))
+    C = np.asarray(doc.get("C", np.zeros_like(M)), float)
+    n = M.shape[0]
+    for name, mat in (("M", M), ("C", C), ("K", K)):
+        if mat.shape != (n, n):
+            raise SchemaError(f"{where}: {name} is {mat.shape}; expected {n}x{n}")
+    dofs = tuple(int(d) - 1 for d in doc.get("physical_dofs", []))
+    if any(not 0 <= d < n for d in dofs) or len(dofs) > 2:
+        raise SchemaError(f"{where}: physical_dofs {doc.get('physical_dofs')} out of range "
+                          f"1..{n} (one or two DOFs)")
+    infl = doc.get("influence")
+    return Structure(M, C, K, 0 if dofs else None, float(doc.get("physical_stiffness", 0.0)),
+                     float(doc.get("physical_damping", 0.0)), dofs,
+                     None if infl is None else np.asarray(infl, float))
