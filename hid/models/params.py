@@ -134,14 +134,17 @@ def thesis_parameters() -> ParameterSet:
     """The electromagnetic actuator identified in thesis chapter 5 (SI).
 
     m 2.275 kg, c_m 5 N s/m, c = c_m + K_d = 11 N s/m, k 210 N/m, Bl 26.31 N/A,
-    R 3.58 ohm, L 0.08 H, G_c 4.25, G_v 25, delays of about 2 ms on every path.
+    R 3.58 ohm, L 0.08 H, G_c 4.25, G_v 25; delays of 2 ms from stimulus to displacement
+    (1.5 ms amplifier + 0.5 ms LVDT conditioner), consistent across paths.
     """
     ps = ParameterSet("electromagnetic")
     for name, value in [("m", 2.275), ("c_m", 5.0), ("K_d", 6.0), ("k", 210.0),
                         ("Bl", 26.31), ("L", 0.08), ("R", 3.58), ("G_c", 4.25),
                         ("G_v", 25.0)]:
         ps.set(name, value, status="known")
-    for path, tau in [("xs_c", 2.0e-3), ("xi_v", 1.5e-3), ("is_v", 1.8e-3), ("xs_v", 2.2e-3)]:
+    # channel delays: amplifier 1.5 ms, LVDT conditioner 0.5 ms, current monitor 0
+    for path, tau in [("xs_c", 2.0e-3), ("is_c", 1.5e-3), ("xs_v", 2.0e-3), ("is_v", 1.5e-3),
+                      ("xi_v", 0.5e-3)]:
         ps.set(DELAY_PREFIX + path, tau, status="known")
     ps.sensors["displacement"] = {"unit": "in", "m_per_unit": 0.0254}
     return ps
