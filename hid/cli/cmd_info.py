@@ -1,16 +1,32 @@
-"""`hid info` (placeholder: being built)."""
+"""`hid info`: what a recording file holds (recordings, channels, FRFs, problems)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import handle_errors, print_json
 
 NAME = "info"
-HELP = "Not built yet."
-EPILOG = "Example: hid info --help"
+HELP = ("Show what recording files hold: recordings (mode, stimulus, sample rate, duration, "
+        "channels with role, unit, original unit, min/max), FRFs (roles, path, frequency "
+        "range) and any problems found (clipping, assumed mode...). Reads CSV, ZMA, TDMS, "
+        "LVM, UFF 58 and MCAP.")
+EPILOG = "Example: hid info run1.csv session.mcap --json"
 
 
-def command() -> None:
-    err("hid info: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    files: list[Path] = typer.Argument(..., metavar="FILE", help="Recording files to describe.",
+                                       show_default=False),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+) -> None:
+    """Describe recording files."""
+    from hid.datasets.info import info
+
+    result = info(files)
+    if json_out:
+        print_json(result.summary())
+    else:
+        typer.echo(result.render_text())

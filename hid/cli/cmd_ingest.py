@@ -1,16 +1,39 @@
-"""`hid ingest` (placeholder: being built)."""
+"""`hid ingest`: convert and validate recordings into one session MCAP."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import err, handle_errors, print_json
 
 NAME = "ingest"
-HELP = "Not built yet."
-EPILOG = "Example: hid ingest --help"
+HELP = ("Read and validate recording files (CSV, ZMA, TDMS, LVM, UFF 58, MCAP) and write "
+        "them into one session MCAP with provenance (input files with sha256, hid version, "
+        "date). Non-uniform sampling is an error unless --resample is given.")
+EPILOG = "Example: hid ingest decay.csv sweep.tdms impedance.zma -o session.mcap"
 
 
-def command() -> None:
-    err("hid ingest: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    files: list[Path] = typer.Argument(..., metavar="FILE", help="Recording files to ingest.",
+                                       show_default=False),
+    output: Path = typer.Option(..., "-o", "--output", help="Session MCAP file to write."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
+    resample: bool = typer.Option(False, "--resample",
+                                  help="Resample non-uniformly sampled time series onto a "
+                                       "uniform grid (linear interpolation) instead of failing."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+) -> None:
+    """Convert recordings into a session MCAP."""
+    from hid.datasets.ingest import ingest
+
+    result = ingest(files, output, force=force, resample=resample)
+    if json_out:
+        print_json(result.summary())
+    else:
+        typer.echo(result.render_text())
+    for p in result.problems:
+        if "resampled" in p:
+            err(f"note: {p}")

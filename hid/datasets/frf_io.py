@@ -1,0 +1,273 @@
+"""Measured FRFs from CSV tables and ZMA electrical-impedance files, and their writers.
+
+CSV FRF table::
+
+    # input: stimulus
+    # output: displacement
+    # mode: current
+    # added_mass: 8.017 g
+    frequency [Hz],real [m/V],imag [m/V],coherence
+    0.5,1.2e-3,-3.4e-5,0.99
+
+Either ``real``/``imag`` or ``magnitude`` with ``phase [deg]`` / ``phase [rad]``. The
+magnitude is linear, or ``magnitude [dB]`` (20 log10 of the SI ratio). A response unit
+``<output unit>/<input unit>`` (``in/V``, ``mm/A``; ``dB in/V`` for a dB magnitude) is
+converted to SI; no unit means SI. ``coherence`` and ``variance`` columns are optional.
+
+ZMA (loudspeaker-tool impedance export): header lines starting with ``*``, then rows of
+frequency [Hz], |Z| [ohm], phase [deg]. It becomes an FRF of output ``voltage`` over
+input ``current`` in voltage mode: path ``ui_v``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hid.datasets import validate as V
+from hid.datasets.csv_io import CsvHead, format_meta_value, parse_meta_value, read_table, scan_head
+from hid.datasets.recording import FRF, ROLES
+from hid.errors import DataFormatError, UnitError
+from hid.fileio import atomic_output
+from hid.units import quantity_factor, unit_factor
+
+FRF_ROLES = ROLES + ("voltage",)
+_COL = re.compile(r"^\s*(?P<name>[A-Za-z_ |]+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*$")
+_KNOWN = ("frequency", "real", "imag", "magnitude", "phase", "coherence", "variance")
+
+
+def is_frf_header(header: list[str]) -> bool:
+    """True if a CSV header row has a frequency column (an FRF table)."""
+    return any(_split(h)[0] == "frequency" for h in header)
+
+
+def _split(text: str) -> tuple[str, str | None]:
+    m = _COL.match(text)
+    if not m:
+        return text.strip().lower(), None
+    unit = m.group("unit")
+    return m.group("name").strip().lower(), unit.strip() if unit else None
+
+
+def read_frf_csv(path: str | os.PathLike, head: CsvHead | None = None) -> FRF:
+    """Read a CSV FRF table into an :class:`FRF` (SI response)."""
+    head = head or scan_head(path)
+    where = str(head.path)
+    cols = _columns(head)
+    table = read_table(head)
+    V.check_not_empty(len(table), where, "frequency lines")
+    meta = dict(head.meta)
+    inp, out = _role(meta, "input", head), _role(meta, "output", head)
+    mode = V.normalize_mode(meta.pop("mode"), where) if "mode" in meta else "voltage"
+    problems = [] if "mode" in head.meta else ["amplifier mode not stated (add '# mode: ...'); "
+                                               "assumed voltage"]
+    freq = _frequency(table, cols, head)
+    resp = _response(table, cols, head, out, inp)
+    extra = {}
+    for name in ("coherence", "variance"):
+        if name in cols:
+            extra[name] = table[:, cols[name][0]]
+            V.check_finite(extra[name], f"{where}: column '{name}'", head.line_of)
+    if "coherence" in extra:
+        _check_coherence(extra["coherence"], head)
+    if "added_mass" in meta:
+        meta["added_mass"] = V.parse_added_mass(meta["added_mass"], where)
+    meta.pop("problems", None)
+    if problems:
+        meta["problems"] = problems
+    name = str(meta.pop("name", head.path.stem))
+    return FRF(freq, resp, inp, out, mode, extra.get("coherence"), extra.get("variance"),
+               name, meta, where)
+
+
+def _columns(head: CsvHead) -> dict[str, tuple[int, str | None]]:
+    cols: dict[str, tuple[int, str | None]] = {}
+    for j, text in enumerate(head.header):
+        name, unit = _split(text)
+        name = {"re": "real", "im": "imag", "mag": "magnitude", "|h|": "magnitude",
+                "freq": "frequency", "coh": "coherence"}.get(name, name)
+        if name not in _KNOWN:
+            raise UnitError(f"{head.path}: line {head.header_line}: column '{text}' is not an "
+                            f"FRF column; use: {', '.join(_KNOWN)}")
+        cols[name] = (j, unit)
+    has_ri = "real" in cols and "imag" in cols
+    has_mp = "magnitude" in cols and "phase" in cols
+    if not (has_ri or has_mp):
+        raise DataFormatError(f"{head.path}: line {head.header_line}: an FRF table needs "
+                              "'real' and 'imag' columns, or 'magnitude' and 'phase [deg]'")
+    return cols
+
+
+def _role(meta: dict[str, Any], key: str, head: CsvHead) -> str:
+    if key not in meta:
+        raise DataFormatError(f"{head.path}: no '# {key}: <role>' line; state the FRF's {key} "
+                              f"role, one of: {', '.join(FRF_ROLES)}")
+    role = str(meta.pop(key)).strip().lower()
+    if role not in FRF_ROLES:
+        raise UnitError(f"{head.path}: {key} role '{role}' is unknown; use one of: "
+                        f"{', '.join(FRF_ROLES)}")
+    return role
+
+
+def _frequency(table: np.ndarray, cols: dict, head: CsvHead) -> np.ndarray:
+    j, unit = cols["frequency"]
+    f = table[:, j] * quantity_factor(unit or "Hz", "frequency", f"{head.path}: frequency")
+    V.check_finite(f, f"{head.path}: column 'frequency'", head.line_of)
+    bad = np.diff(f) <= 0
+    if bad.any():
+        i = int(np.argmax(bad)) + 1
+        raise DataFormatError(f"{head.path}: frequency {f[i]:g} Hz at {head.line_of(i)} does not "
+                              "increase; sort the lines and remove duplicates")
+    return f
+
+
+def response_factor(unit: str | None, output: str, input: str, where: str) -> float:
+    """SI factor of a response unit ``'<out>/<in>'`` (``None`` or ``''`` means SI)."""
+    if not unit:
+        return 1.0
+    num, sep, den = unit.partition("/")
+    if not sep:
+        raise UnitError(f"{where}: response unit '{unit}' is not '<output unit>/<input unit>' "
+                        "(for example 'in/V')")
+    return unit_factor(num, output, where)[0] / unit_factor(den, input, where)[0]
+
+
+def _response(table: np.ndarray, cols: dict, head: CsvHead, out: str, inp: str) -> np.ndarray:
+    where = str(head.path)
+    if "real" in cols and "imag" in cols:
+        (jr, ur), (ji, ui) = cols["real"], cols["imag"]
+        re_, im_ = table[:, jr], table[:, ji]
+        for name, arr in (("real", re_), ("imag", im_)):
+            V.check_finite(arr, f"{where}: column '{name}'", head.line_of)
+        return (re_ * response_factor(ur, out, inp, f"{where}: column 'real'")
+                + 1j * im_ * response_factor(ui, out, inp, f"{where}: column 'imag'"))
+    (jm, um), (jp, up) = cols["magnitude"], cols["phase"]
+    mag, ph = table[:, jm], table[:, jp]
+    V.check_finite(mag, f"{where}: column 'magnitude'", head.line_of)
+    V.check_finite(ph, f"{where}: column 'phase'", head.line_of)
+    um = (um or "").strip()
+    if um.lower().startswith("db"):
+        mag = 10.0 ** (mag / 20.0) * response_factor(um[2:].strip(), out, inp, where)
+    else:
+        mag = mag * response_factor(um, out, inp, f"{where}: column 'magnitude'")
+    return mag * np.exp(1j * ph * _phase_factor(up, where))
+
+
+def _phase_factor(unit: str | None, where: str) -> float:
+    u = (unit or "deg").strip().lower()
+    if u in ("deg", "degree", "degrees", "°"):
+        return np.pi / 180.0
+    if u in ("rad", "radian", "radians"):
+        return 1.0
+    raise UnitError(f"{where}: column 'phase' unit '{unit}' is not accepted; use deg or rad")
+
+
+def _check_coherence(coh: np.ndarray, head: CsvHead) -> None:
+    bad = (coh < 0) | (coh > 1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise DataFormatError(f"{head.path}: coherence {coh[i]:g} at {head.line_of(i)} is "
+                              "outside [0, 1]; check the column")
+
+
+def write_frf_csv(frf: FRF, path: str | os.PathLike, force: bool = False) -> Path:
+    """Write an FRF table (real/imag in SI, exact floats, roles as metadata); atomic."""
+    lines = [f"# name: {format_meta_value(frf.name)}", f"# input: {frf.input}",
+             f"# output: {frf.output}", f"# mode: {frf.mode}"]
+    meta = dict(frf.metadata)
+    if "added_mass" in meta:
+        lines.append(f"# added_mass: {float(meta.pop('added_mass'))!r} kg")
+    meta.pop("problems", None)
+    lines += [f"# {k}: {format_meta_value(v)}" for k, v in meta.items()]
+    names = ["frequency [Hz]", "real", "imag"]
+    cols = [frf.freq_hz, frf.response.real, frf.response.imag]
+    for name in ("coherence", "variance"):
+        if getattr(frf, name) is not None:
+            names.append(name)
+            cols.append(getattr(frf, name))
+    lines.append(",".join(names))
+    lines += [",".join(repr(float(v)) for v in row) for row in zip(*cols, strict=True)]
+    with atomic_output(path, force) as tmp:
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return Path(path)
+
+
+# ---------------------------------------------------------------- ZMA
+
+
+def read_zma(path: str | os.PathLike) -> FRF:
+    """Read a ZMA impedance file into the FRF voltage/current, voltage mode (path 'ui_v')."""
+    p = Path(path)
+    meta: dict[str, Any] = {}
+    rows: list[list[float]] = []
+    lines_no: list[int] = []
+    with open(p, encoding="utf-8-sig", errors="replace") as f:
+        for n, raw in enumerate(f, start=1):
+            line = raw.strip()
+            if not line:
+                continue
+            if line.startswith("*"):
+                key, sep, value = line[1:].partition(":")
+                if sep and key.strip():
+                    meta[key.strip()] = parse_meta_value(value.strip())
+                continue
+            rows.append(_zma_row(line, p, n))
+            lines_no.append(n)
+    if not rows and not meta:
+        raise DataFormatError(f"{p}: empty file; export the impedance curve again")
+    V.check_not_empty(len(rows), str(p), "frequency lines")
+    table = np.array(rows)
+    line_of = lambda i: f"line {lines_no[i]}"  # noqa: E731
+    for j, name in enumerate(("frequency", "|Z|", "phase")):
+        V.check_finite(table[:, j], f"{p}: column '{name}'", line_of)
+    bad = np.diff(table[:, 0]) <= 0
+    if bad.any():
+        i = int(np.argmax(bad)) + 1
+        raise DataFormatError(f"{p}: frequency at {line_of(i)} does not increase; sort the lines")
+    z = table[:, 1] * np.exp(1j * np.deg2rad(table[:, 2]))
+    meta.setdefault("format", "zma")
+    return FRF(table[:, 0], z, "current", "voltage", "voltage", name=p.stem, metadata=meta,
+               source=str(p))
+
+
+def _zma_row(line: str, p: Path, n: int) -> list[float]:
+    parts = re.split(r"[\s,;]+", line)
+    if len(parts) < 3:
+        raise DataFormatError(f"{p}: line {n} has {len(parts)} values; a ZMA row is frequency "
+                              "[Hz], |Z| [ohm], phase [deg]")
+    out = []
+    for name, text in zip(("frequency", "|Z|", "phase"), parts[:3], strict=True):
+        try:
+            out.append(float(text))
+        except ValueError:
+            raise DataFormatError(f"{p}: line {n}, column '{name}': '{text}' is not a number; "
+                                  "fix the cell or remove the row") from None
+    return out
+
+
+def write_zma(frf: FRF, path: str | os.PathLike, force: bool = False) -> Path:
+    """Write an impedance FRF as ZMA text (frequency, |Z| ohm, phase deg); atomic."""
+    lines = [f"* hid impedance export: {frf.name}", "* Freq(Hz)  Mag(ohm)  Phase(deg)"]
+    lines += [f"{f!r} {abs(z)!r} {float(np.degrees(np.angle(z)))!r}"
+              for f, z in zip(frf.freq_hz.tolist(), frf.response.tolist(), strict=True)]
+    with atomic_output(path, force) as tmp:
+        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return Path(path)
+
+
+def looks_like_zma(path: str | os.PathLike) -> bool:
+    """True if the first non-comment line of a text file has three numbers."""
+    with open(path, encoding="utf-8-sig", errors="replace") as f:
+        for raw in f:
+            line = raw.strip()
+            if line and not line.startswith("*"):
+                try:
+                    [float(x) for x in re.split(r"[\s,;]+", line)[:3]]
+                except ValueError:
+                    return False
+                return len(re.split(r"[\s,;]+", line)) >= 3
+    return True

@@ -1,0 +1,136 @@
+"""What a recording file holds: :func:`info` (``hid info``).
+
+For each file: its recordings (mode, stimulus, sample rate, duration, channels with
+role, unit, original unit, min/max), its FRFs (input and output roles, mode, path,
+frequency range, number of lines) and the problems found (clipping, assumed mode,
+resampling...). Reading is the same strict path as ``hid ingest``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from hid.datasets.recording import FRF, Recording, Session
+
+
+@dataclass
+class FileInfo:
+    """One input file and the session read from it."""
+
+    path: str
+    format: str
+    session: Session
+
+
+@dataclass
+class InfoResult:
+    """The result of :func:`info`: one :class:`FileInfo` per input file."""
+
+    files: list[FileInfo] = field(default_factory=list)
+
+    @property
+    def problems(self) -> list[str]:
+        """Every problem found, prefixed with its file and recording or FRF."""
+        return [p for f in self.files for p in _file_problems(f)]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-safe description of every file."""
+        return {"files": [_file_summary(f) for f in self.files], "problems": self.problems}
+
+    def render_text(self) -> str:
+        """A terminal rendering of :meth:`summary`."""
+        lines: list[str] = []
+        for f in self.summary()["files"]:
+            lines.append(f"{f['path']} ({f['format']}): {len(f['recordings'])} recording(s), "
+                         f"{len(f['frfs'])} FRF(s)")
+            for r in f["recordings"]:
+                lines.append(f"  recording '{r['name']}': mode {r['mode']}, stimulus "
+                             f"{r['stimulus']}, fs {r['fs']:g} Hz, {r['n_samples']} samples, "
+                             f"{r['duration_s']:.6g} s" + _mass(r))
+                for c in r["channels"]:
+                    lines.append(f"    {c['name']:<16} {c['role']:<13} [{c['unit']}] from "
+                                 f"[{c['original_unit']}]  min {c['min']:.6g}  max {c['max']:.6g}")
+            for q in f["frfs"]:
+                lines.append(f"  FRF '{q['name']}': {q['output']}/{q['input']}, mode {q['mode']}, "
+                             f"path {q['path']}, {q['f_min_hz']:g}-{q['f_max_hz']:g} Hz, "
+                             f"{q['n_lines']} lines" + (", coherence" if q["coherence"] else ""))
+            for p in f["problems"]:
+                lines.append(f"  problem: {p}")
+        if not any(f["problems"] for f in self.summary()["files"]):
+            lines.append("no problems found")
+        return "\n".join(lines)
+
+
+def _mass(r: dict[str, Any]) -> str:
+    m = r["metadata"].get("added_mass")
+    return f", added mass {m * 1e3:.6g} g" if isinstance(m, int | float) else ""
+
+
+def _file_problems(f: FileInfo) -> list[str]:
+    out = [f"recording '{r.name}': {p}" for r in f.session.recordings for p in r.problems]
+    out += [f"FRF '{q.name}': {p}" for q in f.session.frfs
+            for p in q.metadata.get("problems", [])]
+    return [f"{f.path}: {p}" for p in out]
+
+
+def _file_summary(f: FileInfo) -> dict[str, Any]:
+    return {"path": f.path, "format": f.format,
+            "recordings": [recording_summary(r) for r in f.session.recordings],
+            "frfs": [frf_summary(q) for q in f.session.frfs],
+            "problems": _file_problems(f)}
+
+
+def recording_summary(r: Recording) -> dict[str, Any]:
+    """JSON-safe description of one recording."""
+    return {
+        "name": r.name, "mode": r.mode, "stimulus": r.stimulus, "fs": float(r.fs),
+        "t0": float(r.t0), "n_samples": r.n_samples, "duration_s": float(r.duration),
+        "metadata": _jsonable(r.metadata), "problems": list(r.problems),
+        "channels": [{"name": c.name, "role": c.role, "unit": c.unit,
+                      "original_unit": c.original_unit,
+                      "min": float(c.data.min()) if len(c.data) else None,
+                      "max": float(c.data.max()) if len(c.data) else None}
+                     for c in r.channels],
+    }
+
+
+def frf_summary(q: FRF) -> dict[str, Any]:
+    """JSON-safe description of one FRF."""
+    return {"name": q.name, "input": q.input, "output": q.output, "mode": q.mode,
+            "path": q.path, "f_min_hz": float(q.freq_hz.min()),
+            "f_max_hz": float(q.freq_hz.max()), "n_lines": int(len(q.freq_hz)),
+            "coherence": q.coherence is not None,
+            "metadata": _jsonable({k: v for k, v in q.metadata.items() if k != "problems"})}
+
+
+def _jsonable(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, str | int | float | bool) or obj is None:
+        return obj
+    return str(obj)
+
+
+def info(paths: Iterable[str | os.PathLike] | str | os.PathLike,
+         resample: bool = False) -> InfoResult:
+    """Read each file (strictly, as ``ingest`` does) and describe what it holds."""
+    from hid.datasets.readers import detect_format, read
+
+    if isinstance(paths, str | os.PathLike):
+        paths = [paths]
+    result = InfoResult()
+    for p in paths:
+        s = read(p, resample)
+        result.files.append(FileInfo(str(p), detect_format(p), s))
+    return result

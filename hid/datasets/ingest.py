@@ -1,0 +1,73 @@
+"""Convert and validate recordings into one session MCAP: :func:`ingest` (``hid ingest``).
+
+Every input is read strictly (see :mod:`hid.datasets.readers`); the session is written
+atomically with provenance in its metadata under ``provenance``: the input files with
+their sha256, the hid version, the UTC date and the options.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from hid import __version__
+from hid.datasets.info import frf_summary, recording_summary
+from hid.datasets.recording import Session
+from hid.fileio import check_writable, sha256_file
+
+
+@dataclass
+class IngestResult:
+    """What :func:`ingest` wrote."""
+
+    output: Path
+    session: Session
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def problems(self) -> list[str]:
+        out = [f"recording '{r.name}': {p}" for r in self.session.recordings for p in r.problems]
+        return out + [f"FRF '{q.name}': {p}" for q in self.session.frfs
+                      for p in q.metadata.get("problems", [])]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-safe summary: output, inputs, recordings, FRFs, problems."""
+        return {"output": str(self.output), "provenance": self.provenance,
+                "recordings": [recording_summary(r) for r in self.session.recordings],
+                "frfs": [frf_summary(q) for q in self.session.frfs],
+                "problems": self.problems}
+
+    def render_text(self) -> str:
+        """A few lines for the terminal."""
+        s = self.session
+        lines = [f"wrote {self.output}: {len(s.recordings)} recording(s), {len(s.frfs)} FRF(s) "
+                 f"from {len(self.provenance['inputs'])} file(s)"]
+        lines += [f"  problem: {p}" for p in self.problems]
+        return "\n".join(lines)
+
+
+def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str | os.PathLike,
+           force: bool = False, resample: bool = False) -> IngestResult:
+    """Read, validate and write ``paths`` into one session MCAP at ``output``."""
+    from hid.datasets import mcap_io
+    from hid.datasets.readers import read_many
+
+    if isinstance(paths, str | os.PathLike):
+        paths = [paths]
+    paths = [Path(p) for p in paths]
+    out = check_writable(output, force)
+    session = read_many(paths, resample)
+    provenance = {
+        "tool": "hid ingest", "hid_version": __version__,
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "options": {"resample": resample},
+        "inputs": [{"path": str(p), "sha256": sha256_file(p)} for p in paths],
+    }
+    session.metadata.pop("provenance", None)
+    session.metadata["provenance"] = provenance
+    mcap_io.write_session(session, out, force=force)
+    return IngestResult(out, session, provenance)

@@ -1,0 +1,131 @@
+"""One entry point for every recording format: :func:`read` and :func:`read_many`.
+
+The format is chosen by extension, and by content where an extension is shared:
+
+========================  =================================================
+``.csv``                  time series, or an FRF table if it has ``frequency``
+``.zma``                  electrical impedance (FRF voltage/current, ``ui_v``)
+``.txt``                  LVM, CSV or ZMA, sniffed from the first lines
+``.tdms``                 LabVIEW TDMS
+``.lvm``                  LabVIEW Measurement text
+``.uff``, ``.unv``        UFF type 58 time responses and FRFs
+``.mcap``                 hid's own session container
+========================  =================================================
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+from hid.datasets.recording import Session
+from hid.errors import DataFormatError
+
+FORMATS = {".csv": "csv", ".zma": "zma", ".txt": "txt", ".tdms": "tdms", ".lvm": "lvm",
+           ".uff": "uff", ".unv": "uff", ".mcap": "mcap"}
+
+
+def detect_format(path: str | os.PathLike) -> str:
+    """The format name of a file: csv, zma, tdms, lvm, uff or mcap."""
+    p = Path(path)
+    fmt = FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise DataFormatError(f"{p}: unknown file type '{p.suffix}'; hid reads "
+                              f"{', '.join(sorted(FORMATS))}")
+    if fmt != "txt":
+        return fmt
+    from hid.datasets.frf_io import looks_like_zma
+    from hid.datasets.lvm_io import MAGIC
+
+    with open(p, encoding="utf-8-sig", errors="replace") as f:
+        first = f.readline()
+    if first.startswith(MAGIC):
+        return "lvm"
+    return "zma" if looks_like_zma(p) else "csv"
+
+
+def read(path: str | os.PathLike, resample: bool = False) -> Session:
+    """Read any supported file into a :class:`Session` (SI samples, validated).
+
+    ``resample=True`` interpolates non-uniformly sampled time series onto a uniform grid
+    (noted in the recording's ``problems``) instead of raising.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise DataFormatError(f"{p}: no such file; check the path")
+    if p.is_dir():
+        raise DataFormatError(f"{p}: is a directory; give a recording file")
+    fmt = detect_format(p)
+    session = _READERS[fmt](p, resample)
+    session.source = str(p)
+    return session
+
+
+def _csv(p: Path, resample: bool) -> Session:
+    from hid.datasets.csv_io import read_csv
+
+    return read_csv(p, resample)
+
+
+def _zma(p: Path, resample: bool) -> Session:
+    from hid.datasets.frf_io import read_zma
+
+    return Session(frfs=[read_zma(p)], source=str(p))
+
+
+def _tdms(p: Path, resample: bool) -> Session:
+    from hid.datasets.tdms_io import read_tdms
+
+    return read_tdms(p, resample)
+
+
+def _lvm(p: Path, resample: bool) -> Session:
+    from hid.datasets.lvm_io import read_lvm
+
+    return read_lvm(p, resample)
+
+
+def _uff(p: Path, resample: bool) -> Session:
+    from hid.datasets.uff_io import read_uff
+
+    return read_uff(p, resample)
+
+
+def _mcap(p: Path, resample: bool) -> Session:
+    from hid.datasets import mcap_io
+
+    return mcap_io.read_session(p)
+
+
+_READERS = {"csv": _csv, "zma": _zma, "tdms": _tdms, "lvm": _lvm, "uff": _uff, "mcap": _mcap}
+
+
+def read_many(paths: Iterable[str | os.PathLike], resample: bool = False) -> Session:
+    """Read several files into one :class:`Session`; names are made unique."""
+    paths = list(paths)
+    if not paths:
+        raise DataFormatError("no input files given")
+    out = Session(metadata={"sources": [str(p) for p in paths]})
+    for p in paths:
+        s = read(p, resample)
+        for key, value in s.metadata.items():
+            if key not in ("sources", "provenance"):
+                out.metadata.setdefault(key, value)
+        out.extend(s)
+    _unique([r for r in out.recordings])
+    _unique([f for f in out.frfs])
+    if len(paths) == 1:
+        out.source = str(paths[0])
+    return out
+
+
+def _unique(items: list) -> None:
+    seen: set[str] = set()
+    for item in items:
+        base = item.name or getattr(item, "path", "item")
+        name, k = base, 2
+        while name in seen:
+            name, k = f"{base}_{k}", k + 1
+        item.name = name
+        seen.add(name)
