@@ -1,16 +1,50 @@
-"""`hid synth` (placeholder: being built)."""
+"""`hid synth`: synthetic lab recordings from a parameter file."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import err, handle_errors, print_json, progress_bar
 
 NAME = "synth"
-HELP = "Not built yet."
-EPILOG = "Example: hid synth --help"
+HELP = ("Generate a realistic synthetic lab session from a parameter file: current-off "
+        "decays, multisine, random and sweep runs in current and voltage mode (sensor noise, "
+        "channel delays, LVDT in inches, exact continuous-time physics) and electrical "
+        "impedance FRFs with and without an added mass. Writes MCAP (and CSV with --csv).")
+EPILOG = "Example: hid synth params.toml -o session.mcap --csv csv/ --seed 1"
 
 
-def command() -> None:
-    err("hid synth: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    params: Path = typer.Argument(..., metavar="PARAMS", help="hid.params/1 parameter file.",
+                                  show_default=False),
+    output: Path = typer.Option(..., "-o", "--output", help="MCAP session to write.",
+                                show_default=False),
+    csv_dir: Path = typer.Option(None, "--csv", metavar="DIR",
+                                 help="Also write every recording and FRF as CSV into DIR."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (noise, phases); reproducible."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+) -> None:
+    """Synthesise a lab session."""
+    from hid.datasets.synth import synth
+
+    with progress_bar("synthesising") as update:
+        result = synth(params, output, csv_dir, seed, force, progress=update)
+    summary = result.summary()
+    if json_out:
+        print_json(summary)
+        return
+    for w in summary["warnings"]:
+        err(f"warning: {w}")
+    typer.echo(f"wrote {summary['output']}: {len(summary['recordings'])} recordings, "
+               f"{len(summary['frfs'])} FRFs (synthetic, seed {seed})")
+    for r in summary["recordings"]:
+        typer.echo(f"  {r['name']}: {r['mode']} {r['stimulus']}, {r['fs']:g} Hz, "
+                   f"{r['duration_s']:g} s")
+    for f in summary["frfs"]:
+        typer.echo(f"  FRF {f['name']}: {f['path']}, added mass {f['added_mass']:g} kg")
+    if summary["csv"]:
+        typer.echo(f"  CSV: {len(summary['csv'])} files in {csv_dir}")

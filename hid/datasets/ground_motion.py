@@ -1,0 +1,230 @@
+"""Ground-motion accelerograms: the bundled El Centro 1940 N-S record, PEER .AT2, CSV.
+
+Every reader returns a :class:`GroundMotion` with the acceleration in m/s^2 and the
+unit the file used. Accelerograms must be uniformly sampled: a missing, non-positive or
+non-uniform time step is a :class:`~hid.errors.DataFormatError` naming the file and the
+line, never a silent resampling.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hid.errors import DataFormatError
+from hid.units import QUANTITIES
+
+#: standard gravity used to convert records given in g (m/s^2)
+G = 9.80665
+#: relative time-step jitter accepted in a two-column file (printing rounds the times)
+DT_RTOL = 1e-6
+EXAMPLES = Path(__file__).resolve().parent / "examples"
+EL_CENTRO_CSV = EXAMPLES / "elcentro_1940_ns.csv"
+EL_CENTRO_NOTE = EXAMPLES / "elcentro_1940_ns.md"
+
+
+@dataclass
+class GroundMotion:
+    """A uniformly sampled ground acceleration record (SI)."""
+
+    dt: float
+    accel: np.ndarray  # m/s^2
+    name: str = ""
+    source: str = ""
+    original_unit: str = "m/s^2"
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.accel = np.asarray(self.accel, dtype=float)
+        if not (self.dt > 0 and np.isfinite(self.dt)):
+            raise DataFormatError(f"{self.source or self.name}: time step {self.dt} must be > 0")
+        if self.accel.ndim != 1 or len(self.accel) < 2:
+            raise DataFormatError(f"{self.source or self.name}: needs at least two samples")
+        if not np.all(np.isfinite(self.accel)):
+            k = int(np.flatnonzero(~np.isfinite(self.accel))[0])
+            raise DataFormatError(f"{self.source or self.name}: sample {k} is not finite")
+
+    @property
+    def n(self) -> int:
+        return len(self.accel)
+
+    @property
+    def duration(self) -> float:
+        return (self.n - 1) * self.dt
+
+    @property
+    def time(self) -> np.ndarray:
+        return np.arange(self.n) * self.dt
+
+    @property
+    def pga(self) -> float:
+        """Peak ground acceleration |a|max (m/s^2)."""
+        return float(np.max(np.abs(self.accel)))
+
+    def summary(self) -> dict[str, Any]:
+        return {"name": self.name, "source": self.source, "dt": self.dt, "npts": self.n,
+                "duration_s": self.duration, "pga_m_s2": self.pga, "pga_g": self.pga / G,
+                "original_unit": self.original_unit}
+
+
+def _accel_factor(unit: str, where: str) -> float:
+    u = unit.strip()
+    if u.lower() == "g":
+        return G
+    table = QUANTITIES["acceleration"][1]
+    if u in table:
+        return table[u]
+    if u in ("cm/s^2", "cm/s2", "cm/s²", "gal", "Gal"):
+        return 1e-2
+    raise DataFormatError(f"{where}: acceleration unit '{unit}' is not recognised; use g, "
+                          "m/s^2, cm/s^2 or mm/s^2")
+
+
+def el_centro() -> GroundMotion:
+    """El Centro 1940 N-S (Chopra's version, dt 0.02 s) in m/s^2 with g = 9.80665."""
+    gm = read_accel_csv(EL_CENTRO_CSV, unit="g")
+    gm.name = "El Centro 1940 N-S (S00E), Chopra Appendix 6"
+    gm.metadata["provenance"] = str(EL_CENTRO_NOTE)
+    gm.metadata["g"] = G
+    return gm
+
+
+_AT2_HEAD = re.compile(r"NPTS\s*=?\s*(?P<n>\d+)\s*,?\s*DT\s*=?\s*(?P<dt>[-+.\dEe]+)",
+                       re.IGNORECASE)
+#: the older NGA layout: "5372   0.0100   NPTS, DT"
+_AT2_OLD = re.compile(r"^\s*(?P<n>\d+)\s+(?P<dt>[-+.\dEe]+)\s+NPTS", re.IGNORECASE)
+
+
+def read_at2(path: str | os.PathLike) -> GroundMotion:
+    """Read a PEER NGA ``.AT2`` file (4 header lines, values in g)."""
+    p = Path(path)
+    lines = _read_lines(p)
+    if len(lines) < 5:
+        raise DataFormatError(f"{p}: a PEER .AT2 file has 4 header lines and data; this one "
+                              f"has {len(lines)} lines")
+    m = _AT2_HEAD.search(lines[3]) or _AT2_OLD.search(lines[3])
+    if m is None:
+        raise DataFormatError(f"{p}: line 4 must give 'NPTS= n, DT= dt' (found "
+                              f"{lines[3].strip()[:60]!r})")
+    n, dt = int(m.group("n")), float(m.group("dt"))
+    if not dt > 0:
+        raise DataFormatError(f"{p}: line 4: DT = {dt} must be > 0")
+    unit = "g" if re.search(r"\bG\b", lines[2].upper()) else _at2_unit(lines[2], p)
+    values: list[float] = []
+    for i, line in enumerate(lines[4:], start=5):
+        for tok in line.split():
+            try:
+                values.append(float(tok))
+            except ValueError:
+                raise DataFormatError(f"{p}: line {i}: '{tok}' is not a number") from None
+    if len(values) != n:
+        raise DataFormatError(f"{p}: header says NPTS = {n} but the file holds {len(values)} "
+                              "values; the file is truncated or its header is wrong")
+    acc = np.array(values) * _accel_factor(unit, str(p))
+    return GroundMotion(dt, acc, lines[1].strip() or p.stem, str(p), unit,
+                        {"header": [s.rstrip() for s in lines[:4]]})
+
+
+def _at2_unit(line: str, p: Path) -> str:
+    for u in ("cm/s^2", "cm/s2", "m/s^2", "m/s2", "gal"):
+        if u in line.lower():
+            return u
+    raise DataFormatError(f"{p}: line 3 does not state the units (expected 'UNITS OF G')")
+
+
+def _read_lines(p: Path) -> list[str]:
+    try:
+        text = p.read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        raise DataFormatError(f"{p}: no such file") from None
+    if not text.strip():
+        raise DataFormatError(f"{p}: empty file")
+    return text.splitlines()
+
+
+_UNIT_IN_HEADER = re.compile(r"\[(?P<u>[^\]]+)\]|\((?P<p>[^)]+)\)|_(?P<s>g|m_s2|m_s\^2)$")
+
+
+def read_accel_csv(path: str | os.PathLike, unit: str | None = None) -> GroundMotion:
+    """Read a two-column accelerogram: time (s) and acceleration, optional header row.
+
+    The unit comes from ``unit`` or the header (``accel [g]``, ``acc (g)``, ``accel_g``);
+    with neither it is an error. Times must start anywhere and step uniformly.
+    """
+    p = Path(path)
+    lines = _read_lines(p)
+    first = 0
+    header_unit = None
+    if not _numeric(lines[0]):
+        first = 1
+        cols = [c.strip() for c in re.split(r"[,;\t]", lines[0])]
+        if len(cols) >= 2:
+            header_unit = _header_unit(cols[1])
+    rows, line_no = _rows(lines, first, p)
+    unit = unit or header_unit
+    if unit is None:
+        raise DataFormatError(f"{p}: the acceleration unit is not stated; name the column "
+                              "'accel [g]' (or [m/s^2]) or pass the unit")
+    t, a = rows[:, 0], rows[:, 1]
+    dt = _uniform_step(t, p, line_no)
+    return GroundMotion(dt, a * _accel_factor(unit, str(p)), p.stem, str(p), unit)
+
+
+def _numeric(line: str) -> bool:
+    try:
+        [float(x) for x in re.split(r"[,;\t ]+", line.strip()) if x]
+        return True
+    except ValueError:
+        return False
+
+
+def _header_unit(col: str) -> str | None:
+    m = _UNIT_IN_HEADER.search(col.strip())
+    if m is None:
+        return None
+    u = m.group("u") or m.group("p") or m.group("s")
+    return {"m_s2": "m/s^2", "m_s^2": "m/s^2"}.get(u, u)
+
+
+def _rows(lines: list[str], first: int, p: Path) -> tuple[np.ndarray, list[int]]:
+    out, numbers = [], []
+    for i, line in enumerate(lines[first:], start=first + 1):
+        if not line.strip():
+            continue
+        toks = [x for x in re.split(r"[,;\t ]+", line.strip()) if x]
+        if len(toks) < 2:
+            raise DataFormatError(f"{p}: line {i}: expected time and acceleration, found "
+                                  f"{len(toks)} value(s); a time step is missing")
+        try:
+            out.append((float(toks[0]), float(toks[1])))
+            numbers.append(i)
+        except ValueError:
+            raise DataFormatError(f"{p}: line {i}: '{line.strip()[:40]}' is not numeric") \
+                from None
+    if len(out) < 2:
+        raise DataFormatError(f"{p}: needs at least two samples")
+    return np.array(out), numbers
+
+
+def _uniform_step(t: np.ndarray, p: Path, line_no: list[int]) -> float:
+    steps = np.diff(t)
+    if not np.all(np.isfinite(t)):
+        raise DataFormatError(f"{p}: a time value is not finite")
+    dt = float(np.median(steps))
+    if not dt > 0:
+        raise DataFormatError(f"{p}: time does not increase (median step {dt})")
+    bad = np.flatnonzero(np.abs(steps - dt) > DT_RTOL * dt + 1e-9)
+    if len(bad):
+        k = int(bad[0])
+        line = line_no[k + 1]
+        what = "missing time step" if steps[k] > 1.5 * dt else "non-uniform time step"
+        raise DataFormatError(
+            f"{p}: line {line}: {what}: t = {t[k]!r} -> {t[k + 1]!r} (dt {dt!r}); "
+            f"{len(bad)} step(s) deviate, max jitter {float(np.max(np.abs(steps - dt)))!r} s; "
+            "resample the record uniformly first")
+    return float((t[-1] - t[0]) / (len(t) - 1))
