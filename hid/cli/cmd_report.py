@@ -1,16 +1,31 @@
-"""`hid report` (placeholder: being built)."""
+"""`hid report`: one HTML or PDF report from parameter, design, run and data files."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import handle_errors
 
 NAME = "report"
-HELP = "Not built yet."
-EPILOG = "Example: hid report --help"
+HELP = ("Write one self-contained HTML page or PDF (by the output's suffix) from any of "
+        "params.toml, design.toml, run.mcap and data files. The data a parameter file was "
+        "fitted from are found through its provenance and re-read (a changed sha256 is "
+        "flagged); model curves are recomputed from the file's values, never refitted.")
+EPILOG = "Example: hid report params.toml design.toml run.mcap -o report.html"
 
 
-def command() -> None:
-    err("hid report: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    inputs: list[Path] = typer.Argument(..., metavar="INPUT", show_default=False,
+                                        help="params.toml, design.toml, run.mcap or data files."),
+    output: Path = typer.Option(..., "-o", "--output",
+                                help="report.html or report.pdf to write."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
+) -> None:
+    """Write a report."""
+    from hid.reports.report import report
+
+    path = report(inputs, output, force=force)
+    typer.echo(str(path))

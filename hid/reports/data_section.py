@@ -1,0 +1,79 @@
+"""The data part of a report: what was recorded, in which units, and what looks wrong."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hid.datasets.recording import FRF, Recording
+from hid.reports.document import Section
+from hid.reports.fig_frf import frf_unit
+from hid.reports.params_section import fmt
+from hid.reports.plots import C_MEAS, decimate, new_figure, style_axes
+
+#: at most this many channels are drawn per recording overview
+MAX_CHANNELS = 4
+
+
+def recording_rows(recs: list[Recording]) -> list[list[str]]:
+    rows = []
+    for r in recs:
+        chans = ", ".join(f"{c.name} ({c.role}, {c.original_unit or c.unit})" for c in r.channels)
+        rows.append([r.name, Path(r.source).name if r.source else "–", r.mode, r.stimulus,
+                     fmt(r.fs), fmt(r.duration), chans])
+    return rows
+
+
+def frf_rows(frfs: list[FRF]) -> list[list[str]]:
+    rows = []
+    for f in frfs:
+        coh = "–" if f.coherence is None else fmt(float(np.mean(f.coherence)), 3)
+        band = f"{fmt(f.freq_hz.min())} … {fmt(f.freq_hz.max())}" if f.freq_hz.size else "–"
+        rows.append([f.name or f.path, f.path, Path(f.source).name if f.source else "–",
+                     str(f.freq_hz.size), band, frf_unit(f), coh])
+    return rows
+
+
+def recording_figure(rec: Recording):
+    """Stacked time histories of a recording's first channels (decimated for display)."""
+    chans = rec.channels[:MAX_CHANNELS]
+    fig = new_figure(0.9 + 1.15 * len(chans))
+    axes = np.atleast_1d(fig.subplots(len(chans), 1, sharex=True))
+    t = rec.time
+    sl = decimate(len(t))
+    for ax, c in zip(axes, chans, strict=True):
+        ax.plot(t[sl], c.data[sl], lw=0.7, color=C_MEAS)
+        style_axes(ax, ylabel=f"{c.role}\n[{c.unit}]")
+        ax.set_title(c.name, fontsize=8, loc="left")
+    axes[0].set_title(f"{rec.name}: {rec.mode} mode, {rec.stimulus}", fontsize=10)
+    style_axes(axes[-1], xlabel="time [s]")
+    return fig
+
+
+def add_data(sec: Section, recs: list[Recording], frfs: list[FRF],
+             problems: list[str] | None = None, overview: bool = True) -> None:
+    """Tables of recordings and FRFs, the problems found in them, and time histories."""
+    sec.heading("Data")
+    if recs:
+        sec.table(["recording", "file", "mode", "stimulus", "fs [Hz]", "duration [s]",
+                   "channels (role, unit in file)"], recording_rows(recs),
+                  caption=f"{len(recs)} recording(s)", align="llllrrl")
+    if frfs:
+        sec.table(["FRF", "path", "file", "lines", "band [Hz]", "unit", "mean coherence"],
+                  frf_rows(frfs), caption=f"{len(frfs)} FRF(s)", align="lllrrlr")
+    if not recs and not frfs:
+        sec.para("no recordings or FRFs were available for this report", "skipped")
+    found = list(problems or []) + [f"{r.name}: {p}" for r in recs for p in r.problems]
+    if found:
+        sec.heading("Detected problems")
+        for p in found:
+            sec.para(p, "warning")
+    else:
+        sec.para("no problems were detected in the data", "ok")
+    if overview:
+        for r in recs:
+            if r.channels:
+                sec.figure(recording_figure(r), f"Recording {r.name}"
+                           + (f" from {Path(r.source).name}" if r.source else ""),
+                           f"recording-{r.name}")

@@ -1,0 +1,97 @@
+"""FRF figures: magnitude and phase, measured against model, coherence and residuals.
+
+The thesis's Figures 5.5-5.15 style: one figure per measured path, the model's prediction
+(computed by :mod:`hid.models` from a parameter set, never here) drawn over the data.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hid.datasets.recording import FRF
+from hid.reports.plots import C_MEAS, C_MODEL, C_WARN, legend, new_figure, style_axes
+
+ROLE_UNIT = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s²", "current": "A",
+             "stimulus": "V", "voltage": "V", "force": "N"}
+MODE_WORD = {"voltage": "voltage mode", "current": "current mode", "current-off": "current off"}
+#: coherence below this is drawn as a warning band (a common rule of thumb for H1 FRFs)
+LOW_COHERENCE = 0.8
+
+
+def frf_unit(frf: FRF) -> str:
+    out, inp = ROLE_UNIT.get(frf.output, "?"), ROLE_UNIT.get(frf.input, "?")
+    if out == inp:
+        return "1"
+    return f"{out}/{inp}"
+
+
+def frf_title(frf: FRF) -> str:
+    """'xs_c: displacement / stimulus, current mode (name)'."""
+    name = f" ({frf.name})" if frf.name else ""
+    return f"{frf.path}: {frf.output} / {frf.input}, {MODE_WORD.get(frf.mode, frf.mode)}{name}"
+
+
+def normalised_residual(measured: FRF, model: np.ndarray) -> tuple[np.ndarray, str]:
+    """Residual per line: in standard deviations when the variance is known, else relative."""
+    diff = np.abs(measured.response - model)
+    if measured.variance is not None and np.all(measured.variance > 0):
+        return diff / np.sqrt(measured.variance), "residual [σ]"
+    return diff / np.maximum(np.abs(model), 1e-300), "rel. residual"
+
+
+def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "model"):
+    """Magnitude, phase, coherence (if known) and residual (if a model is given)."""
+    rows = ["mag", "phase"] + (["coh"] if measured.coherence is not None else []) + (
+        ["res"] if model is not None else [])
+    ratios = {"mag": 2.2, "phase": 1.6, "coh": 0.9, "res": 0.9}
+    fig = new_figure(1.0 + 1.2 * sum(ratios[r] for r in rows) / 1.6)
+    axes = fig.subplots(len(rows), 1, sharex=True,
+                        gridspec_kw={"height_ratios": [ratios[r] for r in rows]})
+    ax = dict(zip(rows, np.atleast_1d(axes), strict=True))
+    f = measured.freq_hz
+    ok = f > 0
+    ax["mag"].loglog(f[ok], np.abs(measured.response[ok]), ".", ms=2.5, color=C_MEAS,
+                     label="measured")
+    phase = np.degrees(np.unwrap(np.angle(measured.response[ok])))
+    ax["phase"].semilogx(f[ok], phase, ".", ms=2.5, color=C_MEAS)
+    if model is not None:
+        fm = model.freq_hz > 0
+        ax["mag"].loglog(model.freq_hz[fm], np.abs(model.response[fm]), "-", lw=1.3,
+                         color=C_MODEL, label=model_label)
+        mphase = np.degrees(np.unwrap(np.angle(model.response[fm])))
+        shift = 360.0 * np.round((np.median(phase) - np.median(mphase)) / 360.0) if len(
+            phase) and len(mphase) else 0.0
+        ax["phase"].semilogx(model.freq_hz[fm], mphase + shift, "-", lw=1.3, color=C_MODEL)
+    style_axes(ax["mag"], ylabel=f"|H| [{frf_unit(measured)}]", title=frf_title(measured))
+    style_axes(ax["phase"], ylabel="phase [deg]")
+    legend(ax["mag"], loc="best")
+    if "coh" in ax:
+        _coherence(ax["coh"], f[ok], measured.coherence[ok])
+    if "res" in ax and model is not None:
+        _residual(ax["res"], measured, model, ok)
+    style_axes(ax[rows[-1]], xlabel="frequency [Hz]")
+    return fig
+
+
+def _coherence(ax, f: np.ndarray, coh: np.ndarray) -> None:
+    ax.semilogx(f, coh, "-", lw=1.0, color="#555555")
+    ax.axhline(LOW_COHERENCE, color=C_WARN, lw=0.8, ls="--")
+    low = coh < LOW_COHERENCE
+    if np.any(low):
+        ax.semilogx(f[low], coh[low], ".", ms=3, color=C_WARN)
+    ax.set_ylim(-0.02, 1.05)
+    style_axes(ax, ylabel="coherence")
+
+
+def _residual(ax, measured: FRF, model: FRF, ok: np.ndarray) -> None:
+    if model.freq_hz.shape == measured.freq_hz.shape and np.allclose(model.freq_hz,
+                                                                     measured.freq_hz):
+        res, label = normalised_residual(measured, model.response)
+        ax.semilogx(measured.freq_hz[ok], res[ok], ".", ms=2.5, color="#444444")
+        if label.endswith("[σ]"):
+            ax.axhline(2.0, color=C_WARN, lw=0.8, ls="--")
+        style_axes(ax, ylabel=label)
+    else:
+        ax.text(0.5, 0.5, "model lines differ from measured lines", transform=ax.transAxes,
+                ha="center", va="center", fontsize=8)
+        style_axes(ax, ylabel="residual")

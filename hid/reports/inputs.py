@@ -1,0 +1,143 @@
+"""What a report is made from: classify input files and follow their provenance.
+
+A parameter file's ``[provenance]`` lists the files it was fitted from with their
+sha256; a design file names its parameter file; a run names both. The report re-reads
+those files (when they still exist), says so when a hash changed, and never refits.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hid.errors import DataFormatError, HidError
+from hid.fileio import sha256_file
+
+KINDS = ("params", "design", "structure", "session", "run", "data")
+
+
+@dataclass
+class InputFile:
+    """One input: its path, kind and (after :func:`load`) what it holds."""
+
+    path: Path
+    kind: str
+    notes: list[str] = field(default_factory=list)
+
+
+def _toml_schema(p: Path) -> str:
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise DataFormatError(f"{p}: not valid TOML ({exc}); fix the syntax") from None
+    return str(doc.get("schema", ""))
+
+
+def _mcap_format(p: Path) -> str:
+    from mcap.reader import make_reader
+
+    try:
+        with open(p, "rb") as f:
+            for rec in make_reader(f).iter_metadata():
+                if rec.name == "hid.format":
+                    return str(rec.metadata.get("format", ""))
+    except Exception as exc:  # noqa: BLE001 - any reader failure is a bad file for us
+        raise DataFormatError(f"{p}: not a readable MCAP file ({exc})") from None
+    return ""
+
+
+def classify(path: str | os.PathLike) -> InputFile:
+    """Decide what an input file is from its suffix and schema/format record."""
+    p = Path(path)
+    if not p.exists():
+        raise DataFormatError(f"{p}: no such file; check the path")
+    if p.is_dir():
+        raise DataFormatError(f"{p}: is a directory; pass the files inside it")
+    suffix = p.suffix.lower()
+    if suffix == ".toml":
+        schema = _toml_schema(p)
+        kinds = {"hid.params/1": "params", "hid.design/1": "design",
+                 "hid.structure/1": "structure"}
+        if schema not in kinds:
+            raise DataFormatError(f"{p}: schema {schema!r} is not one a report reads "
+                                  f"({', '.join(kinds)})")
+        return InputFile(p, kinds[schema])
+    if suffix == ".mcap":
+        fmt = _mcap_format(p)
+        if fmt.startswith("hid.run"):
+            return InputFile(p, "run")
+        return InputFile(p, "session")
+    return InputFile(p, "data")
+
+
+def provenance_inputs(prov: dict[str, Any]) -> list[dict[str, str]]:
+    """The ``inputs`` of a provenance table as ``[{"path", "sha256"}]`` (tolerant of shape)."""
+    raw = prov.get("inputs", prov.get("files", []))
+    out: list[dict[str, str]] = []
+    if isinstance(raw, dict):
+        raw = [{"path": k, **(v if isinstance(v, dict) else {"sha256": v})} for k, v in
+               raw.items()]
+    for item in raw if isinstance(raw, list) else []:
+        if isinstance(item, str):
+            out.append({"path": item, "sha256": ""})
+        elif isinstance(item, dict) and ("path" in item or "file" in item):
+            out.append({"path": str(item.get("path", item.get("file"))),
+                        "sha256": str(item.get("sha256", ""))})
+    return out
+
+
+def locate(name: str, relative_to: Path) -> Path | None:
+    """A provenance path as written, or relative to the referring file's folder."""
+    p = Path(name)
+    for cand in ([p] if p.is_absolute() else [relative_to.parent / p, p,
+                                               relative_to.parent / p.name]):
+        if cand.exists():
+            return cand
+    return None
+
+
+def check_inputs(prov: dict[str, Any], referrer: Path) -> tuple[list[Path], list[str]]:
+    """Existing provenance inputs, and warnings for missing or changed ones."""
+    found, warnings = [], []
+    for item in provenance_inputs(prov):
+        p = locate(item["path"], referrer)
+        if p is None:
+            warnings.append(f"{referrer.name}: input {item['path']} listed in its provenance "
+                            "no longer exists; its data are not shown")
+            continue
+        if item["sha256"] and sha256_file(p) != item["sha256"]:
+            warnings.append(f"{referrer.name}: input {p} changed since it was used (sha256 "
+                            "differs from the provenance); the figures show the file as it "
+                            "is now against the parameters as they were fitted")
+        found.append(p)
+    return found, warnings
+
+
+def read_data(path: Path):
+    """Read any supported data file (or session MCAP) into a Session."""
+    from hid.datasets.recording import Session
+
+    try:
+        from hid.datasets.readers import read
+    except ImportError:  # the general reader is not available: the formats we know
+        read = None
+    if read is not None:
+        got = read(path)
+    elif path.suffix.lower() == ".mcap":
+        from hid.datasets.mcap_io import read_session
+
+        got = read_session(path)
+    elif path.suffix.lower() == ".csv":
+        from hid.datasets.csv_io import read_csv
+
+        got = read_csv(path)
+    else:
+        raise HidError(f"{path}: cannot read this format here")
+    if isinstance(got, Session):
+        return got
+    from hid.datasets.recording import FRF
+
+    return Session(frfs=[got]) if isinstance(got, FRF) else Session(recordings=[got])

@@ -1,0 +1,151 @@
+"""The parameter part of a report: the table in SI and lab units, correlations, verdicts.
+
+Lab units come from the parameter file's ``[sensors]``: with a displacement sensor read
+in inches (``m_per_unit = 0.0254``), stiffness is also shown in N/in and damping in
+N s/in; delays are shown in ms and inductances in mH.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from hid.models.params import DELAY_PREFIX, ParameterSet, parameter_table
+from hid.reports.document import Section
+from hid.reports.plots import new_figure
+
+SUBUNIT = {"s": (1e3, "ms"), "H": (1e3, "mH")}
+
+
+def fmt(x: Any, digits: int = 4) -> str:
+    """A number with ``digits`` significant digits; '–' for missing."""
+    if x is None:
+        return "–"
+    if isinstance(x, bool | str):
+        return str(x)
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if not math.isfinite(v):
+        return str(v)
+    if v == 0:
+        return "0"
+    if 1e-3 <= abs(v) < 1e5:
+        return f"{v:.{digits}g}"
+    return f"{v:.{digits - 1}e}"
+
+
+def lab_unit(unit: str, sensors: dict[str, dict[str, Any]]) -> tuple[float, str] | None:
+    """(factor, unit) converting an SI unit to the lab's, or None when they are the same."""
+    if unit in SUBUNIT:
+        return SUBUNIT[unit]
+    disp = sensors.get("displacement") or {}
+    per = disp.get("m_per_unit")
+    name = disp.get("unit")
+    if not per or not name or name == "m":
+        return None
+    if unit.endswith("/m"):
+        return float(per), unit[:-2] + "/" + str(name)
+    if unit.startswith("m/"):
+        return 1.0 / float(per), str(name) + unit[1:]
+    return None
+
+
+def parameter_rows(ps: ParameterSet) -> list[list[str]]:
+    """One row per parameter: name, meaning, SI value, unit, 95 % interval, status, lab."""
+    table = parameter_table(ps.actuator)
+    rows = []
+    for name, p in ps.parameters.items():
+        meaning = ("delay of path " + name[len(DELAY_PREFIX):]) if name.startswith(
+            DELAY_PREFIX) else table.get(name, ("", ""))[1]
+        ci = p.interval95()
+        interval = "–" if ci is None else f"{fmt(ci[0])} … {fmt(ci[1])}"
+        lab = lab_unit(p.unit, ps.sensors)
+        if p.status == "unidentifiable":
+            value, interval = "not identifiable", "–"
+            lab_text = "–"
+        else:
+            value = fmt(p.value)
+            lab_text = "same" if lab is None else f"{fmt(p.value * lab[0])} {lab[1]}"
+            if lab is not None and ci is not None:
+                lab_text += f" ({fmt(ci[0] * lab[0])} … {fmt(ci[1] * lab[0])})"
+        rows.append([name, meaning, value, p.unit, interval, p.status, lab_text])
+    return rows
+
+
+def correlation_figure(names: list[str], matrix: np.ndarray):
+    """Heat map of a correlation matrix, values written in the cells when they fit."""
+    n = len(names)
+    size = min(7.0, 2.2 + 0.42 * n)
+    fig = new_figure(size - 0.4, size + 0.6)
+    ax = fig.add_subplot()
+    im = ax.imshow(matrix, cmap="RdBu_r", vmin=-1, vmax=1)
+    ax.set_xticks(range(n), names, rotation=60, ha="right", fontsize=8)
+    ax.set_yticks(range(n), names, fontsize=8)
+    if n <= 14:
+        for i in range(n):
+            for j in range(n):
+                v = matrix[i, j]
+                ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6.5,
+                        color="white" if abs(v) > 0.6 else "black")
+    fig.colorbar(im, ax=ax, shrink=0.8, label="correlation")
+    ax.set_title("Parameter correlation matrix", fontsize=10)
+    return fig
+
+
+def add_parameters(sec: Section, ps: ParameterSet, source: str = "") -> None:
+    """Parameter table, correlation heat map, identifiability verdicts and warnings."""
+    sec.heading("Parameters")
+    disp = ps.sensors.get("displacement")
+    lab_note = (f"lab units use the displacement sensor's {disp.get('unit')}"
+                if disp else "no sensor calibration in the file; lab units as SI")
+    sec.table(["name", "meaning", "value (SI)", "unit", "95 % interval", "status", "lab units"],
+              parameter_rows(ps), caption=f"{ps.actuator} actuator parameters"
+              + (f" from {source}" if source else "") + f"; {lab_note}", align="llrlrll")
+    unident = [n for n, p in ps.parameters.items() if p.status == "unidentifiable"]
+    if unident:
+        sec.para("not determined by the measurements: " + ", ".join(unident), "warning")
+    if ps.correlation is not None and len(ps.correlation_names) > 1:
+        sec.figure(correlation_figure(ps.correlation_names, np.asarray(ps.correlation)),
+                   "Correlation of the estimated parameters (from the Jacobian at the optimum)."
+                   " |r| near 1 means the data cannot separate the two parameters.",
+                   "correlation")
+    add_verdicts(sec, ps.identifiability, "Identifiability")
+    warnings = _warnings(ps.diagnostics)
+    for w in warnings:
+        sec.para(w, "warning")
+
+
+def _warnings(diag: dict[str, Any]) -> list[str]:
+    out = []
+    for key in ("warnings", "problems"):
+        val = diag.get(key)
+        if isinstance(val, list):
+            out += [str(v) for v in val]
+        elif isinstance(val, str) and val:
+            out.append(val)
+    return out
+
+
+def add_verdicts(sec: Section, verdicts: dict[str, Any], title: str) -> None:
+    """A free-form verdict dict (identifiability, diagnostics) as a two-column table."""
+    if not verdicts:
+        return
+    sec.heading(title)
+    rows = [[str(k), _flat(v)] for k, v in verdicts.items()]
+    sec.table(["item", "verdict"], rows)
+
+
+def _flat(v: Any, depth: int = 0) -> str:
+    if isinstance(v, dict):
+        return "; ".join(f"{k}: {_flat(x, depth + 1)}" for k, x in v.items())
+    if isinstance(v, list | tuple):
+        if len(v) > 12:
+            return ", ".join(_flat(x, depth + 1) for x in v[:12]) + f", … ({len(v)} items)"
+        return ", ".join(_flat(x, depth + 1) for x in v)
+    if isinstance(v, float):
+        return fmt(v)
+    return str(v)

@@ -1,0 +1,82 @@
+"""Figure helpers: matplotlib figures without pyplot, one consistent style.
+
+Figures are :class:`matplotlib.figure.Figure` objects created directly (no pyplot global
+state, no global rcParams changes); styles are passed per artist. This module and its
+siblings in :mod:`hid.reports` are the only places hid imports matplotlib.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import numpy as np
+from matplotlib.figure import Figure
+
+#: width of a full-width figure in inches (fits A4 portrait with margins, and a laptop)
+WIDTH = 7.5
+#: resolution of the PNG rendered once per figure and embedded in HTML and PDF: sharp
+#: on a laptop screen and on paper (A4 width ~7 in -> ~1000 px), files stay a few MB
+PNG_DPI = 140
+#: CSS pixels per figure inch in the HTML (the browser scales the PNG down: crisp text)
+DISPLAY_DPI = 110
+#: colours: measured, model, third series, warning
+C_MEAS, C_MODEL, C_THIRD, C_WARN = "#1f5fa8", "#d0481a", "#2b8a3e", "#b00020"
+SCHEME_COLOURS = {"none": "#333333", "ff_r": "#1f5fa8", "ff_x": "#2b8a3e", "ff_if": "#d0481a"}
+SCHEME_LABELS = {"none": "uncompensated", "ff_r": "FF_r", "ff_x": "FF_x", "ff_if": "FF_if"}
+
+
+def new_figure(height: float = 4.0, width: float = WIDTH) -> Figure:
+    """An empty figure with constrained layout (no overlapping labels)."""
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def style_axes(ax, xlabel: str = "", ylabel: str = "", title: str = "") -> None:
+    """Grid, labels and a modest font on one axes."""
+    ax.grid(True, which="both", color="#dddddd", linewidth=0.6)
+    ax.tick_params(labelsize=8)
+    if xlabel:
+        ax.set_xlabel(xlabel, fontsize=9)
+    if ylabel:
+        ax.set_ylabel(ylabel, fontsize=9)
+    if title:
+        ax.set_title(title, fontsize=10)
+
+
+def legend(ax, **kw) -> None:
+    """A small legend, only if something is labelled."""
+    handles, labels = ax.get_legend_handles_labels()
+    if labels:
+        ax.legend(fontsize=7.5, framealpha=0.85, **kw)
+
+
+def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
+    """The figure as PNG bytes (Agg renderer; no display needed)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, facecolor="white")
+    return buf.getvalue()
+
+
+def block_png(block) -> bytes:
+    """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached."""
+    if block.png is None:
+        block.png = png_bytes(block.figure)
+    return block.png
+
+
+def png_data_uri(block) -> str:
+    """A figure block as a ``data:image/png;base64,...`` URI for inline embedding."""
+    return "data:image/png;base64," + base64.b64encode(block_png(block)).decode("ascii")
+
+
+def decimate(n: int, limit: int = 4000) -> slice:
+    """A slice that keeps at most about ``limit`` of ``n`` points for plotting."""
+    return slice(None, None, max(1, int(np.ceil(n / limit))))
+
+
+def empty_note(ax, text: str) -> None:
+    """Write ``text`` in the middle of an axes that has nothing to show."""
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=9,
+            color="#666666")
+    ax.set_xticks([])
+    ax.set_yticks([])

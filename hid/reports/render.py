@@ -1,0 +1,39 @@
+"""Write a document to report.html or report.pdf, atomically, chosen by the suffix."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from hid.errors import HidError
+from hid.fileio import atomic_output, check_writable, write_text_atomic
+from hid.reports.document import Document
+
+FORMATS = (".html", ".htm", ".pdf")
+
+
+def output_format(path: str | os.PathLike) -> str:
+    """'html' or 'pdf' from the file name; anything else is a HidError naming the fix."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in FORMATS:
+        raise HidError(f"{path}: a report is .html or .pdf, not '{suffix or 'no suffix'}'; "
+                       "name the output report.html or report.pdf")
+    return "pdf" if suffix == ".pdf" else "html"
+
+
+def check_output(path: str | os.PathLike, force: bool = False) -> Path:
+    """Fail early (before any work) on a bad suffix or an existing file without force."""
+    output_format(path)
+    return check_writable(path, force)
+
+
+def write_document(doc: Document, path: str | os.PathLike, force: bool = False) -> Path:
+    """Render ``doc`` to ``path`` (HTML or PDF by suffix); nothing partial is ever left."""
+    from hid.reports.html import render_html
+    from hid.reports.pdf import render_pdf
+
+    if output_format(path) == "html":
+        return write_text_atomic(path, render_html(doc), force)
+    with atomic_output(path, force) as tmp:
+        render_pdf(doc, tmp)
+    return Path(path)

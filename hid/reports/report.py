@@ -1,0 +1,149 @@
+"""``report(inputs, output)``: one HTML or PDF report from parameter, design, run and data files.
+
+Each parameter file becomes an identification section (its input data re-read through
+its provenance, model predictions recomputed from its values), each design file a
+design section, each run a simulation section; data files not referred to by any of
+them get a data section of their own.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+
+from hid import __version__
+from hid.errors import DataFormatError
+from hid.reports.document import Document, Section
+from hid.reports.inputs import InputFile, check_inputs, classify, read_data
+from hid.reports.render import check_output, write_document
+
+
+def report(inputs: Sequence[str | os.PathLike], output: str | os.PathLike,
+           force: bool = False) -> Path:
+    """Write a report of ``inputs`` to ``output`` (.html or .pdf); returns the path."""
+    if not inputs:
+        raise DataFormatError("no inputs: pass params.toml, design.toml, run.mcap or data files")
+    check_output(output, force)
+    doc = build_document(inputs)
+    try:
+        return write_document(doc, output, force)
+    finally:
+        doc.close()
+
+
+def new_document(title: str, inputs: Sequence[str | os.PathLike]) -> Document:
+    """A document with the facts every report starts with."""
+    names = ", ".join(Path(p).name for p in inputs) or "–"
+    return Document(title, facts=[("inputs", names), ("hid version", __version__),
+                                  ("written", datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))])
+
+
+def build_document(inputs: Sequence[str | os.PathLike]) -> Document:
+    """Classify the inputs and add one section per parameter, design, run and data file."""
+    files = [classify(p) for p in inputs]
+    doc = new_document("hid report", inputs)
+    used: set[Path] = set()
+    for f in files:
+        if f.kind == "params":
+            used |= _params_section(doc.section(f"Identification: {f.path.name}"), f)
+    for f in files:
+        if f.kind == "design":
+            _design_section(doc.section(f"Controller design: {f.path.name}"), f, files)
+        elif f.kind == "run":
+            _run_section(doc.section(f"Hybrid simulation: {f.path.name}"), f, files)
+        elif f.kind == "structure":
+            _structure_section(doc.section(f"Structure: {f.path.name}"), f)
+    for f in files:
+        if f.kind in ("data", "session") and f.path.resolve() not in used:
+            _data_section(doc.section(f"Data: {f.path.name}"), f)
+    return doc
+
+
+def _data_section(sec: Section, f: InputFile) -> None:
+    from hid.reports.data_section import add_data
+
+    session = read_data(f.path)
+    add_data(sec, session.recordings, session.frfs)
+    if session.frfs:
+        from hid.reports.fig_frf import frf_figure, frf_title
+
+        for frf in session.frfs:
+            sec.figure(frf_figure(frf), frf_title(frf), f"frf-{frf.path}")
+
+
+def _params_section(sec: Section, f: InputFile) -> set[Path]:
+    """Parameters with the data they came from (through the provenance)."""
+    from hid.datasets.paramfile import read_params
+    from hid.reports.fit_section import add_fit
+
+    ps = read_params(f.path)
+    paths, warnings = check_inputs(ps.provenance, f.path)
+    for w in warnings:
+        sec.para(w, "warning")
+    if not paths and not warnings:
+        sec.para("the parameter file lists no input data in its provenance, so only the "
+                 "parameters are shown", "note")
+    recs, frfs, decays, problems = [], [], [], []
+    for p in paths:
+        session = read_data(p)
+        recs += session.recordings
+        frfs += session.frfs
+    more_frfs, decays, problems = prepare_fit_data(recs)
+    add_fit(sec, ps, frfs + more_frfs, decays, recs, problems, f.path.name,
+            what="the file's")
+    return {p.resolve() for p in paths}
+
+
+def prepare_fit_data(recs: list) -> tuple[list, list, list[str]]:
+    """FRFs estimated from recordings and decays analysed, as the fit did (no fitting)."""
+    from hid.errors import HidError
+    from hid.identification.decay import analyse_recording
+    from hid.identification.frf_estimation import estimate_frfs
+
+    frfs, decays, problems = [], [], []
+    for r in recs:
+        try:
+            if r.mode == "current-off" or r.stimulus == "decay":
+                decays += analyse_recording(r, r.metadata.get("added_mass")).decays
+            else:
+                est = estimate_frfs(r)
+                frfs += [fr for fr in est.frfs if fr.path in est.fit_paths] or est.frfs
+                problems += [f"{r.name}: {p}" for p in est.problems]
+        except HidError as exc:
+            problems.append(f"{r.name}: {exc}")
+    return frfs, decays, problems
+
+
+def _design_section(sec: Section, f: InputFile, files: list[InputFile]) -> None:
+    try:
+        from hid.reports.design_section import add_design_file
+    except ImportError:
+        sec.para("the design part of the report is not available in this version of hid",
+                 "skipped")
+        return
+    add_design_file(sec, f.path, [x.path for x in files if x.kind == "params"])
+
+
+def _run_section(sec: Section, f: InputFile, files: list[InputFile]) -> None:
+    try:
+        from hid.reports.sim_section import add_run_file
+    except ImportError:
+        sec.para("the simulation part of the report is not available in this version of hid",
+                 "skipped")
+        return
+    add_run_file(sec, f.path)
+
+
+def _structure_section(sec: Section, f: InputFile) -> None:
+    from hid.datasets.structfile import read_structure
+    from hid.reports.params_section import fmt
+
+    st = read_structure(f.path)
+    sec.table(["DOF", "mass [kg]", "eigenfrequency [Hz]"],
+              [[str(i + 1), fmt(st.M[i, i]), fmt(w)]
+               for i, w in enumerate(st.eigenfrequencies_hz())], align="rrr")
+    if st.physical is not None:
+        sec.para(f"spring {st.physical + 1} ({fmt(st.physical_stiffness)} N/m) is the "
+                 "physical specimen")
