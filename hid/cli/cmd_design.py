@@ -1,16 +1,71 @@
-"""`hid design` (placeholder: being built)."""
+"""`hid design`: gain limits, feedforward, delay robustness and hybrid bounds."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import err, handle_errors, parse_range, print_json
 
 NAME = "design"
-HELP = "Not built yet."
-EPILOG = "Example: hid design --help"
+HELP = ("Design the displacement loop for an identified actuator and a specimen: safe Kp "
+        "range per feedforward scheme, feedforward gains, delay margin, hybrid-loop bounds "
+        "and a recommendation; writes a hid.design/1 file.")
+EPILOG = "Example: hid design params.toml --stiffness 1e4 --dt 1e-3 -o design.toml"
 
 
-def command() -> None:
-    err("hid design: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    params: Path = typer.Argument(..., help="Parameter file (hid.params/1)."),
+    stiffness: float = typer.Option(..., "--stiffness", help="Specimen stiffness K, N/m "
+                                    "(0 = free motion; the actuator's own k is added)."),
+    stiffness_range: str = typer.Option(None, "--stiffness-range",
+                                        help="LO:HI range the stiffness may take, N/m."),
+    scheme: str = typer.Option("all", "--scheme", help="none | ff_r | ff_x | ff_if | all."),
+    kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V/m (eq 3.21)."),
+    kp_fraction: float = typer.Option(None, "--kp-fraction",
+                                      help="Kp as a fraction of Kp_max (default 0.8)."),
+    dt: float = typer.Option(None, "--dt", help="Controller step, s (sampled-loop limits)."),
+    delay: float = typer.Option(None, "--delay", help="Loop delay, s (default: tau_xs_v)."),
+    stiffness_error: float = typer.Option(None, "--stiffness-error",
+                                          help="Stiffness uncertainty, percent."),
+    structure: Path = typer.Option(None, "--structure", help="Structure file for the hybrid "
+                                   "loop (hid.structure/1)."),
+    specimen_mass: float = typer.Option(0.0, "--specimen-mass", help="Specimen mass, kg."),
+    specimen_damping: float = typer.Option(0.0, "--specimen-damping",
+                                           help="Specimen damping, N s/m."),
+    output: Path = typer.Option(None, "-o", "--output", help="Design file to write."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+    force: bool = typer.Option(False, "--force", help="Overwrite the output file."),
+) -> None:
+    from hid.design.design import design
+    from hid.design.designfile import write_design
+    from hid.errors import DesignError
+    from hid.fileio import check_writable
+
+    if kp is not None and kp_fraction is not None:
+        raise DesignError("give either --kp or --kp-fraction, not both")
+    if output is not None:
+        check_writable(output, force)
+    rng = parse_range(stiffness_range, "--stiffness-range") if stiffness_range else None
+    res = design(params, stiffness, rng, scheme, kp, 0.8 if kp_fraction is None else kp_fraction,
+                 dt, delay, stiffness_error, structure, specimen_mass, specimen_damping)
+    if output is not None:
+        write_design(res, output, force)
+        err(f"wrote {output}")
+    if json_out:
+        print_json(res.summary())
+    else:
+        typer.echo(_text(res))
+
+
+def _text(res) -> str:
+    lines = [f"specimen K = {res.stiffness:g} N/m; Kp in coil V/m"]
+    for name, d in res.schemes.items():
+        lo = "" if d.kp_min != d.kp_min else f"Kp_min {d.kp_min:.4g}  "
+        lines.append(f"  {name:6s} {lo}Kp_max {d.kp_max:.4g}  kp {d.kp:.4g}  "
+                     f"ff {d.ff_gain:.4g} {d.summary()['ff_gain_unit']}  {d.note}")
+    if res.recommendation is not None:
+        lines.append(res.recommendation.text())
+    return "\n".join(lines)

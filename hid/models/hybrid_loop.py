@@ -1,0 +1,92 @@
+"""The hybrid-test loop of thesis eq 7.1-7.3 and 7.15 as one linear state-space system.
+
+Numerical substructure (continuous), physical spring removed (``Structure.numerical``)::
+
+    M q'' + C_n q' + K_n q = -M iota a_g - b (F + K_I (r - x))
+
+with ``r = b @ q`` the actuator command (deformation of the physical spring), ``x`` the
+applied displacement, ``F = k_phys x + c_phys x'`` the measured interface force and
+``K_I (r - x)`` the I-modification of eq 7.15. The actuator + physical specimen run in
+displacement control under the law of :mod:`hid.models.control` (via
+:func:`hid.models.loop.feedback_row`)::
+
+    u = (Kp + g_r) r - (Kp - g_x) x + g_F F
+
+State ``[q (n), q' (n), x, x', i]``; input the ground acceleration a_g.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hid.errors import DesignError
+from hid.models.electromagnetic import EMActuator
+from hid.models.loop import feedback_row, feedforward_gains, plant_state_space
+from hid.models.specimens import Specimen
+from hid.models.structure import Structure
+
+
+@dataclass(frozen=True)
+class HybridSystem:
+    """``z' = A z + B a_g``; ``C`` gives outputs [r, x, F] (command, applied, force)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    n_dof: int
+
+    def eigenvalues(self) -> np.ndarray:
+        return np.linalg.eigvals(self.A)
+
+    def max_real(self) -> float:
+        return float(np.max(self.eigenvalues().real))
+
+
+def physical_specimen(structure: Structure, stiffness: float | None = None) -> Specimen:
+    """The physical spring (and its dashpot) as a specimen on the actuator.
+
+    ``stiffness`` overrides the spring's true stiffness (the structure's value is the
+    estimate the numerical model was built with; it is removed from K either way).
+    """
+    if structure.physical is None or not structure.physical_dofs:
+        raise DesignError("the structure has no physical spring; mark one with "
+                          "physical_spring = i (chain) or physical_dofs (matrices)")
+    k = structure.physical_stiffness if stiffness is None else float(stiffness)
+    return Specimen(K=k, C=structure.physical_damping)
+
+
+def hybrid_system(act: EMActuator, structure: Structure, kp: float, scheme: str = "ff_if",
+                  k_i: float = 0.0, error_factor: float = 1.0,
+                  true_stiffness: float | None = None) -> HybridSystem:
+    """Assemble the hybrid loop (numerical substructure + actuator loop + I-modification).
+
+    ``true_stiffness`` is the lab spring's actual stiffness when it differs from the
+    structure's estimate (default: equal).
+    """
+    spec = physical_specimen(structure, true_stiffness)
+    M, Cn, Kn = structure.numerical()
+    n = structure.n
+    b = structure.physical_vector()
+    ss = plant_state_space(act, spec)
+    g = feedforward_gains(act, scheme, spec, error_factor)
+    ky = feedback_row(act, kp, scheme, spec, error_factor)
+    Minv = np.linalg.inv(M)
+    A = np.zeros((2 * n + 3, 2 * n + 3))
+    A[:n, n:2 * n] = np.eye(n)
+    # force fed back to the numerical model: F + K_I (b q - x)
+    f_act = ss.C[1] - k_i * ss.C[0]          # on actuator states
+    f_num = k_i * b                          # on q
+    A[n:2 * n, :n] = -Minv @ (Kn + np.outer(b, f_num))
+    A[n:2 * n, n:2 * n] = -Minv @ Cn
+    A[n:2 * n, 2 * n:] = -Minv @ np.outer(b, f_act)
+    # actuator: z' = A_a z + B_a u, u = (Kp + g_r) b q + ky C_a z
+    A[2 * n:, 2 * n:] = ss.A + ss.B @ (ky @ ss.C)[None, :]
+    A[2 * n:, :n] = (kp + g.g_r) * ss.B @ b[None, :]
+    B = np.zeros((2 * n + 3, 1))
+    B[n:2 * n, 0] = -structure.r
+    C = np.zeros((3, 2 * n + 3))
+    C[0, :n] = b
+    C[1:, 2 * n:] = ss.C
+    return HybridSystem(A, B, C, n)

@@ -1,0 +1,114 @@
+"""The displacement loop as plant + state feedback: the form delays, sampling and hybrid
+coupling act on.
+
+:func:`hid.models.control.closed_loop` gives the closed-loop polynomials; here the same
+loop is split where a delay or a sampler sits (the coil-voltage command ``u``):
+
+* **plant** (actuator in voltage mode with a rigidly attached specimen ``S = M s^2 + C s
+  + K``), states ``[x, x', i]``, input the coil voltage ``u``, outputs ``[x, F]`` with F
+  the interface force the load cell measures;
+* **control law** ``u = (Kp + g_r) r - (Kp - g_x) x + g_F F`` whose feedforward gains
+  ``g_r, g_x, g_F`` are read off :func:`hid.models.control.coil_voltage` (the one
+  definition of the laws).
+
+In the s-domain ``x P_S = Bl u`` with ``P_S = (R + L s)(m s^2 + c s + k) + Bl^2 s +
+(R + L s) S`` and the characteristic polynomial is ``P_S + Bl (Kp - g_x - g_F S)``;
+with a delay tau on ``u`` it is ``P_S + e^{-s tau} Bl (Kp - g_x - g_F S)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hid.models.control import SCHEMES, coil_voltage, feedforward_stiffness
+from hid.models.electromagnetic import EMActuator
+from hid.models.polynomial import padd, pmul
+from hid.models.specimens import Specimen
+
+
+@dataclass(frozen=True)
+class FeedforwardGains:
+    """Coil volts per unit r (g_r, V/m), per unit x (g_x, V/m), per unit F (g_F, V/N)."""
+
+    g_r: float
+    g_x: float
+    g_F: float
+
+
+def feedforward_gains(act: EMActuator, scheme: str, spec: Specimen | None = None,
+                      error_factor: float = 1.0) -> FeedforwardGains:
+    """The feedforward gains of ``scheme``, read off the time-domain control law."""
+    spec = spec or Specimen()
+    k_ff = feedforward_stiffness(act, spec, error_factor)
+
+    def part(r: float, x: float, f: float) -> float:
+        return coil_voltage(scheme, 0.0, r, x, f, k_ff, act.R, act.Bl)
+
+    return FeedforwardGains(part(1, 0, 0), part(0, 1, 0), part(0, 0, 1))
+
+
+@dataclass(frozen=True)
+class LoopPolys:
+    """Characteristic polynomial ``plant + e^{-s tau} (fb0 + Kp fb1)`` (highest power first)."""
+
+    plant: np.ndarray
+    fb0: np.ndarray
+    fb1: np.ndarray
+
+    def char_poly(self, kp: float) -> np.ndarray:
+        """Delay-free characteristic polynomial at ``kp``."""
+        return padd(self.plant, self.fb0, kp * self.fb1)
+
+
+def loop_polys(act: EMActuator, scheme: str = "none", spec: Specimen | None = None,
+               error_factor: float = 1.0) -> LoopPolys:
+    """Plant and feedback polynomials of the P loop (plain coil R + L s)."""
+    spec = spec or Specimen()
+    Z = np.array([act.L, act.R])
+    plant = padd(pmul(Z, act.mech_poly("voltage")), np.array([act.Bl ** 2, 0.0]),
+                 pmul(Z, spec.poly()))
+    g = feedforward_gains(act, scheme, spec, error_factor)
+    fb0 = -act.Bl * padd(np.array([g.g_x]), g.g_F * spec.poly())
+    return LoopPolys(plant, fb0, np.array([act.Bl]))
+
+
+@dataclass(frozen=True)
+class PlantSS:
+    """Continuous plant ``x' = A x + B u``, outputs ``y = C x`` = [displacement, force]."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+
+def plant_state_space(act: EMActuator, spec: Specimen | None = None) -> PlantSS:
+    """States [x, x', i] of actuator + rigid specimen; input coil voltage; outputs [x, F]."""
+    spec = spec or Specimen()
+    mt, ct, kt = act.m + spec.M, act.c + spec.C, act.k + spec.K
+    Bl, L, R = act.Bl, act.L, act.R
+    A = np.array([[0.0, 1.0, 0.0], [-kt / mt, -ct / mt, Bl / mt], [0.0, -Bl / L, -R / L]])
+    B = np.array([[0.0], [0.0], [1.0 / L]])
+    # F = M a + C v + K x, with a from the second row of A
+    force = spec.M * A[1] + np.array([spec.K, spec.C, 0.0])
+    C = np.vstack([[1.0, 0.0, 0.0], force])
+    return PlantSS(A, B, C)
+
+
+def feedback_row(act: EMActuator, kp: float, scheme: str, spec: Specimen | None = None,
+                 error_factor: float = 1.0) -> np.ndarray:
+    """Row vector K_y with ``u = K_y @ y`` (+ reference terms), y = [x, F]."""
+    if scheme not in SCHEMES:
+        from hid.errors import DesignError
+
+        raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)}")
+    g = feedforward_gains(act, scheme, spec, error_factor)
+    return np.array([-kp + g.g_x, g.g_F])
+
+
+def closed_loop_matrix(act: EMActuator, kp: float, scheme: str = "none",
+                       spec: Specimen | None = None, error_factor: float = 1.0) -> np.ndarray:
+    """Continuous closed-loop state matrix (states [x, x', i]), delay free."""
+    ss = plant_state_space(act, spec)
+    return ss.A + ss.B @ (feedback_row(act, kp, scheme, spec, error_factor) @ ss.C)[None, :]
