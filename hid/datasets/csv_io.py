@@ -61,6 +61,7 @@ class CsvHead:
     delimiter: str = ","
     decimal: str = "."
     first_data: str = ""
+    n_fields: int = 0  # fields in the header row, trailing empty ones included
 
     def line_of(self, row: int) -> str:
         """The file line of data row ``row`` (0-based), as text for messages."""
@@ -92,6 +93,7 @@ def scan_head(path: str | os.PathLike, comment: str = "#") -> CsvHead:
                               "recording again")
     if head.delimiter == ";" and "," in head.first_data:
         head.decimal = ","
+    head.n_fields = len(head.header)
     while head.header and head.header[-1] == "":
         head.header.pop()  # a trailing delimiter on every line
     return head
@@ -162,7 +164,7 @@ def read_table(head: CsvHead) -> np.ndarray:
     try:
         df = pd.read_csv(head.path, sep=head.delimiter, header=None, skiprows=head.header_line,
                          dtype=float, skip_blank_lines=False, decimal=head.decimal,
-                         usecols=range(ncol), engine="c", encoding="utf-8-sig")
+                         engine="c", encoding="utf-8-sig")
     except pd.errors.EmptyDataError:
         df = pd.DataFrame(np.empty((0, ncol)))
     except pd.errors.ParserError as exc:
@@ -175,7 +177,10 @@ def read_table(head: CsvHead) -> np.ndarray:
     except ValueError:
         _raise_non_numeric(head, ncol)
         raise  # pragma: no cover - _raise_non_numeric always raises
-    data = df.to_numpy(dtype=float)
+    if df.shape[1] > max(head.n_fields, ncol):
+        raise DataFormatError(f"{head.path}: line {head.header_line + 1} has {df.shape[1]} "
+                              f"fields but the header has {ncol}; fix that row")
+    data = df.to_numpy(dtype=float)[:, :ncol]
     blank = np.isnan(data).all(axis=1)
     n = len(data)
     while n and blank[n - 1]:
@@ -187,8 +192,8 @@ def _raise_non_numeric(head: CsvHead, ncol: int) -> None:
     import pandas as pd
 
     df = pd.read_csv(head.path, sep=head.delimiter, header=None, skiprows=head.header_line,
-                     dtype=str, skip_blank_lines=False, usecols=range(ncol),
-                     keep_default_na=False, encoding="utf-8-sig")
+                     dtype=str, skip_blank_lines=False, keep_default_na=False,
+                     encoding="utf-8-sig")
     best: tuple[int, int, str] | None = None
     for j in range(ncol):
         col = df.iloc[:, j].str.strip()

@@ -29,6 +29,8 @@ from hid.fileio import atomic_output
 
 SPEC_ROLE = {8: "displacement", 11: "velocity", 12: "acceleration", 9: "force", 13: "force"}
 ROLE_SPEC = {"displacement": 8, "velocity": 11, "acceleration": 12, "force": 13}
+#: the ASCII header prints the abscissa increment with 6 significant digits
+INC_RTOL = 1e-5
 SI = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "force": "N",
       "current": "A", "stimulus": "V", "voltage": "V"}
 
@@ -127,8 +129,8 @@ def _recording(key: tuple, items: list, p: Path, resample: bool) -> Recording:
         stated = float(meta.pop("fs", "nan"))
     except ValueError:
         stated = float("nan")
-    if abs(stated * inc - 1.0) <= 1e-9:
-        fs = stated  # the exact rate hid wrote, not 1/(1/fs)
+    if abs(stated * inc - 1.0) <= INC_RTOL:
+        fs = stated  # the exact rate hid wrote, not 1/(1/fs) with 6 digits
     label = str(name).strip()
     rec = Recording(label if label and label.upper() != "NONE" else f"{p.stem}_{items[0][0] + 1}",
                     fs, channels, t0=t0, metadata=meta, source=str(p), **kwargs)
