@@ -132,15 +132,25 @@ def check_time(t: np.ndarray, where: str, line_of: Callable[[int], str] | None =
         i = int(np.argmax(dt <= 0)) + 1
         what = "duplicates the previous one" if dt[i - 1] == 0 else "goes backwards"
         raise DataFormatError(
-            f"{where}: time stamp {t[i]!r} at {place(i)} {what}; time must increase "
+            f"{where}: time stamp {float(t[i])!r} at {place(i)} {what}; time must increase "
             "strictly (remove the repeated or out-of-order rows)"
         )
     n = len(t)
     period = (t[-1] - t[0]) / (n - 1)
     dev = np.abs(t - (t[0] + np.arange(n) * period)) / period
     worst = int(np.argmax(dev))
-    return TimeBase(1.0 / period, float(t[0]), float(dev[worst]), dev[worst] <= JITTER_TOL,
-                    worst)
+    return TimeBase(snap_rate(1.0 / period), float(t[0]), float(dev[worst]),
+                    dev[worst] <= JITTER_TOL, worst)
+
+
+def snap_rate(fs: float) -> float:
+    """``100.00000000000001`` -> ``100.0``: drop float noise of a rate from time stamps.
+
+    Rounds to 12 significant digits when that moves the rate by less than 1e-11
+    (relative), far below what printed time stamps can resolve.
+    """
+    r = float(f"{fs:.12g}")
+    return r if abs(r - fs) <= 1e-11 * fs else fs
 
 
 def require_uniform(tb: TimeBase, t: np.ndarray, where: str, resample: bool,
