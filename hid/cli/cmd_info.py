@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import handle_errors, print_json
+from hid.cli.common import handle_errors, print_json, progress_bar
 
 NAME = "info"
 HELP = ("Show what recording files hold: recordings (mode, stimulus, sample rate, duration, "
@@ -25,7 +25,8 @@ def command(
     """Describe recording files."""
     from hid.datasets.info import info
 
-    result = info(files)
+    with progress_bar("reading") as update:
+        result = info(files, progress=update)
     if json_out:
         print_json(result.summary())
     else:

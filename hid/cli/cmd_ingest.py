@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, print_json
+from hid.cli.common import err, handle_errors, print_json, progress_bar
 
 NAME = "ingest"
 HELP = ("Read and validate recording files (CSV, ZMA, TDMS, LVM, UFF 58, MCAP) and write "
@@ -29,7 +29,8 @@ def command(
     """Convert recordings into a session MCAP."""
     from hid.datasets.ingest import ingest
 
-    result = ingest(files, output, force=force, resample=resample)
+    with progress_bar("ingesting") as update:
+        result = ingest(files, output, force=force, resample=resample, progress=update)
     if json_out:
         print_json(result.summary())
     else:

@@ -9,7 +9,7 @@ resampling...). Reading is the same strict path as ``hid ingest``.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -122,15 +122,21 @@ def _jsonable(obj: Any) -> Any:
     return str(obj)
 
 
-def info(paths: Iterable[str | os.PathLike] | str | os.PathLike,
-         resample: bool = False) -> InfoResult:
-    """Read each file (strictly, as ``ingest`` does) and describe what it holds."""
+def info(paths: Iterable[str | os.PathLike] | str | os.PathLike, resample: bool = False,
+         progress: Callable[[float], None] | None = None) -> InfoResult:
+    """Read each file (strictly, as ``ingest`` does) and describe what it holds.
+
+    ``progress(fraction)`` is called after each file.
+    """
     from hid.datasets.readers import detect_format, read
 
     if isinstance(paths, str | os.PathLike):
         paths = [paths]
+    paths = list(paths)
     result = InfoResult()
-    for p in paths:
+    for k, p in enumerate(paths):
         s = read(p, resample)
         result.files.append(FileInfo(str(p), detect_format(p), s))
+        if progress:
+            progress((k + 1) / len(paths))
     return result

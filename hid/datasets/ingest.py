@@ -8,7 +8,7 @@ their sha256, the hid version, the UTC date and the options.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -51,8 +51,13 @@ class IngestResult:
 
 
 def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str | os.PathLike,
-           force: bool = False, resample: bool = False) -> IngestResult:
-    """Read, validate and write ``paths`` into one session MCAP at ``output``."""
+           force: bool = False, resample: bool = False,
+           progress: Callable[[float], None] | None = None) -> IngestResult:
+    """Read, validate and write ``paths`` into one session MCAP at ``output``.
+
+    ``progress(fraction)`` is called after each input is read (reading is ~80 % of the
+    work) and when the MCAP is written.
+    """
     from hid.datasets import mcap_io
     from hid.datasets.readers import read_many
 
@@ -60,7 +65,8 @@ def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str |
         paths = [paths]
     paths = [Path(p) for p in paths]
     out = check_writable(output, force)
-    session = read_many(paths, resample)
+    session = read_many(paths, resample,
+                        progress=(lambda f: progress(0.8 * f)) if progress else None)
     provenance = {
         "tool": "hid ingest", "hid_version": __version__,
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -70,4 +76,6 @@ def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str |
     session.metadata.pop("provenance", None)
     session.metadata["provenance"] = provenance
     mcap_io.write_session(session, out, force=force)
+    if progress:
+        progress(1.0)
     return IngestResult(out, session, provenance)

@@ -112,20 +112,20 @@ def _segment(doc: _Lines, index: int, resample: bool) -> Recording:
     return _build(doc, chead, names, names_line, rows, first, index, resample)
 
 
-def _data_rows(doc: _Lines) -> tuple[list[list[str]], int]:
+def _data_rows(doc: _Lines) -> tuple[list[str], int]:
+    """The raw data lines of the current segment and the file line of the first one."""
     first = doc.pos + 1
-    rows = []
+    start = doc.pos
     while doc.pos < len(doc.lines):
         line = doc.lines[doc.pos]
         if not line.strip(doc.sep + " \r\n") or line.startswith("Channels"):
             break
-        rows.append(doc.fields(doc.pos))
         doc.pos += 1
-    return rows, first
+    return doc.lines[start:doc.pos], first
 
 
 def _build(doc: _Lines, chead: dict[str, list[str]], names: list[str], names_line: int,
-           rows: list[list[str]], first: int, index: int, resample: bool) -> Recording:
+           rows: list[str], first: int, index: int, resample: bool) -> Recording:
     where = str(doc.path)
     line_of = lambda i: f"line {first + i}"  # noqa: E731
     V.check_not_empty(len(rows), where)
@@ -177,10 +177,23 @@ def _num(text: str, doc: _Lines, what: str) -> float:
         raise DataFormatError(f"{doc.path}: {what} '{text}' is not a number") from None
 
 
-def _numeric(rows: list[list[str]], names: list[str], cols: list[int], doc: _Lines,
+def _numeric(rows: list[str], names: list[str], cols: list[int], doc: _Lines,
              first: int) -> np.ndarray:
+    """Parse the data lines (pandas), or find the first bad cell for the message."""
+    import io
+
+    import pandas as pd
+
+    try:
+        df = pd.read_csv(io.StringIO("\n".join(rows)), sep=doc.sep, header=None, dtype=float,
+                         decimal=doc.decimal, names=range(max(len(names), max(cols) + 1)),
+                         skip_blank_lines=False, engine="c")
+        return df.to_numpy(dtype=float)[:, cols]
+    except (ValueError, pd.errors.ParserError):
+        pass
     out = np.empty((len(rows), len(cols)))
-    for i, row in enumerate(rows):
+    for i, line in enumerate(rows):
+        row = [f.strip() for f in line.split(doc.sep)]
         for k, j in enumerate(cols):
             cell = row[j] if j < len(row) else ""
             try:

@@ -16,7 +16,7 @@ The format is chosen by extension, and by content where an extension is shared:
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from hid.datasets.recording import Session
@@ -101,14 +101,20 @@ def _mcap(p: Path, resample: bool) -> Session:
 _READERS = {"csv": _csv, "zma": _zma, "tdms": _tdms, "lvm": _lvm, "uff": _uff, "mcap": _mcap}
 
 
-def read_many(paths: Iterable[str | os.PathLike], resample: bool = False) -> Session:
-    """Read several files into one :class:`Session`; names are made unique."""
+def read_many(paths: Iterable[str | os.PathLike], resample: bool = False,
+              progress: Callable[[float], None] | None = None) -> Session:
+    """Read several files into one :class:`Session`; names are made unique.
+
+    ``progress(fraction)`` is called after each file.
+    """
     paths = list(paths)
     if not paths:
         raise DataFormatError("no input files given")
     out = Session(metadata={"sources": [str(p) for p in paths]})
-    for p in paths:
+    for k, p in enumerate(paths):
         s = read(p, resample)
+        if progress:
+            progress((k + 1) / len(paths))
         for key, value in s.metadata.items():
             if key not in ("sources", "provenance"):
                 out.metadata.setdefault(key, value)

@@ -193,3 +193,36 @@ def test_unknown_extension(tmp_path):
     p = tmp_path / "r.xlsx"
     p.write_text("x")
     _raises(DataFormatError, p, "unknown file type '.xlsx'", r"\.tdms")
+
+
+def test_non_uniform_tdms_time_channel_and_lvm_x_column(tmp_path):
+    from nptdms import ChannelObject, TdmsWriter
+
+    t = np.arange(100) / 50.0
+    t[40] += 0.3 / 50.0
+    p = tmp_path / "j.tdms"
+    with TdmsWriter(str(p)) as w:
+        w.write_segment([ChannelObject("g", "time", t),
+                         ChannelObject("g", "current [A]", np.sin(t))])
+    _raises(DataFormatError, p, "non-uniform sampling", "0.3 sample periods", "sample 40")
+    rec = read(p, resample=True).recordings[0]
+    np.testing.assert_allclose(rec["current"][:40], np.sin(np.arange(40) / 50.0))
+    lvm = tmp_path / "j.lvm"
+    rows = "\n".join(f"{a!r}\t{b!r}" for a, b in zip(t.tolist(), np.sin(t).tolist(),
+                                                       strict=True))
+    lvm.write_text("LabVIEW Measurement\t\nX_Columns\tOne\n***End_of_Header***\t\n\t\n"
+                   "Channels\t1\n***End_of_Header***\t\nX_Value\tcurrent [A]\tComment\n"
+                   + rows + "\n")
+    _raises(DataFormatError, lvm, "non-uniform sampling", r"line 48\b")
+
+
+def test_ingest_reports_progress_to_completion(tmp_path):
+    from hid.datasets.csv_io import write_recording_csv
+    from hid.datasets.ingest import ingest
+
+    rec = Recording("r", 10.0, [Channel("current", "current", np.arange(5.0), "A", "A")],
+                    mode="current")
+    paths = [write_recording_csv(rec, tmp_path / f"{k}.csv") for k in range(3)]
+    seen = []
+    ingest(paths, tmp_path / "s.mcap", progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) == 4

@@ -197,3 +197,42 @@ def test_uff_writer_round_trip(tmp_path):
     assert np.array_equal(bf.freq_hz, s.frfs[0].freq_hz)
     assert np.array_equal(bf.response, s.frfs[0].response)
     assert bf.path == "xs_c"
+
+
+def test_lvm_two_segments_with_comma_separator(tmp_path):
+    head = ("LabVIEW Measurement,\nSeparator,Comma\nDecimal_Separator,.\nX_Columns,No\n"
+            "mode,current\n***End_of_Header***,\n,\n")
+    seg1 = ("Channels,1,\nSamples,3,\nY_Unit_Label,mA,\nX0,0,\nDelta_X,0.5,\n"
+            "***End_of_Header***,,\ncurrent,Comment\n1.5\n2.5\n3.5\n")
+    seg2 = ("\nChannels,1,\nSamples,2,\nY_Unit_Label,in,\nX0,10,\nDelta_X,0.25,\n"
+            "***End_of_Header***,,\ndisplacement,Comment\n1\n2\n")
+    p = tmp_path / "two.lvm"
+    p.write_text(head + seg1 + seg2)
+    a, b = read(p).recordings
+    assert (a.fs, a.t0, a.mode) == (2.0, 0.0, "current")
+    np.testing.assert_allclose(a["current"], [1.5e-3, 2.5e-3, 3.5e-3], rtol=CONV_RTOL)
+    assert (b.fs, b.t0) == (4.0, 10.0)
+    np.testing.assert_allclose(b["displacement"], [INCH_M, 2 * INCH_M], rtol=CONV_RTOL)
+    assert a.name != b.name
+
+
+def test_lvm_tab_separator_with_decimal_comma(tmp_path):
+    p = tmp_path / "de.lvm"
+    p.write_text("LabVIEW Measurement\t\nSeparator\tTab\nDecimal_Separator\t,\n"
+                 "X_Columns\tOne\nmode\tvoltage\n***End_of_Header***\t\n\t\n"
+                 "Channels\t1\nY_Unit_Label\tV\nX0\t0\nDelta_X\t0,001\n"
+                 "***End_of_Header***\t\nX_Value\tstimulus\tComment\n"
+                 "0,000\t0,25\n0,001\t-1,5\n0,002\t2\n")
+    rec = read(p).recordings[0]
+    assert rec.fs == pytest.approx(1000.0, rel=FS_RTOL)
+    np.testing.assert_allclose(rec["stimulus"], [0.25, -1.5, 2.0])
+
+
+def test_tdms_several_groups_become_several_recordings(tmp_path):
+    s = _session()
+    r2 = Recording("decay", 500.0, [Channel("displacement", "displacement", np.linspace(1, 0, 99),
+                                            "m", "in")], mode="current-off", stimulus="decay")
+    s.recordings.append(r2)
+    back = read(write_tdms(s, tmp_path / "two.tdms"))
+    assert [r.name for r in back.recordings] == ["multisine_c", "decay"]
+    assert back.recordings[1].fs == 500.0 and back.recordings[1].mode == "current-off"
