@@ -341,22 +341,25 @@ def recording_header_lines(rec: Recording) -> list[str]:
 
 def write_recording_csv(rec: Recording, path: str | os.PathLike, force: bool = False,
                         progress: Callable[[float], None] | None = None) -> Path:
-    """Write a recording as CSV (SI units, exact floats, metadata lines); atomic."""
-    import pandas as pd
+    """Write a recording as CSV (SI units, exact floats, metadata lines); atomic.
 
-    cols = {"time [s]": rec.t0 + np.arange(rec.n_samples) / rec.fs}
-    for ch in rec.channels:
-        cols[column_name(ch.role, ch.name, ch.unit)] = ch.data
-    df = pd.DataFrame(cols)
+    Floats are written in Python's shortest round-trip form (``repr``), so reading the
+    file back gives the same doubles bit for bit.
+    """
+    n = rec.n_samples
+    header = ["time [s]"] + [column_name(c.role, c.name, c.unit) for c in rec.channels]
     with atomic_output(path, force) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write("\n".join(recording_header_lines(rec)) + "\n")
-            chunk = 200_000
-            for start in range(0, max(len(df), 1), chunk):
-                df.iloc[start:start + chunk].to_csv(f, index=False, header=start == 0,
-                                                    lineterminator="\n")
+            f.write("\n".join(recording_header_lines(rec) + [",".join(header)]) + "\n")
+            chunk = 100_000
+            for start in range(0, n, chunk):
+                stop = min(n, start + chunk)
+                cols = [rec.t0 + np.arange(start, stop) / rec.fs]
+                cols += [c.data[start:stop] for c in rec.channels]
+                text = [list(map(repr, c.tolist())) for c in cols]
+                f.write("\n".join(map(",".join, zip(*text, strict=True))) + "\n")
                 if progress:
-                    progress(min(1.0, (start + chunk) / max(len(df), 1)))
+                    progress(stop / n)
     return Path(path)
 
 
