@@ -13,7 +13,7 @@ are the analytic periodic steady state (per-line ``C (jwI - A)^-1 B + D`` and an
 FFT); other runs use a first-order hold between samples with matrix-exponential
 transitions (:mod:`hid.datasets.synth_sim`). Optional rubber-band stiffening
 ``k3 x^3`` and Coulomb friction ``F_c tanh(x'/v_s)`` enter as an interface force and
-are integrated with DOP853 at tight tolerances.
+are integrated on fine substeps (exponential integrator, exact linear part).
 
 Delays are channel delays: the amplifier delays the coil input by ``d_a = tau_is``,
 the LVDT conditioner delays the displacement by ``d_x = tau_xs - tau_is`` more, and the
@@ -27,6 +27,7 @@ read in inches (``original_unit = "in"``) and quantised to its resolution.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -215,8 +216,8 @@ def _nonlinear(act, mode, s, plan: SynthPlan, roles, delays, x0=None) -> np.ndar
     A, B, C, D = _ss(act, mode, roles)
     k3, fc = plan.cubic_stiffness, plan.coulomb_friction
 
-    def force(x: np.ndarray) -> float:  # interface force the actuator pushes against
-        return k3 * x[0] ** 3 + fc * np.tanh(x[1] / COULOMB_VS)
+    def force(x: float, v: float) -> float:  # interface force the actuator pushes against
+        return k3 * x ** 3 + fc * math.tanh(v / COULOMB_VS)
 
     return simulate_nonlinear(A, B, C, D, s, 1 / plan.fs, force, x0,
                               [delays[r] for r in roles])

@@ -9,8 +9,9 @@ delay ``d`` that need not be a whole number of samples: the state is propagated
 exactly from the last sample before ``t_k - d``.
 
 Nonlinear runs (rubber-band stiffening, Coulomb friction) integrate the same state
-space with an added interface force using an explicit Runge-Kutta 8(5,3) solver with
-tight tolerances and dense output.
+space with an added interface force by an exponential integrator on fine substeps: the
+linear dynamics and the stimulus are exact, the force is interpolated linearly over a
+substep with a predictor-corrector.
 """
 
 from __future__ import annotations
@@ -18,16 +19,16 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from scipy import integrate, linalg, signal
+from scipy import linalg, signal
 
 from hid.errors import SimulationError
 
 #: largest condition number of the eigenvector matrix for the modal recursion; above it
 #: the (slower) plain state recursion is used instead
 MODAL_COND_MAX = 1e8
-#: ODE tolerances for nonlinear runs (relative, and absolute per state scale)
-ODE_RTOL = 1e-10
-ODE_ATOL = 1e-13
+#: largest substep of the nonlinear integrator (s): 10 per sample at 1 kHz; keeps the
+#: friction's tanh (v_s 0.1 mm/s) and the predictor-corrector well resolved
+NL_STEP = 1e-4
 
 
 def foh_matrices(A: np.ndarray, B: np.ndarray, tau: float,
@@ -78,7 +79,7 @@ def simulate_foh(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     input is zero and the state rests at ``x0``. Returns an array (n_outputs, len(u)).
     """
     A, B = np.atleast_2d(A), np.asarray(B, float).reshape(len(A), 1)
-    C, D = np.atleast_2d(C), np.asarray(D, float).reshape(len(C))
+    C, D = np.atleast_2d(C), np.asarray(D, float).reshape(len(C), 1)
     u = np.asarray(u, float)
     x0 = np.zeros(len(A)) if x0 is None else np.asarray(x0, float)
     phi, g0, g1 = foh_matrices(A, B, dt, dt)
@@ -86,36 +87,36 @@ def simulate_foh(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     if x is None:
         x = _states_loop(phi, g0, g1, u, x0)
     delays = [0.0] * len(C) if delays is None else list(delays)
-    y = np.empty((len(C), len(u)))
-    for j, d in enumerate(delays):
-        y[j] = _delayed_output(A, B, C[j], D[j], x, u, x0, dt, d)
-    return y
+    return np.array([sample_outputs(A, B, C[j], D[j], x, u[None, :], x0, dt, 1, len(u), d)
+                     for j, d in enumerate(delays)])
 
 
-def _delayed_output(A, B, c, d_, x, u, x0, dt, delay):
-    """c x(t_k - delay) + d u(t_k - delay), exactly, from the grid states."""
+def sample_outputs(A: np.ndarray, B: np.ndarray, c: np.ndarray, d: np.ndarray,
+                   x: np.ndarray, U: np.ndarray, x0: np.ndarray, h: float, stride: int,
+                   n_out: int, delay: float) -> np.ndarray:
+    """``c x(t) + d u(t)`` at ``t = k stride h - delay`` (k < n_out), exactly.
+
+    ``x`` (n, M) are states on a grid of step ``h`` with FOH inputs ``U`` (p, M); before
+    t = 0 the system rests at ``x0`` with zero input.
+    """
     if delay < 0:
         raise SimulationError(f"channel delay {delay} s is negative")
-    n = len(u)
-    m = int(np.floor(delay / dt + 1e-12))
-    frac = delay / dt - m
-    if frac < 1e-12:  # whole samples: shift the grid output
-        yg = c @ x + d_ * u
-        rest = c @ x0
-        out = np.full(n, rest)
-        if m < n:
-            out[m:] = yg[:n - m]
+    m = int(np.floor(delay / h + 1e-9))
+    frac = delay / h - m
+    out = np.full(n_out, float(c @ x0))
+    if frac < 1e-9:  # on the grid
+        i = np.arange(n_out) * stride - m
+        ok = i >= 0
+        out[ok] = c @ x[:, i[ok]] + d @ U[:, i[ok]]
         return out
-    tau = (1.0 - frac) * dt
-    phi, g0, g1 = foh_matrices(A, B, tau, dt)
-    j = np.arange(n) - m - 1  # sample before t_k - delay
+    tau = (1.0 - frac) * h
+    phi, g0, g1 = foh_matrices(A, B, tau, h)
+    j = np.arange(n_out) * stride - m - 1  # grid point before t; j + 1 <= M - 1
     ok = j >= 0
     jj = j[ok]
-    u1 = u[jj + 1]  # jj + 1 <= n - 1 - m < n
-    xs = phi @ x[:, jj] + g0 @ u[jj][None, :] + g1 @ u1[None, :]
-    ui = u[jj] + (u1 - u[jj]) * tau / dt
-    out = np.full(n, c @ x0)
-    out[ok] = c @ xs + d_ * ui  # before t = 0: at rest at x0 with zero input
+    xs = phi @ x[:, jj] + g0 @ U[:, jj] + g1 @ U[:, jj + 1]
+    ui = U[:, jj] + (U[:, jj + 1] - U[:, jj]) * (tau / h)
+    out[ok] = c @ xs + d @ ui
     return out
 
 
@@ -132,38 +133,50 @@ def freq_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
 
 
 def simulate_nonlinear(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
-                       u: np.ndarray, dt: float, force: Callable[[np.ndarray], float],
+                       u: np.ndarray, dt: float, force: Callable[[float, float], float],
                        x0: np.ndarray | None = None, delays: Sequence[float] | None = None,
-                       ) -> np.ndarray:
-    """Like :func:`simulate_foh` with an extra interface force ``force(state)``.
+                       h_max: float = NL_STEP) -> np.ndarray:
+    """Like :func:`simulate_foh` with an extra interface force ``force(x, x')``.
 
-    ``B`` has two columns [stimulus, F] as in ``EMActuator.state_space``; ``D`` too.
+    ``B`` and ``D`` have two columns [stimulus, F] as in ``EMActuator.state_space``.
+    Exponential integrator on ``ceil(dt / h_max)`` substeps per sample: the linear part
+    and the (linear-in-time) stimulus are exact; the force is linear in time over a
+    substep, its end value from a predictor-corrector (second order).
     """
     A, B = np.atleast_2d(A), np.atleast_2d(B)
     C, D = np.atleast_2d(C), np.atleast_2d(D)
     u = np.asarray(u, float)
-    n = len(u)
     x0 = np.zeros(len(A)) if x0 is None else np.asarray(x0, float)
-    t_grid = np.arange(n) * dt
-
-    def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        s = np.interp(t, t_grid, u, left=0.0, right=u[-1])
-        return A @ x + B[:, 0] * s + B[:, 1] * force(x)
-
-    scale = np.maximum(np.abs(x0), 1e-9)
-    sol = integrate.solve_ivp(rhs, (0.0, t_grid[-1]), x0, method="DOP853", dense_output=True,
-                              rtol=ODE_RTOL, atol=ODE_ATOL * np.maximum(scale, 1e-3),
-                              max_step=dt)
-    if not sol.success:
-        raise SimulationError(f"nonlinear synthesis failed: {sol.message}")
+    stride = max(1, int(np.ceil(dt / h_max - 1e-9)))
+    h = dt / stride
+    fine = np.interp(np.arange((len(u) - 1) * stride + 1) * h, np.arange(len(u)) * dt, u)
+    x, f = _etd_states(A, B, fine, h, force, x0)
+    U = np.vstack([fine, f])
     delays = [0.0] * len(C) if delays is None else list(delays)
-    y = np.empty((len(C), n))
-    for j, d in enumerate(delays):
-        t = t_grid - d
-        ok = t >= 0
-        xs = np.repeat(x0[:, None], n, axis=1)
-        xs[:, ok] = sol.sol(t[ok])
-        s = np.where(ok, np.interp(t, t_grid, u, left=0.0), 0.0)
-        f = np.array([force(xs[:, k]) for k in range(n)]) if np.any(D[j, 1:]) else 0.0
-        y[j] = C[j] @ xs + D[j, 0] * s + (D[j, 1] * f if np.any(D[j, 1:]) else 0.0)
-    return y
+    return np.array([sample_outputs(A, B, C[j], D[j], x, U, x0, h, stride, len(u), d)
+                     for j, d in enumerate(delays)])
+
+
+def _etd_states(A, B, s, h, force, x0) -> tuple[np.ndarray, np.ndarray]:
+    """States and forces on the substep grid (pure-Python inner loop: 2 or 3 states)."""
+    phi, g0, g1 = foh_matrices(A, B, h, h)
+    n = len(A)
+    P = phi.tolist()
+    a0s, a1s = g0[:, 0].tolist(), g1[:, 0].tolist()
+    a0f, a1f = g0[:, 1].tolist(), g1[:, 1].tolist()
+    rng = range(n)
+    x = [float(v) for v in x0]
+    fx = force(x[0], x[1])
+    xs, fs = [x], [fx]
+    sl = s.tolist()
+    for i in range(len(sl) - 1):
+        s0, s1 = sl[i], sl[i + 1]
+        base = [sum(P[r][q] * x[q] for q in rng) + a0s[r] * s0 + a1s[r] * s1 + a0f[r] * fx
+                for r in rng]
+        xp = [base[r] + a1f[r] * fx for r in rng]
+        fp = force(xp[0], xp[1])
+        x = [base[r] + a1f[r] * fp for r in rng]
+        fx = force(x[0], x[1])
+        xs.append(x)
+        fs.append(fx)
+    return np.array(xs).T, np.array(fs)

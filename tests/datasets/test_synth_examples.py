@@ -1,0 +1,113 @@
+"""The bundled example session and `hid synth` on the command line."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import hid.datasets as ds
+from hid.cli.main import app
+from hid.datasets.csv_io import read_csv
+from hid.datasets.examples.build import build
+from hid.datasets.mcap_io import read_session
+from hid.models.params import thesis_parameters
+from hid.models.structure import thesis_structure
+
+#: the structure file rounds the lb-inch values of Fig. 7.1 to 4 significant digits
+STRUCT_REL = 2e-3
+#: regenerating on another machine may differ by BLAS/FFT round-off (a few ulp)
+REBUILD_ABS = 1e-15
+#: impedance lines carry 0.3 % complex noise; 5 sigma
+IMPEDANCE_REL = 0.015
+
+
+def test_example_session_contents():
+    s = ds.example_session()
+    assert s.metadata["synthetic"] is True and "SYNTHETIC" in s.metadata["description"]
+    got = {r.name: (r.mode, r.stimulus, r.fs, r.duration) for r in s.recordings}
+    assert got == {
+        "decay_2mm": ("current-off", "decay", 1000.0, 8.0),
+        "decay_4mm": ("current-off", "decay", 1000.0, 8.0),
+        "decay_-3mm": ("current-off", "decay", 1000.0, 8.0),
+        "multisine_current": ("current", "multisine", 1000.0, 32.0),
+        "multisine_voltage": ("voltage", "multisine", 1000.0, 32.0),
+        "random_voltage": ("voltage", "random", 1000.0, 30.0),
+        "sweep_current": ("current", "sweep", 1000.0, 20.0)}
+    for r in s.recordings:
+        assert r.metadata["synthetic"] is True
+        assert r.roles == ["stimulus", "current", "displacement"]
+        assert r.channel("displacement").original_unit == "in"
+    assert [(f.name, f.path, f.metadata["added_mass"]) for f in s.frfs] == [
+        ("impedance", "ui_v", 0.0), ("impedance_added_mass", "ui_v", 8.017e-3)]
+    assert ds.example_session_path().stat().st_size < 5e6
+
+
+def test_example_decay_offsets_and_levels():
+    s = {r.name: r for r in ds.example_session().recordings}
+    for name, offset in (("decay_2mm", 2e-3), ("decay_4mm", 4e-3), ("decay_-3mm", -3e-3)):
+        x = s[name]["displacement"]
+        assert np.median(x[:1]) == pytest.approx(offset, abs=2e-5)  # noise 2 um
+    for name in ("multisine_current", "multisine_voltage", "random_voltage"):
+        assert np.std(s[name]["displacement"]) == pytest.approx(1.5e-3, rel=0.01)
+
+
+def test_example_impedance_matches_the_coil_at_high_frequency():
+    ps = ds.example_params()
+    z = ds.example_session().frfs[0]
+    hi = z.freq_hz > 500  # motional part negligible: Z ~ R + j w L
+    np.testing.assert_allclose(z.response[hi], ps["R"] + 1j * z.omega[hi] * ps["L"],
+                               rtol=IMPEDANCE_REL)
+
+
+def test_example_params_and_structure():
+    ps, ref = ds.example_params(), thesis_parameters()
+    assert ps.values() == ref.values()
+    st, th = ds.example_structure(), thesis_structure()
+    for a, b in ((st.M, th.M), (st.K, th.K), (st.C, th.C)):
+        np.testing.assert_allclose(a, b, rtol=STRUCT_REL)
+    assert st.physical == 0 and st.physical_stiffness == 4028.0
+
+
+def test_bundled_session_is_what_build_makes(tmp_path):
+    build(tmp_path)
+    fresh = read_session(tmp_path / "example_session.mcap")
+    bundled = ds.example_session()
+    for a, b in zip(bundled.recordings, fresh.recordings, strict=True):
+        for ca, cb in zip(a.channels, b.channels, strict=True):
+            np.testing.assert_allclose(ca.data, cb.data, rtol=0, atol=REBUILD_ABS)
+    assert (tmp_path / "structure.toml").read_text() == ds.example_structure_path().read_text()
+
+
+def test_el_centro_loader():
+    gm = ds.el_centro()
+    assert (gm.n, gm.dt) == (1560, 0.02)
+    assert gm.pga == pytest.approx(0.31882 * 9.80665, rel=1e-12)
+    assert gm.metadata["provenance"].endswith("elcentro_1940_ns.md")
+
+
+def test_cli_synth_writes_mcap_and_csv(tmp_path):
+    out, csv = tmp_path / "s.mcap", tmp_path / "csv"
+    res = CliRunner().invoke(app, ["synth", str(ds.example_params_path()), "-o", str(out),
+                                   "--csv", str(csv), "--seed", "3", "--json"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert len(summary["recordings"]) == 7 and len(summary["csv"]) == 9
+    s = read_session(out)
+    back = read_csv(csv / "multisine_voltage.csv").recordings[0]
+    rec = next(r for r in s.recordings if r.name == "multisine_voltage")
+    np.testing.assert_array_equal(back["displacement"], rec["displacement"])
+    assert rec.metadata["seed"] == 3
+
+
+def test_cli_synth_refuses_to_overwrite_and_bad_params(tmp_path):
+    out = tmp_path / "s.mcap"
+    out.write_bytes(b"keep")
+    r = CliRunner().invoke(app, ["synth", str(ds.example_params_path()), "-o", str(out)])
+    assert r.exit_code == 2 and "--force" in r.output and "Traceback" not in r.output
+    assert out.read_bytes() == b"keep"
+    bad = tmp_path / "p.toml"
+    bad.write_text(ds.example_params_path().read_text().replace("value = 2.275", "value = -1"))
+    r = CliRunner().invoke(app, ["synth", str(bad), "-o", str(tmp_path / "n.mcap")])
+    assert r.exit_code == 2 and "parameters.m" in r.output and "Traceback" not in r.output
+    assert not (tmp_path / "n.mcap").exists()
