@@ -101,12 +101,12 @@ def scan_head(path: str | os.PathLike, comment: str = "#") -> CsvHead:
 
 def _meta_line(head: CsvHead, text: str, n: int) -> None:
     key, sep, value = text.partition(":")
-    if not sep or not key.strip() or " " in key.strip():
+    key = key.strip()
+    if key.lower().replace(" ", "_") in RESERVED:
+        key = key.lower().replace(" ", "_")  # '# Added mass: 8 g' is added_mass too
+    elif not sep or not key or " " in key:
         head.comments.append(text.strip())
         return
-    key = key.strip()
-    if key.lower() in RESERVED:
-        key = key.lower()
     head.meta[key] = parse_meta_value(value.strip())
 
 

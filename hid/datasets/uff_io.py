@@ -40,6 +40,12 @@ def _sets(p: Path) -> list[dict[str, Any]]:
 
     if p.stat().st_size == 0:
         raise DataFormatError(f"{p}: empty file; export the data again")
+    with open(p, "rb") as f:
+        f.seek(max(0, p.stat().st_size - 64))
+        tail = f.read().rstrip()
+    if not tail.endswith(b"-1"):
+        raise DataFormatError(f"{p}: truncated UFF file (it does not end with the '-1' data-set "
+                              "delimiter); copy or export it again")
     try:
         u = pyuff.UFF(str(p))
         types = list(u.get_set_types())
@@ -51,8 +57,8 @@ def _sets(p: Path) -> list[dict[str, Any]]:
         sets = [sets]
     sets = [s for s in sets if s.get("type") == 58 and "data" in s]
     if not sets:
-        raise DataFormatError(f"{p}: no type-58 data sets (found types {types}); hid reads UFF "
-                              "58 time responses and FRFs")
+        raise DataFormatError(f"{p}: no complete type-58 data sets (found types {types}); hid "
+                              "reads UFF 58 time responses and FRFs")
     return sets
 
 

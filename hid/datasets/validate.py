@@ -78,7 +78,10 @@ def make_channel(spec: ColumnSpec, values: np.ndarray, where: str,
         raise UnitError(f"{col} has no unit; write it as '{spec.role} [unit]' "
                         f"(for example '{spec.role} [{_example_unit(spec.role)}]')")
     factor, si = unit_factor(u, spec.role, col)
-    data = np.asarray(values, dtype=float)
+    try:
+        data = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise DataFormatError(f"{col} is not numeric; hid reads numeric samples only") from None
     check_finite(data, col, line_of)
     return Channel(spec.name, spec.role, data * factor if factor != 1.0 else data, si,
                    u.strip(), dict(metadata or {}))

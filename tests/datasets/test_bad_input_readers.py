@@ -226,3 +226,23 @@ def test_ingest_reports_progress_to_completion(tmp_path):
     seen = []
     ingest(paths, tmp_path / "s.mcap", progress=seen.append)
     assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) == 4
+
+
+@pytest.mark.parametrize("cut", [0.9, 0.3])
+def test_truncated_uff(tmp_path, cut):
+    from hid.datasets.uff_io import write_uff
+
+    rec = Recording("r", 100.0, [Channel("current", "current", np.linspace(-1, 1, 3000), "A",
+                                         "A")], mode="current")
+    raw = write_uff(Session([rec]), tmp_path / "ok.uff").read_bytes()
+    p = tmp_path / "cut.uff"
+    p.write_bytes(raw[:int(len(raw) * cut)])
+    _raises(DataFormatError, p, "truncated UFF")
+
+
+def test_added_mass_with_spaces_in_key_and_bad_mass_unit(tmp_path):
+    rows = _rows()
+    rec = read(_csv(tmp_path, rows, meta=("mode: current", "Added mass: 12 g"))).recordings[0]
+    assert rec.metadata["added_mass"] == pytest.approx(0.012)
+    _raises(UnitError, _csv(tmp_path, rows, meta=("added_mass: 12 parsecs",)), "added_mass",
+            "parsecs", r"\bkg\b")
