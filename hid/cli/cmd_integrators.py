@@ -1,16 +1,67 @@
-"""`hid integrators` (placeholder: being built)."""
+"""`hid integrators`: spectral radius, numerical damping, period elongation vs Omega."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import err, handle_errors, parse_range, print_json
 
 NAME = "integrators"
-HELP = "Not built yet."
-EPILOG = "Example: hid integrators --help"
+HELP = ("Amplification-matrix properties of every integrator (spectral radius, numerical "
+        "damping, period elongation) versus Omega = omega h.")
+EPILOG = "Example: hid integrators --omega-h 0.01:3 --json"
 
 
-def command() -> None:
-    err("hid integrators: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    omega_h: str = typer.Option("0.01:3", "--omega-h", help="Range LO:HI of Omega = omega h."),
+    points: int = typer.Option(40, "--points", help="Number of (log-spaced) Omega values."),
+    names: str = typer.Option(None, "--names", help="Comma-separated integrators (default all)."),
+    zeta: float = typer.Option(0.0, "--zeta", help="Structural damping ratio of the SDOF."),
+    output: Path = typer.Option(None, "-o", "--output", help="Write a plot (PNG/PDF) if "
+                                "hid.reports can draw it."),
+    json_out: bool = typer.Option(False, "--json", help="Print the data as JSON."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing plot."),
+) -> None:
+    import numpy as np
+
+    from hid.errors import HidError
+    from hid.simulation.amplification import integrator_properties
+
+    lo, hi = parse_range(omega_h, "--omega-h")
+    if lo <= 0:
+        raise HidError(f"--omega-h '{omega_h}' must be positive (for example 0.01:3)")
+    W = np.geomspace(lo, hi, max(points, 2))
+    sel = [n.strip() for n in names.split(",")] if names else None
+    props = integrator_properties(sel, W, zeta)
+    if output is not None:
+        _plot(props, output, force)
+    if json_out:
+        print_json({"omega_h": W.tolist(), "zeta": zeta,
+                    "integrators": {p.name: p.summary() for p in props}})
+        return
+    pick = [i for i in (0, len(W) // 2, len(W) - 1)]
+    typer.echo(f"{'integrator':24s} {'unstable from':>13s}  " + "  ".join(
+        f"rho/zeta/PE @ {W[i]:.3g}" for i in pick))
+    for p in props:
+        lim = p.stable_limit()
+        cells = "  ".join(f"{p.spectral_radius[i]:.4f}/{_f(p.numerical_damping[i])}/"
+                          f"{_f(p.period_elongation[i])}" for i in pick)
+        typer.echo(f"{p.name:24s} {('-' if lim is None else f'{lim:.4g}'):>13s}  {cells}")
+
+
+def _f(v: float) -> str:
+    import math
+
+    return "nan" if not math.isfinite(v) else f"{v:.4f}"
+
+
+def _plot(props, output: Path, force: bool) -> None:
+    try:
+        from hid.reports import plot_integrators  # type: ignore[attr-defined]
+    except ImportError:
+        err("warning: hid.reports has no integrator plot yet; data only, no plot written")
+        return
+    plot_integrators(props, output, force=force)

@@ -1,16 +1,66 @@
-"""`hid simulate` (placeholder: being built)."""
+"""`hid simulate`: rehearse a hybrid test in software from a parameter file."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import err, handle_errors, print_json
 
 NAME = "simulate"
-HELP = "Not built yet."
-EPILOG = "Example: hid simulate --help"
+HELP = ("Simulate the hybrid test (integrator, identified actuator, controller, I-modification, "
+        "specimen, earthquake) and write the time histories to MCAP.")
+EPILOG = ("Example: hid simulate params.toml --design design.toml --ground-motion elcentro "
+          "--k-i 4900 -o run.mcap --json")
 
 
-def command() -> None:
-    err("hid simulate: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    params: Path = typer.Argument(..., help="Parameter file (hid.params/1)."),
+    output: Path = typer.Option(..., "-o", "--output", help="MCAP file to write."),
+    design: Path = typer.Option(None, "--design", help="Design file (hid.design/1)."),
+    structure: Path = typer.Option(None, "--structure", help="Structure file (hid.structure/1); "
+                                   "default: the thesis 3-DOF chain of Fig 7.1."),
+    ground_motion: str = typer.Option("elcentro", "--ground-motion", help="elcentro, a .AT2 or "
+                                      ".csv file, sine:f=1,a=0.5,T=10, square:..., "
+                                      "multisine:f=0.5-20,a=0.5,T=20"),
+    scale: float = typer.Option(1.0, "--scale", help="Scale factor on the ground motion."),
+    integrator: str = typer.Option("caa", "--integrator", help="Integrator (see hid "
+                                   "integrators)."),
+    dt: float = typer.Option(1e-3, "--dt", help="Controller and integration step (s)."),
+    actuator: str = typer.Option("model", "--actuator", help="model (identified actuator) or "
+                                 "ideal (perfect tracking)."),
+    scheme: str = typer.Option(None, "--scheme", help="none, ff_r, ff_x or ff_if (default: "
+                               "the design's, else ff_if)."),
+    kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V per m."),
+    k_i: float = typer.Option(None, "--k-i", help="I-modification stiffness K_I (N/m)."),
+    specimen: str = typer.Option("spring", "--specimen", help="spring, stiffening, contact, "
+                                 "friction or msd."),
+    extrapolation: int = typer.Option(0, "--extrapolation", help="Lagrange extrapolation "
+                                      "order of the command (0 = off)."),
+    duration: float = typer.Option(None, "--duration", help="Simulate only this long (s)."),
+    csv: Path = typer.Option(None, "--csv", help="Also write CSV files into this directory."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+    force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
+) -> None:
+    from hid.fileio import check_writable
+    from hid.simulation.simulate import simulate
+
+    check_writable(output, force)
+    res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
+                   scale=scale, integrator=integrator, dt=dt, actuator=actuator, scheme=scheme,
+                   kp=kp, k_i=k_i, specimen=specimen, extrapolation=extrapolation,
+                   duration=duration)
+    for w in res.warnings:
+        err(f"warning: {w}")
+    res.write(output, force=force, csv_dir=csv)
+    if json_out:
+        print_json(res.summary())
+    else:
+        s = res.summary()
+        tr = s["tracking"]
+        err(f"{'stable' if s['stable'] else 'UNSTABLE'}; peak displacement "
+            f"{', '.join(f'{v:.4g}' for v in s['peak_displacement'])} m; tracking rms "
+            f"{tr['rms_error']:.3g} m, peak {tr['peak_error']:.3g} m, delay "
+            f"{tr['delay'] * 1e3:.2f} ms; energy error {s['energy_error']:.3g} J; wrote {output}")

@@ -1,0 +1,128 @@
+"""Specimen physics for simulation: linear and nonlinear force laws F(x, v, a).
+
+``x`` is the specimen deformation (the actuator displacement, m; positive = the actuator
+pushes into the specimen, "compression"), ``v`` its velocity, ``a`` its acceleration.
+Every specimen gives its force, its initial tangent stiffness (what a design or an
+I-modification would assume) and, when it is linear, the equivalent
+:class:`~hid.models.specimens.Specimen` (so the simulation can integrate it exactly).
+
+* :class:`LinearSpecimen` - mass-spring-damper ``F = M a + C v + K x`` (a spring has M=C=0).
+* :class:`StiffeningSpring` - section 7.3.2: tangent stiffness ``k1 (1 + 2|x|/x_ref)``.
+  The thesis writes ``k1 (1 + 2|x|)`` with x in inches, so ``x_ref`` defaults to
+  0.0254 m; integrating the tangent stiffness gives ``F = k1 x (1 + |x|/x_ref)``.
+* :class:`Contact` - section 6.6.2 (experiment 2): a stiffness ``k`` (5670 N/m) that acts
+  only in compression beyond an optional gap, free in tension.
+* :class:`CoulombFriction` - section 6.6.3: an MR friction damper of about 9 N,
+  **smoothed** as ``F = F_c tanh(v / v_s)`` (v_s = 1 mm/s) plus an optional viscous
+  part, so the force is continuous and the integrator needs no stick-slip events.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hid.errors import SchemaError
+from hid.models.specimens import Specimen
+
+INCH = 0.0254
+
+
+@dataclass(frozen=True)
+class LinearSpecimen:
+    """F = M a + C v + K x."""
+
+    K: float = 0.0
+    C: float = 0.0
+    M: float = 0.0
+    kind: str = "linear"
+
+    def force(self, x: float, v: float = 0.0, a: float = 0.0) -> float:
+        return self.K * x + self.C * v + self.M * a
+
+    @property
+    def initial_stiffness(self) -> float:
+        return self.K
+
+    def linear(self) -> Specimen | None:
+        return Specimen(self.K, self.C, self.M)
+
+
+@dataclass(frozen=True)
+class StiffeningSpring:
+    """Tangent stiffness k1 (1 + 2|x|/x_ref): F = k1 x (1 + |x|/x_ref)."""
+
+    k1: float
+    x_ref: float = INCH
+    kind: str = "stiffening"
+
+    def force(self, x: float, v: float = 0.0, a: float = 0.0) -> float:
+        return self.k1 * x * (1.0 + abs(x) / self.x_ref)
+
+    def tangent_stiffness(self, x: float) -> float:
+        return self.k1 * (1.0 + 2.0 * abs(x) / self.x_ref)
+
+    @property
+    def initial_stiffness(self) -> float:
+        return self.k1
+
+    def linear(self) -> Specimen | None:
+        return None
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One-sided contact: F = k (x - gap) for x > gap (compression), else 0."""
+
+    k: float = 5670.0
+    gap: float = 0.0
+    kind: str = "contact"
+
+    def force(self, x: float, v: float = 0.0, a: float = 0.0) -> float:
+        d = x - self.gap
+        return self.k * d if d > 0.0 else 0.0
+
+    @property
+    def initial_stiffness(self) -> float:
+        return self.k if self.gap <= 0 else 0.0
+
+    def linear(self) -> Specimen | None:
+        return None
+
+
+@dataclass(frozen=True)
+class CoulombFriction:
+    """Smoothed Coulomb friction F_c tanh(v/v_s) plus viscous c v."""
+
+    F_c: float = 9.0
+    v_s: float = 1e-3
+    c: float = 0.0
+    kind: str = "friction"
+
+    def force(self, x: float, v: float = 0.0, a: float = 0.0) -> float:
+        return self.F_c * math.tanh(v / self.v_s) + self.c * v
+
+    @property
+    def initial_stiffness(self) -> float:
+        return 0.0
+
+    def linear(self) -> Specimen | None:
+        return None
+
+
+KINDS = ("spring", "msd", "stiffening", "contact", "friction")
+
+
+def make_specimen(kind: str, k: float = 0.0, **opts: float):
+    """A specimen by name; ``k`` is the (initial) stiffness where the kind has one."""
+    if kind == "spring":
+        return LinearSpecimen(K=k)
+    if kind == "msd":
+        return LinearSpecimen(K=k, C=opts.get("c", 0.0), M=opts.get("m", 0.0))
+    if kind == "stiffening":
+        return StiffeningSpring(k, opts.get("x_ref", INCH))
+    if kind == "contact":
+        return Contact(k if k > 0 else 5670.0, opts.get("gap", 0.0))
+    if kind == "friction":
+        return CoulombFriction(opts.get("F_c", 9.0), opts.get("v_s", 1e-3), opts.get("c", 0.0))
+    raise SchemaError(f"unknown specimen '{kind}'; use one of {', '.join(KINDS)}")

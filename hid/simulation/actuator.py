@@ -1,0 +1,101 @@
+"""The identified actuator between controller steps: exact discretisation with its delay.
+
+The continuous voltage-mode model of :meth:`EMActuator.state_space` (states x, x', i;
+inputs stimulus and interface force) is driven by the controller output held constant
+over each step (zero-order hold) and delayed by ``tau = (d + f) h`` (d whole samples,
+0 <= f < 1). Over ``[t_n, t_n+1)`` the coil then sees ``s_{n-d-1}`` for the first
+``f h`` and ``s_{n-d}`` for the rest, so (modified z-transform, split interval)::
+
+    q_{n+1} = Phi q_n + G1 s_{n-d-1} + G0 s_{n-d}
+    Phi = e^{A h},  G0 = int_0^{(1-f)h} e^{A t} dt B,  G1 = e^{A (1-f) h} int_0^{f h} e^{A t} dt B
+
+which is exact for a linear specimen (it is folded into the model with
+:meth:`EMActuator.with_specimen`). A nonlinear specimen's force ``F(x, v)`` is an input:
+it is integrated with classical RK4 on ``substeps`` sub-intervals of each segment.
+
+The whole stimulus-to-displacement delay ``tau_xs_v`` is placed at the amplifier input:
+the loop sees the same delay, and the recorded applied displacement is the true one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from hid.models.electromagnetic import EMActuator
+
+
+def _zoh(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e^{AT}, int_0^T e^{At} dt B) from one augmented matrix exponential."""
+    n, m = A.shape[0], B.shape[1]
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n], aug[:n, n:] = A, B
+    E = expm(aug * T)
+    return E[:n, :n], E[:n, n:]
+
+
+@dataclass
+class DiscreteActuator:
+    """The actuator (+ linear specimen) over one step h with delay d + f samples."""
+
+    A: np.ndarray          # continuous state matrix (with the linear specimen folded in)
+    B_s: np.ndarray        # stimulus column (3,)
+    B_F: np.ndarray        # interface-force column (3,)
+    Phi: np.ndarray
+    G0: np.ndarray
+    G1: np.ndarray
+    d: int
+    f: float
+    h: float
+    G_v: float
+    substeps: int = 10
+
+    def step_linear(self, q: np.ndarray, s_old: float, s_new: float) -> np.ndarray:
+        return self.Phi @ q + self.G1 * s_old + self.G0 * s_new
+
+    def step_nonlinear(self, q, s_old: float, s_new: float, force) -> np.ndarray:
+        """RK4 with the specimen force ``force(x, v)`` as an input."""
+        q = np.array(q, float)
+        for T, s in ((self.f * self.h, s_old), ((1 - self.f) * self.h, s_new)):
+            if T <= 0:
+                continue
+            dt = T / self.substeps
+            for _ in range(self.substeps):
+                q = _rk4(self.A, self.B_s * s, self.B_F, q, dt, force)
+        return q
+
+    def accel(self, q: np.ndarray, F: float = 0.0) -> float:
+        """x'' from the state (voltage has no direct path to the acceleration)."""
+        return float(self.A[1] @ q + self.B_F[1] * F)
+
+
+def _rk4(A, bs, bF, q, dt, force):
+    def f(y):
+        return A @ y + bs + bF * force(y[0], y[1])
+
+    k1 = f(q)
+    k2 = f(q + 0.5 * dt * k1)
+    k3 = f(q + 0.5 * dt * k2)
+    k4 = f(q + dt * k3)
+    return q + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def discretize(act: EMActuator, h: float, delay: float | None = None, K: float = 0.0,
+               C: float = 0.0, M: float = 0.0, substeps: int = 10) -> DiscreteActuator:
+    """Discretise ``act`` with a linear specimen (K, C, M) attached, delay tau_xs_v default."""
+    tau = act.delay("xs_v") if delay is None else float(delay)
+    if tau < 0:
+        raise ValueError("delay must be >= 0")
+    d = int(np.floor(tau / h + 1e-9))
+    f = max(tau / h - d, 0.0)
+    if f < 1e-9:
+        f = 0.0
+    A, B, _, _ = act.with_specimen(K, C, M).state_space("voltage")
+    bs, bF = B[:, 0], B[:, 1]
+    Phi, _ = _zoh(A, B[:, :1], h)
+    E0, G0 = _zoh(A, B[:, :1], (1 - f) * h)
+    _, g1 = _zoh(A, B[:, :1], f * h)
+    G1 = E0 @ g1
+    return DiscreteActuator(A, bs, bF, Phi, G0[:, 0], G1[:, 0], d, f, h, act.G_v, substeps)

@@ -1,0 +1,112 @@
+"""Ground motions for the hybrid simulation: records, multisines, sines, squares.
+
+A :class:`GroundMotion` holds uniformly sampled ground acceleration in m/s^2.
+:func:`ground_motion` builds one from a spec string::
+
+    elcentro                          the bundled El Centro 1940 N-S record
+    FILE.AT2 | FILE.csv               a PEER NGA record or a CSV accelerogram
+    sine:f=1,a=0.5,T=10               amplitude a m/s^2, frequency f Hz, duration T s
+    square:f=0.5,a=0.5,T=10
+    multisine:f=0.5-20,a=0.5,T=20,seed=1   random-phase multisine, RMS a m/s^2
+
+:func:`on_grid` interpolates a record linearly onto the integration step ``dt``;
+when ``dt`` does not divide the record step this resamples and says so in a warning.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hid.datasets.ground_motion import GroundMotion, el_centro, read_accel_csv, read_at2
+from hid.errors import DataFormatError, SimulationError
+
+__all__ = ["GroundMotion", "el_centro", "ground_motion", "on_grid", "read_record",
+           "synthetic", "scaled"]
+
+
+def scaled(gm: GroundMotion, factor: float) -> GroundMotion:
+    """A copy of ``gm`` with the acceleration multiplied by ``factor``."""
+    return GroundMotion(gm.dt, gm.accel * float(factor), gm.name, gm.source,
+                        gm.original_unit, {**gm.metadata, "scale": float(factor)})
+
+
+def read_record(path: str | Path) -> GroundMotion:
+    """A PEER .AT2 or CSV accelerogram (readers of :mod:`hid.datasets.ground_motion`)."""
+    p = Path(path)
+    if not p.exists():
+        raise DataFormatError(f"{p}: no such ground-motion file; give elcentro, a .AT2 or a "
+                              ".csv file, or sine:/square:/multisine:")
+    if p.suffix.lower() == ".at2":
+        return read_at2(p)
+    return read_accel_csv(p)
+
+
+def _kv(text: str, where: str) -> dict[str, str]:
+    out = {}
+    for item in filter(None, text.split(",")):
+        k, sep, v = item.partition("=")
+        if not sep:
+            raise SimulationError(f"ground motion '{where}': '{item}' is not key=value")
+        out[k.strip()] = v.strip()
+    return out
+
+
+def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: float = 1e-3,
+              seed: int = 0) -> GroundMotion:
+    """sine, square (f in Hz) or multisine (f = 'lo-hi' Hz band; a is the RMS)."""
+    n = int(round(T / dt)) + 1
+    t = np.arange(n) * dt
+    if kind in ("sine", "square"):
+        w = 2 * np.pi * float(f)
+        x = np.sin(w * t)
+        acc = a * (x if kind == "sine" else np.sign(x))
+    elif kind == "multisine":
+        lo, _, hi = f.partition("-")
+        lo_f, hi_f = float(lo), float(hi or lo)
+        period = T
+        df = 1.0 / period
+        k = np.arange(max(1, int(np.ceil(lo_f / df))), int(np.floor(hi_f / df)) + 1)
+        ph = np.random.default_rng(seed).uniform(0, 2 * np.pi, k.size)
+        acc = np.cos(2 * np.pi * np.outer(t, k * df) + ph).sum(axis=1)
+        acc *= a / np.sqrt(np.mean(acc[:-1] ** 2))
+        return GroundMotion(dt, acc, f"multisine {lo_f:g}-{hi_f:g} Hz", "synthetic",
+                            metadata={"lines_hz": (k * df).tolist(), "period": period})
+    else:
+        raise SimulationError(f"unknown synthetic ground motion '{kind}'")
+    return GroundMotion(dt, acc, f"{kind} {f} Hz", "synthetic")
+
+
+def ground_motion(spec, dt: float = 1e-3) -> GroundMotion:
+    """A GroundMotion from a spec string (see the module doc) or pass one through."""
+    if isinstance(spec, GroundMotion):
+        return spec
+    s = str(spec)
+    if s.lower() == "elcentro":
+        return el_centro()
+    kind, sep, rest = s.partition(":")
+    if sep and kind in ("sine", "square", "multisine"):
+        kv = _kv(rest, s)
+        try:
+            return synthetic(kind, kv.get("f", "1"), float(kv.get("a", 0.5)),
+                             float(kv.get("T", 10.0)), float(kv.get("dt", dt)),
+                             int(kv.get("seed", 0)))
+        except ValueError as exc:
+            raise SimulationError(f"ground motion '{s}': {exc}") from None
+    return read_record(s)
+
+
+def on_grid(gm: GroundMotion, dt: float, duration: float | None = None
+            ) -> tuple[np.ndarray, list[str]]:
+    """The acceleration at t = 0, dt, 2dt, ... by linear interpolation, and warnings."""
+    warnings: list[str] = []
+    ratio = gm.dt / dt
+    if abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) or round(ratio) < 1:
+        warnings.append(f"dt = {dt:g} s does not divide the record step {gm.dt:g} s: the "
+                        "record was resampled by linear interpolation")
+    T = gm.duration if duration is None else min(float(duration), gm.duration)
+    n = int(np.floor(T / dt + 1e-9)) + 1
+    t = np.arange(n) * dt
+    tr = np.arange(len(gm.accel)) * gm.dt
+    return np.interp(t, tr, gm.accel), warnings

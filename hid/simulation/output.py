@@ -1,0 +1,91 @@
+"""Write a :class:`~hid.simulation.simulate.SimulationResult` as MCAP (and CSV).
+
+The MCAP file is a ``hid.session/1`` session (:func:`hid.datasets.mcap_io.write_session`,
+viewable in Foxglove) with one recording ``hybrid`` holding every time history and, when
+the purely numerical solution was computed, a recording ``numerical``. The session
+metadata holds the run's ``summary()``. CSV files (one per recording) go into a
+directory on request; they are written before the MCAP, each atomically.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from hid.datasets.recording import Channel, Recording, Session
+
+#: history name -> (role, unit, description)
+CHANNELS = {
+    "ag": ("ground_acceleration", "m/s^2", "ground acceleration"),
+    "r": ("reference", "m", "target displacement from the integrator"),
+    "r_sent": ("reference", "m", "command sent (after extrapolation)"),
+    "x": ("displacement", "m", "applied actuator displacement"),
+    "x_meas": ("displacement", "m", "measured actuator displacement"),
+    "v_act": ("velocity", "m/s", "actuator velocity"),
+    "F": ("force", "N", "interface force"),
+    "F_meas": ("force", "N", "measured interface force"),
+    "F_fb": ("force", "N", "force fed back to the numerical model (with I-modification)"),
+    "i": ("current", "A", "coil current"),
+    "u_coil": ("voltage", "V", "coil voltage commanded over the step ending here"),
+}
+
+
+def _channels(H: dict[str, np.ndarray], ag: np.ndarray | None) -> list[Channel]:
+    chans = []
+    if ag is not None:
+        role, unit, desc = CHANNELS["ag"]
+        chans.append(Channel("ag", role, ag, unit, unit, {"description": desc}))
+    for name, (role, unit, desc) in CHANNELS.items():
+        if name in H:
+            chans.append(Channel(name, role, H[name], unit, unit, {"description": desc}))
+    for key, unit in (("u", "m"), ("v", "m/s"), ("a", "m/s^2")):
+        for j in range(H[key].shape[1]):
+            chans.append(Channel(f"{key}{j + 1}", "response", H[key][:, j], unit, unit,
+                                 {"description": f"DOF {j + 1} relative {key}", "dof": j + 1}))
+    return chans
+
+
+def to_session(res) -> Session:
+    """The result as a Session (recordings 'hybrid' and 'numerical')."""
+    fs = 1.0 / res.h
+    H = {k: v for k, v in res.histories.items() if k != "ag"}
+    recs = [Recording("hybrid", fs, _channels(H, res.histories.get("ag")),
+                      stimulus="other", metadata={"kind": "hybrid simulation"})]
+    if res.numerical is not None:
+        num = {k: v for k, v in res.numerical.items() if k in ("u", "v", "a", "r", "F")}
+        recs.append(Recording("numerical", fs, _channels(num, None),
+                              metadata={"kind": "purely numerical solution (ideal actuator)"}))
+    meta = {k: v for k, v in res.summary().items() if k != "config"}
+    return Session(recs, list(res.frfs), {"hid.simulation": meta}, "hid simulate")
+
+
+def write_csv(session: Session, directory: str | os.PathLike, force: bool = False) -> list[Path]:
+    """One CSV per recording, time first, SI units in the header."""
+    from hid.fileio import atomic_output
+
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    out = []
+    for rec in session.recordings:
+        path = d / f"{rec.name}.csv"
+        cols = ["time [s]"] + [f"{c.name} [{c.unit}]" for c in rec.channels]
+        data = np.column_stack([rec.time] + [c.data for c in rec.channels])
+        with atomic_output(path, force) as tmp:
+            np.savetxt(tmp, data, delimiter=",", header=",".join(cols), comments="",
+                       fmt="%.10g")
+        out.append(path)
+    return out
+
+
+def write_result(res, path: str | os.PathLike, force: bool = False, csv_dir=None) -> Path:
+    """Write MCAP (and CSV into ``csv_dir``); refuses to overwrite without ``force``."""
+    from hid.datasets.mcap_io import write_session
+    from hid.fileio import check_writable
+
+    check_writable(path, force)
+    session = to_session(res)
+    if csv_dir is not None:
+        write_csv(session, csv_dir, force)
+    return write_session(session, path, force)

@@ -1,0 +1,311 @@
+"""`simulate`: rehearse a hybrid test in software from the identified parameter file.
+
+The numerical substructure is the structure file (default: the thesis's 3-DOF chain of
+Fig 7.1, experiment 3) with the physical spring removed from K; its dashpot stays in
+the numerical C, as in eq 7.1. The physical part is the identified actuator (or an ideal
+one) carrying the specimen (default: a linear spring of the physical stiffness).
+
+Gains come from a design file (``hid.design/1``; its ``params_sha256`` must be the
+parameter file's sha256) or from arguments; with neither, Kp is half the largest gain
+that keeps the sampled actuator loop (with its delay) stable, and a warning says so.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hid.errors import SchemaError, SimulationError
+from hid.models.control import feedforward_stiffness
+from hid.models.electromagnetic import EMActuator
+from hid.models.nonlinear import LinearSpecimen, make_specimen
+from hid.models.params import ParameterSet
+from hid.models.structure import Structure, thesis_structure
+from hid.simulation import metrics
+from hid.simulation.actuator import discretize
+from hid.simulation.amplification import stability_limit
+from hid.simulation.controller import ControllerSpec, default_kp
+from hid.simulation.excitation import GroundMotion, ground_motion, on_grid, scaled
+from hid.simulation.hybrid import REGISTERS, HybridLoop, run_lti, spectral_radius
+from hid.simulation.integrators import Stepper, integrator
+
+#: a run has diverged when a displacement exceeds this many times the numerical peak
+DIVERGENCE_FACTOR = 100.0
+#: ... and at least this (m), so a quiet record does not trip it
+DIVERGENCE_FLOOR = 0.01
+#: spectral radius above 1 + this is an unstable loop (round-off of the eigensolve)
+RADIUS_TOL = 1e-7
+
+
+@dataclass
+class SimulationResult:
+    """Time histories (SI), metrics, warnings and the configuration of one run."""
+
+    t: np.ndarray
+    histories: dict[str, np.ndarray]
+    config: dict[str, Any]
+    stable: bool = True
+    diverged_at: float | None = None
+    message: str = ""
+    warnings: list[str] = field(default_factory=list)
+    loop_spectral_radius: float | None = None
+    numerical: dict[str, np.ndarray] | None = None
+    frfs: list = field(default_factory=list)
+    elapsed_s: float = 0.0
+
+    @property
+    def h(self) -> float:
+        return float(self.config["dt"])
+
+    def peak_displacement(self) -> list[float]:
+        u = self.histories["u"]
+        return [float(v) for v in np.max(np.abs(u), axis=0)] if len(u) else []
+
+    def tracking(self) -> dict[str, float]:
+        return metrics.tracking(self.histories["r"], self.histories["x_meas"], self.h)
+
+    def energy_error(self) -> float:
+        H = self.histories
+        return metrics.energy_error(H["F_fb"], H["r"], H["x_meas"])
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-safe summary (SI)."""
+        out: dict[str, Any] = {
+            "stable": self.stable, "diverged_at": self.diverged_at, "message": self.message,
+            "peak_displacement": self.peak_displacement(), "tracking": self.tracking(),
+            "energy_error": self.energy_error(),
+            "loop_spectral_radius": self.loop_spectral_radius,
+        }
+        if self.numerical is not None:
+            un = self.numerical["u"]
+            out["peak_displacement_numerical"] = [float(v) for v in np.max(np.abs(un), axis=0)]
+        H = self.histories
+        out["peak_force"] = float(np.max(np.abs(H["F"]))) if len(H["F"]) else 0.0
+        out["peak_coil_voltage"] = float(np.max(np.abs(H["u_coil"]))) if len(H["F"]) else 0.0
+        out["steps"] = int(len(self.t) - 1)
+        out["elapsed_s"] = self.elapsed_s
+        out["config"] = self.config
+        out["warnings"] = list(self.warnings)
+        return out
+
+    def write(self, path: str | os.PathLike, force: bool = False, csv_dir=None) -> Path:
+        """Write the run as an MCAP session (and CSV files into ``csv_dir`` if given)."""
+        from hid.simulation.output import write_result
+
+        return write_result(self, path, force, csv_dir)
+
+
+# -- inputs -------------------------------------------------------------------------
+
+def _load_params(params) -> tuple[ParameterSet, str | None]:
+    if isinstance(params, ParameterSet):
+        return params, None
+    from hid.datasets.paramfile import read_params
+    from hid.fileio import sha256_file
+
+    ps = read_params(params)
+    return ps, sha256_file(params)
+
+
+def _load_structure(structure) -> Structure:
+    if structure is None:
+        return thesis_structure()
+    if isinstance(structure, Structure):
+        return structure
+    from hid.datasets.structfile import read_structure
+
+    return read_structure(structure)
+
+
+def load_design(design, params_sha: str | None) -> dict[str, Any]:
+    """Gains from a design file or dict; a file made for another parameter file is an error."""
+    if design is None:
+        return {}
+    if isinstance(design, dict):
+        return dict(design)
+    from hid.simulation.designinput import read_design_gains
+
+    return read_design_gains(design, params_sha)
+
+
+def _specimen(specimen, structure: Structure, opts: dict | None):
+    if specimen is None or isinstance(specimen, str):
+        return make_specimen(specimen or "spring", structure.physical_stiffness, **(opts or {}))
+    return specimen
+
+
+# -- assembly -----------------------------------------------------------------------
+
+def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_max,
+                warnings: list[str]) -> ControllerSpec:
+    from hid.models.specimens import Specimen
+
+    scheme = scheme or design.get("scheme") or "ff_if"
+    K0 = spec_obj.initial_stiffness
+    k_ff = feedforward_stiffness(act, Specimen(K0), design.get("error_factor", 1.0))
+    kp = kp if kp is not None else design.get("kp")
+    if kp is None and dact is not None:
+        kp, kmax = default_kp(dact, scheme, k_ff, act.R, act.Bl, K0)
+        warnings.append(f"no design file and no kp: using kp = {kp:.6g} V/m, half the largest "
+                        f"gain ({kmax:.6g} V/m) that keeps the sampled actuator loop stable")
+    k_i = k_i if k_i is not None else design.get("k_i", 0.0)
+    return ControllerSpec(scheme, float(kp or 0.0), float(ki or design.get("ki", 0.0)),
+                          float(kd or design.get("kd", 0.0)), k_ff, float(k_i or 0.0), u_max)
+
+
+def _omega_warning(spec, structure: Structure, dt: float) -> str | None:
+    w = 2 * np.pi * structure.eigenfrequencies_hz()
+    W = float(np.max(w)) * dt
+    lim = stability_limit(spec)
+    if lim is not None and W > lim:
+        return (f"integrator '{spec.name}' is unstable at Omega = omega_max h = {W:.4g} "
+                f"(its limit is {lim:.4g}); reduce dt below {lim / np.max(w):.3g} s")
+    return None
+
+
+def build_loop(act: EMActuator | None, structure: Structure, spec_obj, ctrl: ControllerSpec,
+               integ, dt: float, extrapolation: int = 0, lead: float = 0.0) -> HybridLoop:
+    """The assembled hybrid loop (``act`` None for the ideal actuator)."""
+    M, C, K = structure.M, structure.C, structure.K
+    b = structure.physical_vector()
+    K_num = K - structure.physical_stiffness * np.outer(b, b)
+    stepper = Stepper(integ, M, C, K_num, b, spec_obj.initial_stiffness, dt)
+    lin = spec_obj.linear()
+    dact = None
+    if act is not None:
+        dact = (discretize(act, dt, K=lin.K, C=lin.C, M=lin.M) if lin is not None
+                else discretize(act, dt))
+    R, Bl = (act.R, act.Bl) if act is not None else (1.0, 1.0)
+    return HybridLoop(stepper, M, structure.r, dact, spec_obj, ctrl, R, Bl, extrapolation, lead,
+                      linear_specimen=lin is not None)
+
+
+def _run(loop: HybridLoop, ag: np.ndarray, noise, limit: float, fast: bool | None):
+    W = loop.inputs(ag, *noise)
+    L = loop.lay
+    check = np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")]
+    radius = None
+    keep = L.keep()
+    if loop.linear:
+        A, B, z0 = loop.lti()
+        radius = spectral_radius(A)
+        if fast is not False:
+            Z, k = run_lti(A, B, z0 * ag[0], W, limit, check, keep)
+            return Z, k, radius
+    Z, k = loop.run_loop(ag, W, limit, check)
+    return Z[:, keep], k, radius
+
+
+def _histories(loop: HybridLoop, Z: np.ndarray) -> dict[str, np.ndarray]:
+    """Named histories from the recorded columns (see Layout.keep)."""
+    n = loop.lay.n
+    H = {"u": Z[:, :n], "v": Z[:, n:2 * n], "a": Z[:, 2 * n:3 * n]}
+    for j, name in enumerate(REGISTERS):
+        H[name] = Z[:, 3 * n + j]
+    return H
+
+
+def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
+             scale: float = 1.0, integrator_name: str = "caa", dt: float = 1e-3,
+             actuator: str = "model", scheme: str | None = None, kp: float | None = None,
+             k_i: float | None = None, ki: float = 0.0, kd: float = 0.0,
+             specimen=None, specimen_options: dict | None = None, extrapolation: int = 0,
+             extrapolation_lead: float | None = None, noise_x: float = 0.0,
+             noise_F: float = 0.0, u_max: float | None = None, duration: float | None = None,
+             alpha: float | None = None, rho: float | None = None,
+             divergence_limit: float | None = None, fast: bool | None = None, seed: int = 0,
+             compare_numerical: bool = True, **aliases) -> SimulationResult:
+    """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``."""
+    ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
+    integrator_name = aliases.pop("integrator", integrator_name)
+    if aliases:
+        raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
+    if actuator not in ("model", "ideal"):
+        raise SimulationError(f"actuator '{actuator}' is not 'model' or 'ideal'")
+    if not dt > 0:
+        raise SimulationError(f"dt = {dt} must be > 0")
+    t0 = time.perf_counter()
+    ps, sha = _load_params(params)
+    des = load_design(design, sha)
+    st = _load_structure(structure)
+    if st.physical is None and not st.physical_dofs:
+        raise SchemaError("the structure has no physical spring; mark one (physical_spring = 1)")
+    act = EMActuator.from_params(ps)
+    spec_obj = _specimen(specimen, st, specimen_options)
+    integ = integrator(integrator_name, alpha=alpha, rho=rho)
+    warnings: list[str] = []
+    msg = _omega_warning(integ, st, dt)
+    if msg:
+        warnings.append(msg)
+    gm = ground_motion(ground_motion_spec, dt)
+    if scale != 1.0:
+        gm = scaled(gm, scale)
+    ag, w = on_grid(gm, dt, duration)
+    warnings += w
+    dact_probe = discretize(act, dt, K=spec_obj.initial_stiffness) if actuator == "model" else None
+    ctrl = _controller(act, dact_probe, spec_obj, des, scheme, kp, ki, kd, k_i, u_max, warnings)
+    lead = act.delay("xs_v") if extrapolation_lead is None else extrapolation_lead
+    rng = np.random.default_rng(seed)
+    noise = (rng.normal(0, noise_x, len(ag)) if noise_x else None,
+             rng.normal(0, noise_F, len(ag)) if noise_F else None)
+    numerical = None
+    limit = divergence_limit
+    if compare_numerical or limit is None:
+        nloop = build_loop(None, st, spec_obj, ctrl, integ, dt)
+        Zn, kn, _ = _run(nloop, ag, (None, None), np.inf, fast)
+        numerical = _histories(nloop, Zn)
+        if limit is None:
+            limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical["u"]))))
+    loop = build_loop(act if actuator == "model" else None, st, spec_obj, ctrl, integ, dt,
+                      extrapolation, lead)
+    Z, k, radius = _run(loop, ag, noise, limit, fast)
+    H = _histories(loop, Z)
+    H["ag"] = ag[:len(Z)]
+    config = _config(ps, sha, gm, scale, integ, dt, actuator, ctrl, spec_obj, st, extrapolation,
+                     lead, noise_x, noise_F, limit, loop, fast)
+    res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=warnings,
+                           loop_spectral_radius=radius, numerical=numerical)
+    _verdict(res, k, radius, limit)
+    res.elapsed_s = time.perf_counter() - t0
+    return res
+
+
+def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: float) -> None:
+    if k is not None:
+        res.stable, res.diverged_at = False, float(k * res.h)
+        res.message = (f"the hybrid loop diverged at t = {k * res.h:.4f} s (a displacement "
+                       f"exceeded {limit:.3g} m); the run was stopped there")
+        if res.numerical is not None:
+            res.numerical = {n: v[:k + 1] for n, v in res.numerical.items()}
+    elif radius is not None and radius > 1 + RADIUS_TOL:
+        res.stable = False
+        res.message = (f"the hybrid loop is unstable (spectral radius {radius:.8f} > 1) although "
+                       "the response stayed below the divergence limit within the record")
+    if res.message:
+        res.warnings.append(res.message)
+
+
+def _config(ps, sha, gm: GroundMotion, scale, integ, dt, actuator, ctrl, spec_obj, st,
+            extrapolation, lead, noise_x, noise_F, limit, loop, fast) -> dict[str, Any]:
+    return {
+        "params_sha256": sha, "ground_motion": gm.name, "ground_motion_source": gm.source,
+        "record_dt": gm.dt, "scale": scale, "integrator": integ.name,
+        "integrator_params": {"alpha": integ.alpha, "beta": integ.beta, "gamma": integ.gamma,
+                              "rho": integ.rho},
+        "dt": dt, "actuator": actuator, "scheme": ctrl.scheme, "kp": ctrl.kp, "ki": ctrl.ki,
+        "kd": ctrl.kd, "k_ff": ctrl.k_ff, "k_i": ctrl.k_i, "u_max": ctrl.u_max,
+        "specimen": spec_obj.kind, "specimen_initial_stiffness": spec_obj.initial_stiffness,
+        "n_dof": st.n, "physical_dofs": list(st.physical_dofs),
+        "extrapolation_order": extrapolation, "extrapolation_lead": lead if extrapolation else 0.0,
+        "noise_x": noise_x, "noise_F": noise_F, "divergence_limit": limit,
+        "delay_steps": None if loop.dact is None else loop.dact.d + loop.dact.f,
+        "path": "lti-fft" if loop.linear and fast is not False else "per-step",
+    }
+
+
+__all__ = ["simulate", "SimulationResult", "build_loop", "load_design", "LinearSpecimen"]
