@@ -6,6 +6,31 @@ Conventions: SI throughout; Kp in coil volts per metre (eq 3.21); ``stiffness`` 
 specimen's stiffness K (N/m, zero = free motion) — the actuator's own k from the
 parameter file (centring rubber bands) is added by the models; ``stiffness_error`` is a
 percentage: the feedforward's assumed stiffness may be off by ``E_F = 1 ± error/100``.
+
+DesignResult (arrays for plots; ``summary()`` is the JSON of ``hid design --json``):
+
+* ``stiffness_grid`` (N/m) and ``limits_grid[scheme] = {"kp_max", "kp_min"}`` (V/m, NaN
+  where absent): continuous gain limits versus stiffness per scheme;
+  ``discrete_stiffness`` and ``discrete_grid[scheme]`` (ZOH at ``dt``, when given);
+* ``delay_margin_stiffness`` and ``delay_margin_grid[scheme]`` (s, inf = no crossover):
+  delay margin at the scheme's Kp versus stiffness;
+* ``schemes[scheme]`` (:class:`SchemeDesign`): ``kp_min``, ``kp_max``, ``kp_*_robust``,
+  ``kp``, ``ff_gain``, ``kp_max_discrete`` (dict zoh / zoh_delay / tustin / tustin_delay),
+  ``delay_margin``, ``kp_max_delay``; ``frf`` (:class:`~hid.design.impedance.SchemeFRF`:
+  ``freq_hz``, ``h_cl``, ``compliance``, ``impedance``, ``phase_lag_deg``,
+  ``tracking_error``); ``robust`` (:class:`~hid.design.delay.RobustStability`: ``omega``,
+  ``thesis_curve`` = |H_cl W|, ``small_gain_curve``, ``delay_margin``, ``verdicts()``,
+  ``disagreement()``);
+* ``deformation`` (:class:`~hid.design.impedance.Deformation`: ``freq_hz``,
+  ``uncompensated``, ``ff_if``, ``ratio``), Figs 6.10/6.11 at the design Kp;
+* ``root_loci[name] = (values, poles)`` for name in kp, stiffness (primary scheme), ki,
+  kd (uncompensated PID); ``poles`` has one row per value, sorted by real part;
+* ``schedule`` (:class:`~hid.design.feedforward.GainSchedule`, eq 7.13 for
+  K_sub = K (1 + 2|x|/inch) over |x| <= 1 in) and ``mass_limit`` (kg);
+* ``hybrid`` (:class:`~hid.design.hybrid.HybridBounds`: intervals, bounds and the scans
+  ``kp_grid``/``kp_max_real``, ``ki_grid``/``ki_max_real``) with a structure;
+* ``recommendation`` (:class:`~hid.design.recommend.Recommendation`, ``text()``);
+* ``lab`` (unit, per_si factor) when the parameter file has the sensor calibration.
 """
 
 from __future__ import annotations
@@ -116,6 +141,7 @@ class DesignResult:
     discrete_grid: dict[str, np.ndarray] = field(default_factory=dict)
     discrete_stiffness: np.ndarray | None = None
     delay_margin_grid: dict[str, np.ndarray] = field(default_factory=dict)
+    delay_margin_stiffness: np.ndarray | None = None
     freq_hz: np.ndarray = field(default_factory=lambda: FREQ_HZ)
     deformation: Deformation | None = None
     root_loci: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
@@ -296,6 +322,7 @@ def _scheme_design(act, scheme, spec, grid, opts) -> SchemeDesign:
 
 def _curves(res: DesignResult, act: EMActuator, spec: Specimen) -> None:
     g = res.stiffness_grid
+    res.delay_margin_stiffness = g[:: max(1, len(g) // 40)]
     for s in res.schemes:
         gl = kp_limits(act, s, g, spec.C, spec.M)
         res.limits_grid[s] = {"kp_max": gl.kp_max, "kp_min": gl.kp_min}
@@ -303,7 +330,7 @@ def _curves(res: DesignResult, act: EMActuator, spec: Specimen) -> None:
         if np.isfinite(kp):
             res.delay_margin_grid[s] = np.array([
                 delay_margin(loop_polys(act, s, Specimen(float(k), spec.C, spec.M)), kp)
-                for k in g[:: max(1, len(g) // 40)]])
+                for k in res.delay_margin_stiffness])
     if res.dt is not None:
         ks = np.linspace(g[0], g[-1], N_STIFF_DISCRETE)
         res.discrete_stiffness = ks
