@@ -205,6 +205,7 @@ class DesignResult:
         return {"scheme": h.scheme, "kp": h.kp, "k_i": h.k_i,
                 "kp_min": _opt(kp_lo), "kp_max": _opt(kp_hi),
                 "kp_intervals": [list(i) for i in h.kp_intervals],
+                "kp_intervals_without_imod": [list(i) for i in h.kp_intervals_without_imod],
                 "k_i_min": _opt(ki_lo), "k_i_max": _opt(ki_hi),
                 "k_i_intervals": [list(i) for i in h.ki_intervals],
                 "stable_without_imod": bool(h.ki_max_real[0] < 0),

@@ -71,6 +71,7 @@ class HybridBounds:
     ki_grid: np.ndarray = field(repr=False)
     ki_max_real: np.ndarray = field(repr=False)
     max_real_at_design: float = float("nan")
+    kp_intervals_without_imod: list[tuple[float, float]] = field(default_factory=list)
 
     @staticmethod
     def _pick(iv: list[tuple[float, float]], at: float) -> tuple[float, float]:
@@ -131,5 +132,8 @@ def hybrid_bounds(act: EMActuator, structure: Structure, kp: float, scheme: str 
     """Kp intervals at ``k_i`` and K_I intervals at ``kp``."""
     kiv, kg, kr = kp_bounds(act, structure, scheme, k_i, error_factor)
     iiv, ig, ir = ki_bounds(act, structure, kp, scheme, error_factor)
-    return HybridBounds(scheme, kiv, iiv, kp, k_i, kg, kr, ig, ir,
-                        max_real(act, structure, kp, scheme, k_i, error_factor))
+    hb = HybridBounds(scheme, kiv, iiv, kp, k_i, kg, kr, ig, ir,
+                      max_real(act, structure, kp, scheme, k_i, error_factor))
+    hb.kp_intervals_without_imod = (kiv if k_i == 0 else
+                                    kp_bounds(act, structure, scheme, 0.0, error_factor)[0])
+    return hb

@@ -70,8 +70,9 @@ def hybrid_system(act: EMActuator, structure: Structure, kp: float, scheme: str 
     n = structure.n
     b = structure.physical_vector()
     ss = plant_state_space(act, spec)
-    g = feedforward_gains(act, scheme, spec, error_factor)
-    ky = feedback_row(act, kp, scheme, spec, error_factor)
+    est = physical_specimen(structure)   # what ff_r / ff_x assume: the estimate
+    g = feedforward_gains(act, scheme, est, error_factor)
+    ky = feedback_row(act, kp, scheme, est, error_factor)
     Minv = np.linalg.inv(M)
     A = np.zeros((2 * n + 3, 2 * n + 3))
     A[:n, n:2 * n] = np.eye(n)
