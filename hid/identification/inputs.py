@@ -1,0 +1,157 @@
+"""Gather what a fit consumes: files, sessions, recordings and FRFs -> decays and FRFs.
+
+Current-off recordings (and stimulus 'decay') go to the decay analysis; the others to
+FRF estimation; FRF tables are used as they are. Recordings of an MCAP session larger
+than :data:`STREAM_SAMPLES` are streamed block by block, never loaded whole.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hid.datasets.recording import FRF, Recording, Session
+from hid.errors import DataFormatError
+from hid.fileio import sha256_file
+from hid.identification.decay import DecayAnalysis, analyse_recording
+from hid.identification.frf_estimation import FRFEstimate, estimate_frfs, estimate_from_blocks
+
+#: recordings with more samples than this (per channel) are streamed from MCAP
+STREAM_SAMPLES = 4_000_000
+
+
+@dataclass
+class Gathered:
+    """Everything read from the inputs, before any fitting."""
+
+    inputs: list[dict[str, Any]] = field(default_factory=list)      # path + sha256
+    frfs: list[FRF] = field(default_factory=list)                   # every FRF (incl derived)
+    fit_frfs: list[FRF] = field(default_factory=list)               # the ones to fit
+    estimates: list[FRFEstimate] = field(default_factory=list)
+    decays: DecayAnalysis = field(default_factory=DecayAnalysis)
+    problems: list[str] = field(default_factory=list)
+
+
+def _is_decay(rec: Recording) -> bool:
+    return rec.mode == "current-off" or rec.stimulus == "decay"
+
+
+def _added(mapping: dict[str, float], *keys: str) -> float | None:
+    for k in keys:
+        if not k:
+            continue
+        for cand in (k, Path(k).name, Path(k).stem):
+            if cand in mapping:
+                return mapping[cand]
+    return None
+
+
+def add_recording(g: Gathered, rec: Recording, added_mass: dict[str, float], **opts) -> None:
+    mass = _added(added_mass, rec.name, rec.source)
+    if mass is not None:
+        rec.metadata["added_mass"] = mass
+    if _is_decay(rec):
+        g.decays.decays.extend(analyse_recording(rec).decays)
+        return
+    est = estimate_frfs(rec, **opts)
+    _take(g, est)
+
+
+def _take(g: Gathered, est: FRFEstimate) -> None:
+    g.estimates.append(est)
+    g.frfs.extend(est.frfs)
+    g.fit_frfs.extend(f for f in est.frfs if f.path in est.fit_paths
+                      and not f.metadata.get("derived"))
+    g.problems.extend(est.problems)
+
+
+def add_frf(g: Gathered, frf: FRF, added_mass: dict[str, float]) -> None:
+    mass = _added(added_mass, frf.name, frf.source)
+    if mass is not None:
+        frf.metadata["added_mass"] = mass
+    g.frfs.append(frf)
+    g.fit_frfs.append(frf)
+
+
+def _stream_mcap(g: Gathered, path: Path, added_mass: dict[str, float], **opts) -> bool:
+    """Stream the big recordings of an MCAP session; False if it holds none."""
+    from hid.datasets.mcap_io import iter_blocks, read_index, read_recording
+
+    idx = read_index(path)
+    if all(c["n_samples"] <= STREAM_SAMPLES for c in idx.counts.values()):
+        return False
+    for name, h in idx.recordings.items():
+        n = idx.counts[name]["n_samples"]
+        if n <= STREAM_SAMPLES or h["mode"] == "current-off" or h["stimulus"] == "decay":
+            add_recording(g, read_recording(path, name), added_mass, **opts)
+            continue
+        meta = dict(h["metadata"])
+        est = estimate_from_blocks(lambda roles, _n=name: iter_blocks(path, _n, roles), h["fs"],
+                                   h["mode"], [c["role"] for c in h["channels"]],
+                                   name=f"{path}: {name}", stimulus=h["stimulus"],
+                                   metadata=meta, n_samples=n, **opts)
+        mass = _added(added_mass, name) if name else None
+        for f in est.frfs:
+            f.source = str(path)
+            if mass is not None or "added_mass" in meta:
+                f.metadata["added_mass"] = mass if mass is not None else meta["added_mass"]
+        _take(g, est)
+    for frf in _mcap_frfs(path, idx):
+        add_frf(g, frf, added_mass)
+    return True
+
+
+def _mcap_frfs(path: Path, idx) -> list[FRF]:
+    """The FRF tables of an MCAP session (without loading its recordings)."""
+    if not idx.frfs:
+        return []
+    from hid.datasets.mcap_io import _guard, _open_reader, _read_frf
+
+    with _guard(path), open(path, "rb") as f:
+        reader = _open_reader(path, f)
+        return [_read_frf(path, reader, h) for h in idx.frfs.values()]
+
+
+def gather(data, added_mass: dict[str, float] | None = None, progress=None,
+           **opts) -> Gathered:
+    """Read and pre-process every input (paths, Sessions, Recordings or FRFs)."""
+    items = data if isinstance(data, list | tuple) else [data]
+    if not items:
+        raise DataFormatError("no data given; pass recordings, FRF files or a session MCAP")
+    added = dict(added_mass or {})
+    g = Gathered()
+    for i, item in enumerate(items):
+        _gather_one(g, item, added, **opts)
+        if progress:
+            progress((i + 1) / len(items))
+    if not g.fit_frfs and not g.decays.decays:
+        raise DataFormatError("the inputs hold no FRF and no decay to fit; give recordings "
+                              "with a stimulus and a response, FRF tables or CURRENT OFF decays")
+    return g
+
+
+def _gather_one(g: Gathered, item, added: dict[str, float], **opts) -> None:
+    if isinstance(item, str | os.PathLike):
+        p = Path(item)
+        from hid.datasets.readers import read
+
+        if not p.exists():
+            raise DataFormatError(f"{p}: no such file; check the path")
+        g.inputs.append({"path": str(p), "sha256": sha256_file(p)})
+        if p.suffix.lower() == ".mcap" and _stream_mcap(g, p, added, **opts):
+            return
+        item = read(p)
+    if isinstance(item, Session):
+        for rec in item.recordings:
+            add_recording(g, rec, added, **opts)
+        for frf in item.frfs:
+            add_frf(g, frf, added)
+    elif isinstance(item, Recording):
+        add_recording(g, item, added, **opts)
+    elif isinstance(item, FRF):
+        add_frf(g, item, added)
+    else:
+        raise DataFormatError(f"cannot fit a {type(item).__name__}; give file paths, a "
+                              "Session, Recordings or FRFs")

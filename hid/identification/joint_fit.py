@@ -1,0 +1,198 @@
+"""One weighted nonlinear least-squares problem over all FRFs and decays.
+
+Residuals: for an FRF line ``(H_meas - H_model) / sigma`` (real and imaginary parts),
+sigma from the per-line variance (or coherence); for a decay ``(a - c_m/2m) / std_a`` and
+``(w_d - sqrt(k/m - a^2)) / std_wd``. A first stage fits the log-ratio
+``log(H_meas / H_model) |H_meas| / sigma`` from several starts (robust against a poor
+start: no phase wrapping, every decade counts); the second stage refines the linear
+residual, which is the efficient one for complex Gaussian line noise. The Jacobian uses
+central differences in the log-parameters (step :data:`FD_STEP`) and the exact derivative
+for delays, ``dH/dtau = -j w H``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import optimize
+
+from hid.errors import ConvergenceError
+from hid.identification.problem import DELAY_SCALE, Problem, from_theta, is_delay, to_theta
+
+#: central-difference step in log-parameters: truncation ~1e-12 relative, round-off ~1e-11
+FD_STEP = 1e-5
+#: a log-parameter may move this factor from its start either way
+BOUND_FACTOR = 1e4
+#: delay bounds (s): a negative delay means swapped channels or a non-causal filter
+DELAY_BOUNDS = (-0.02, 0.2)
+#: a parameter closer than this to a bound (in theta units) is stuck there
+STUCK_TOL = 1e-6
+#: least-squares tolerances
+FTOL = XTOL = GTOL = 1e-12
+MAX_NFEV = 400
+#: lines per FRF in the multi-start stage (the shape of each FRF, cheaply)
+STAGE1_LINES = 150
+
+
+@dataclass
+class Solution:
+    """The optimum of one fit: theta, residuals and Jacobian there, convergence info."""
+
+    theta: np.ndarray
+    fun: np.ndarray
+    jac: np.ndarray
+    cost: float
+    nfev: int
+    status: int
+    message: str
+    starts: list[float] = field(default_factory=list)   # stage-1 cost of each start
+
+    @property
+    def chi2(self) -> float:
+        return float(self.fun @ self.fun)
+
+
+def _predictions(prob: Problem, values: dict[str, float]) -> list[np.ndarray]:
+    return [prob.predict(values, it) for it in prob.items]
+
+
+def _decay_pred(prob: Problem, values: dict[str, float]) -> np.ndarray:
+    return np.array([prob.predict_decay(values, d) for d in prob.decays]).reshape(-1)
+
+
+def _decay_meas(prob: Problem) -> tuple[np.ndarray, np.ndarray]:
+    meas = np.array([[d.a, d.wd] for d in prob.decays]).reshape(-1)
+    std = np.array([[d.std_a, d.std_wd] for d in prob.decays]).reshape(-1)
+    return meas, std
+
+
+def residuals(prob: Problem, theta: np.ndarray, log: bool = False) -> np.ndarray:
+    """Stacked weighted residuals of every item."""
+    values = prob.with_theta(theta)
+    parts = []
+    for it, hp in zip(prob.items, _predictions(prob, values), strict=True):
+        hm = it.frf.response
+        if log:
+            d = np.log(hm / hp) * (np.abs(hm) / it.sigma)
+        else:
+            d = (hm - hp) / it.sigma
+        parts += [d.real / it.scale, d.imag / it.scale]
+    if prob.decays:
+        meas, std = _decay_meas(prob)
+        parts.append((meas - _decay_pred(prob, values)) / std)
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def jacobian(prob: Problem, theta: np.ndarray, log: bool = False) -> np.ndarray:
+    """d residuals / d theta: central differences, exact for delays."""
+    values = prob.with_theta(theta)
+    base = _predictions(prob, values)
+    cols = []
+    for j, name in enumerate(prob.free):
+        if is_delay(name):
+            dh = [(-2j * np.pi * it.frf.freq_hz * DELAY_SCALE * hp if it.delay_name == name
+                   else np.zeros_like(hp)) for it, hp in zip(prob.items, base, strict=True)]
+            dd = np.zeros(2 * len(prob.decays))
+        else:
+            tp, tm = theta.copy(), theta.copy()
+            tp[j] += FD_STEP
+            tm[j] -= FD_STEP
+            vp, vm = prob.with_theta(tp), prob.with_theta(tm)
+            hp_, hm_ = _predictions(prob, vp), _predictions(prob, vm)
+            dh = [(a - b) / (2 * FD_STEP) for a, b in zip(hp_, hm_, strict=True)]
+            dd = ((_decay_pred(prob, vp) - _decay_pred(prob, vm)) / (2 * FD_STEP)
+                  if prob.decays else np.zeros(0))
+        cols.append(_dres(prob, base, dh, dd, log))
+    if not cols:
+        return np.zeros((len(residuals(prob, theta, log)), 0))
+    return np.column_stack(cols)
+
+
+def _dres(prob: Problem, base, dh, dd, log: bool) -> np.ndarray:
+    parts = []
+    for it, hp, d in zip(prob.items, base, dh, strict=True):
+        g = -(d / hp) * (np.abs(it.frf.response) / it.sigma) if log else -d / it.sigma
+        parts += [g.real / it.scale, g.imag / it.scale]
+    if prob.decays:
+        _, std = _decay_meas(prob)
+        parts.append(-dd / std)
+    return np.concatenate(parts)
+
+
+def bounds(prob: Problem, theta0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of theta around the start."""
+    lo, hi = np.empty(len(theta0)), np.empty(len(theta0))
+    for i, name in enumerate(prob.free):
+        if is_delay(name):
+            lo[i], hi[i] = (to_theta(name, b) for b in DELAY_BOUNDS)
+        else:
+            lo[i], hi[i] = theta0[i] - np.log(BOUND_FACTOR), theta0[i] + np.log(BOUND_FACTOR)
+    return lo, hi
+
+
+def _run(prob: Problem, theta0, lo, hi, log: bool, max_nfev: int):
+    return optimize.least_squares(
+        lambda t: residuals(prob, t, log), np.clip(theta0, lo, hi),
+        jac=lambda t: jacobian(prob, t, log), bounds=(lo, hi), method="trf",
+        x_scale="jac", ftol=FTOL, xtol=XTOL, gtol=GTOL, max_nfev=max_nfev)
+
+
+def _refine(prob: Problem, theta0, max_nfev: int):
+    """Stage 2: Levenberg-Marquardt (MINPACK) on the linear residual; bounds checked after."""
+    return optimize.least_squares(
+        lambda t: residuals(prob, t, False), theta0, jac=lambda t: jacobian(prob, t, False),
+        method="lm", x_scale="jac", ftol=FTOL, xtol=XTOL, gtol=GTOL, max_nfev=max_nfev)
+
+
+def decimated(prob: Problem, lines: int = STAGE1_LINES) -> Problem:
+    """The problem with at most ``lines`` lines per FRF (for the multi-start stage)."""
+    items = []
+    for it in prob.items:
+        n = len(it.frf.freq_hz)
+        if n <= lines:
+            items.append(it)
+            continue
+        k = np.unique(np.linspace(0, n - 1, lines).astype(int))
+        f = it.frf
+        sub = replace(f, freq_hz=f.freq_hz[k], response=f.response[k],
+                      coherence=None, variance=None)
+        items.append(replace(it, frf=sub, sigma=it.sigma[k]))
+    return replace(prob, items=items)
+
+
+def solve(prob: Problem, starts: list[np.ndarray], max_nfev: int = MAX_NFEV,
+          multistart: bool = True) -> Solution:
+    """Stage 1 (log residual, decimated lines) from every start, stage 2 (linear, all
+    lines) from the best one."""
+    lo, hi = bounds(prob, starts[0])
+    costs, best = [], starts[0]
+    if multistart:
+        small = decimated(prob)
+        best_cost = np.inf
+        for t0 in starts:
+            sol = _run(small, t0, lo, hi, True, max_nfev)
+            costs.append(float(sol.cost))
+            if sol.cost < best_cost:
+                best, best_cost = sol.x, sol.cost
+    sol = _refine(prob, best, max_nfev)
+    if sol.status <= 0 or not sol.success:
+        raise ConvergenceError(
+            f"the joint fit did not converge in {sol.nfev} evaluations ({sol.message}); "
+            "narrow the band (--band), fix well-known parameters (--known R=...) or start "
+            "from a parameter file")
+    _check_stuck(prob, sol.x, lo, hi)
+    return Solution(sol.x, sol.fun, sol.jac, float(sol.cost), int(sol.nfev), int(sol.status),
+                    str(sol.message), costs)
+
+
+def _check_stuck(prob: Problem, theta, lo, hi) -> None:
+    for i, name in enumerate(prob.free):
+        for side, b in (("lower", lo[i]), ("upper", hi[i])):
+            beyond = theta[i] < b if side == "lower" else theta[i] > b
+            if beyond or abs(theta[i] - b) < STUCK_TOL * max(1.0, abs(b)):
+                value = from_theta(name, theta[i])
+                raise ConvergenceError(
+                    f"parameter {name} is stuck at its {side} bound ({value:.4g}); the data "
+                    f"push it out of the physical range: give it with --known {name}=VALUE, "
+                    "check the channel units and the path names, or narrow the band")
