@@ -17,6 +17,7 @@ from typing import Any
 from hid import __version__
 from hid.datasets.info import frf_summary, recording_summary
 from hid.datasets.recording import Session
+from hid.errors import DataFormatError
 from hid.fileio import check_writable, sha256_file
 
 
@@ -64,6 +65,9 @@ def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str |
     if isinstance(paths, str | os.PathLike):
         paths = [paths]
     paths = [Path(p) for p in paths]
+    if Path(output).suffix.lower() != ".mcap":
+        raise DataFormatError(f"{output}: the session file must end in .mcap (for example "
+                              "-o session.mcap)")
     out = check_writable(output, force)
     session = read_many(paths, resample,
                         progress=(lambda f: progress(0.8 * f)) if progress else None)

@@ -112,8 +112,8 @@ def _group(g: Any, p: Path, resample: bool) -> Recording:
                   "NI_ChannelName"):
             cprops.pop(k, None)
         original = cprops.pop("original_unit", None)
-        ch = V.make_channel(spec, c[:], f"{where}, channel '{c.name}'", unit=unit,
-                            metadata=cprops)
+        ch = V.make_channel(spec, c[:], where, unit=unit, metadata=cprops,
+                            place=f"{where}, channel '{c.name}'")
         if original:
             ch.original_unit = str(original)
         if t is not None and note is not None:

@@ -125,8 +125,7 @@ def _recording(key: tuple, items: list, p: Path, resample: bool) -> Recording:
         spec = _spec(s, "ordinate", w)
         unit = spec.unit or _unit(s, "ordinate") or SI.get(spec.role, "")
         data = np.asarray(s["data"], dtype=float)
-        channels.append(V.make_channel(spec, data, w, unit=unit,
-                                       line_of=lambda k: f"sample {k}"))
+        channels.append(V.make_channel(spec, data, w, unit=unit, place=f"{w} ({spec.name})"))
     meta: dict[str, Any] = dict(_id_meta(id4))
     kwargs = V.apply_recording_keys(meta, where)
     problems = kwargs.pop("problems")

@@ -70,13 +70,17 @@ def parse_column(text: str, where: str, extra_roles: tuple[str, ...] = ()) -> Co
 
 def make_channel(spec: ColumnSpec, values: np.ndarray, where: str,
                  unit: str | None = None, line_of: Callable[[int], str] | None = None,
-                 metadata: dict[str, Any] | None = None) -> Channel:
-    """Build an SI :class:`Channel` from raw values in ``unit`` (or the column's unit)."""
+                 metadata: dict[str, Any] | None = None, place: str | None = None) -> Channel:
+    """Build an SI :class:`Channel` from raw values in ``unit`` (or the column's unit).
+
+    ``place`` names the channel in messages (default ``"<where>: column '<name>'"``).
+    """
     u = unit if unit is not None else spec.unit
-    col = f"{where}: column '{spec.name}'" if spec.label else f"{where}: column '{spec.role}'"
+    col = place or f"{where}: column '{spec.name}'"
     if not u:
-        raise UnitError(f"{col} has no unit; write it as '{spec.role} [unit]' "
-                        f"(for example '{spec.role} [{_example_unit(spec.role)}]')")
+        raise UnitError(f"{col} has no unit; name it '{spec.role} [unit]' (for example "
+                        f"'{spec.role} [{_example_unit(spec.role)}]') or set the unit property "
+                        "(TDMS unit_string, LVM Y_Unit_Label)")
     factor, si = unit_factor(u, spec.role, col)
     try:
         data = np.asarray(values, dtype=float)

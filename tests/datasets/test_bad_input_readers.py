@@ -246,3 +246,27 @@ def test_added_mass_with_spaces_in_key_and_bad_mass_unit(tmp_path):
     assert rec.metadata["added_mass"] == pytest.approx(0.012)
     _raises(UnitError, _csv(tmp_path, rows, meta=("added_mass: 12 parsecs",)), "added_mass",
             "parsecs", r"\bkg\b")
+
+
+def test_tdms_channel_with_unknown_role_or_no_unit(tmp_path):
+    from nptdms import ChannelObject, TdmsWriter
+
+    wf = {"wf_increment": 0.01}
+    p = tmp_path / "daq.tdms"
+    with TdmsWriter(str(p)) as w:
+        w.write_segment([ChannelObject("g", "Dev1/ai0", np.zeros(10), properties=wf)])
+    msg = _raises(UnitError, p, "channel 'Dev1/ai0'", "unknown role")
+    assert "displacement" in msg
+    with TdmsWriter(str(p)) as w:
+        w.write_segment([ChannelObject("g", "Dev1/ai0", np.zeros(10),
+                                       properties={**wf, "hid_role": "force"})])
+    _raises(UnitError, p, "channel 'Dev1/ai0'", "has no unit")
+
+
+def test_ingest_output_must_be_mcap(tmp_path):
+    from hid.datasets.ingest import ingest
+
+    p = _csv(tmp_path, _rows())
+    with pytest.raises(DataFormatError, match=r"must end in \.mcap"):
+        ingest([p], tmp_path / "out.csv")
+    assert not (tmp_path / "out.csv").exists()

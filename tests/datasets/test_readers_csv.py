@@ -140,3 +140,12 @@ def test_resample_interpolates_onto_uniform_grid(tmp_path):
     rec = read(p, resample=True).recordings[0]
     np.testing.assert_allclose(rec["displacement"], 2.0 * rec.time + 1.0, rtol=1e-12)
     assert any("resampled" in q and "0.3" in q for q in rec.problems)
+
+
+def test_excel_style_bom_crlf_quoted_header(tmp_path):
+    p = tmp_path / "excel.csv"
+    p.write_bytes(b'\xef\xbb\xbf# mode: current\r\n"time [s]";"current [A]"\r\n'
+                  b"0;1,5\r\n0,01;2,5\r\n0,02;3\r\n")
+    rec = read(p).recordings[0]
+    assert rec.fs == pytest.approx(100.0, rel=1e-12) and rec.mode == "current"
+    np.testing.assert_allclose(rec["current"], [1.5, 2.5, 3.0])
