@@ -134,6 +134,10 @@ def _build(doc: _Lines, chead: dict[str, list[str]], names: list[str], names_lin
     xi = [i for i in cols if names[i] == "X_Value"]
     yi = [i for i in cols if names[i] != "X_Value"]
     table = _numeric(rows, names, cols, doc, first)
+    xdim = [d for d in chead.get("X_Dimension", []) if d]
+    if xdim and any(d.lower() != "time" for d in xdim):
+        raise DataFormatError(f"{where}: X_Dimension is {xdim[0]!r}, not Time; hid reads LVM time "
+                              "series only (export spectra or FRFs as a CSV FRF table)")
     units = chead.get("Y_Unit_Label", [])
     deltas = chead.get("Delta_X", [])
     meta = {k: v for k, v in doc.meta.items() if k in ("mode", "stimulus", "added_mass")}

@@ -198,3 +198,29 @@ def test_help_shows_examples():
     for cmd in ("info", "ingest"):
         result = _run(cmd, "--help")
         assert result.exit_code == 0 and f"Example: hid {cmd} " in result.stdout
+
+
+def test_ingest_mixed_formats_end_to_end(tmp_path):
+    from hid.datasets.frf_io import write_zma
+    from hid.datasets.lvm_io import write_lvm
+    from hid.datasets.recording import FRF
+    from hid.datasets.uff_io import write_uff
+
+    rng = np.random.default_rng(5)
+    rec = Recording("lvm run", 200.0, [Channel("force", "force", rng.normal(size=300), "N",
+                                               "N")], mode="voltage")
+    f = np.linspace(1, 100, 10)
+    files = [_good(tmp_path), _tdms(tmp_path), write_lvm(rec, tmp_path / "r.lvm"),
+             write_uff(Session([rec]), tmp_path / "r.uff"),
+             write_zma(FRF(f, 3.6 + 0.5j * f, "current", "voltage", "voltage"),
+                       tmp_path / "z.zma")]
+    out = tmp_path / "all.mcap"
+    result = _run("ingest", *files, "-o", out, "--json")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert len(summary["recordings"]) == 4 and len(summary["frfs"]) == 1
+    assert [i["path"] for i in summary["provenance"]["inputs"]] == [str(p) for p in files]
+    back = read_session(out)
+    assert np.array_equal(back.recordings[2]["force"], rec["force"])
+    info = json.loads(_run("info", out, "--json").stdout)
+    assert info["files"][0]["frfs"][0]["path"] == "ui_v"
