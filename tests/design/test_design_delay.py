@@ -90,3 +90,30 @@ def test_thesis_weight_is_the_lag_error_not_the_delay_error():
     lag_error = np.abs(1 / (1 + tau * s) - 1)       # relative error of the lag model
     np.testing.assert_allclose(lag_error, np.abs(tau * s / (1 + tau * s)), rtol=1e-12)
     assert np.max(np.abs(np.exp(-s * tau) - 1)) > 1.9   # the delay's error reaches 2
+
+
+def test_thesis_curve_is_eq_3_27():
+    K, tau = 1e4, 2e-3
+    a = ACT
+    lp = loop_polys(a, "none", spring(K))
+    kp = 0.8 * float(kp_limits(a, "none", K).kp_max)
+    cl = closed_loop(a, kp, "none", spring(K))
+    w = np.logspace(0, 4, 200)
+    rs = robust_stability(lp, cl.num_r, cl.den, kp, tau, omega=w)
+    k = a.k + K   # eq 3.27's k is everything the actuator pushes against
+    eq = (kp * a.Bl / np.sqrt((a.m * a.L * w**3 - (k * a.L + a.Bl**2 + a.c * a.R) * w)**2
+                              + (kp * a.Bl + k * a.R - (a.m * a.R + a.c * a.L) * w**2)**2)
+          * w * tau / np.sqrt(1 + (w * tau)**2))
+    np.testing.assert_allclose(rs.thesis_curve, eq, rtol=1e-10)
+
+
+def test_hydraulic_delay_margin_matches_python_control():
+    from hid.models import HydraulicActuator
+    from hid.models.loop import LoopPolys
+
+    h = HydraulicActuator(K_act=2e9, p=100.0, zeta_a=0.1, omega_a=150.0)
+    num, den = h.open_loop(30.0)
+    lp = LoopPolys(den, np.zeros(1), num)
+    kp = 0.03
+    _, pm, _, _, wgc, _ = control.stability_margins(control.tf(kp * num, den))
+    assert delay_margin(lp, kp) == pytest.approx(np.deg2rad(pm) / wgc, rel=DM_REL)
