@@ -154,3 +154,17 @@ def test_hydraulic_limit_vs_eigenvalues_and_printed_eq_3_16(k):
     num, den = HYD.open_loop(k)
     gm = control.stability_margins(control.tf(num, den))[0]
     assert kmax == pytest.approx(gm, rel=GM_REL)
+
+
+def test_eq_6_7_difference_is_kR_over_Bl_not_kR_over_BlL():
+    """Eq 6.7 prints K_pmax,ffx = K_pmax + kR/(Bl L); the derived difference is k R / Bl
+    (the printed L makes the units wrong)."""
+    K = np.array([0.0, 1e4, 1e5])
+    diff = kp_limits(ACT, "ff_x", K).kp_max - kp_limits(ACT, "none", K).kp_max
+    np.testing.assert_allclose(diff, (ACT.k + K) * ACT.R / ACT.Bl, rtol=1e-10)
+
+
+def test_eq_6_18_infinite_mass_limit():
+    a = ACT
+    big = float(kp_limits(a, "none", 0.0, M=1e9).kp_max)
+    assert big == pytest.approx(a.Bl * a.R / a.L + a.c * a.R**2 / (a.Bl * a.L), rel=1e-6)
