@@ -72,7 +72,9 @@ MAGIC = b"\x89MCAP0\r\n"
 DEFAULT_CHUNK_SAMPLES = 16384
 #: bytes per MCAP chunk before it is closed (a few blocks; bounds reader memory)
 MCAP_CHUNK_BYTES = 4 << 20
-COMPRESSIONS = ("zstd", "lz4", "none")
+#: chunk compression: "none" is the default (fastest: reading is a memory copy); "zstd"
+#: makes quantised lab data some 20-30 % smaller at about 4x the read time
+COMPRESSIONS = ("none", "zstd", "lz4")
 _BLOCK_HEAD = struct.Struct("<ddQ")
 FRF_FIELDS = ("freq_hz", "real", "imag", "coherence", "variance")
 FRF_SCHEMA = "hid_msgs/msg/FRF"
@@ -159,7 +161,7 @@ def encode_arrays(head: bytes, arrays: Sequence[np.ndarray]) -> bytearray:
     return buf
 
 
-def decode_arrays(data: bytes, head_size: int, n_arrays: int,
+def decode_arrays(data: bytes | memoryview, head_size: int, n_arrays: int,
                   where: str) -> tuple[bytes, list[np.ndarray]]:
     """Inverse of :func:`encode_arrays`: (head bytes, read-only float64 views)."""
     if len(data) < 4 + head_size or data[:4] != CDR_HEADER:
@@ -224,7 +226,7 @@ class SessionWriter:
     """
 
     def __init__(self, path: str | os.PathLike, force: bool = False,
-                 chunk_samples: int = DEFAULT_CHUNK_SAMPLES, compression: str = "zstd",
+                 chunk_samples: int = DEFAULT_CHUNK_SAMPLES, compression: str = "none",
                  metadata: dict[str, Any] | None = None) -> None:
         if chunk_samples < 1:
             raise DataFormatError(f"chunk_samples = {chunk_samples} must be >= 1")
@@ -386,7 +388,7 @@ class SessionWriter:
 
 def write_session(session: Session, path: str | os.PathLike, force: bool = False,
                   chunk_samples: int = DEFAULT_CHUNK_SAMPLES,
-                  compression: str = "zstd") -> Path:
+                  compression: str = "none") -> Path:
     """Write a whole session to an MCAP file atomically; return the path."""
     with SessionWriter(path, force, chunk_samples, compression, session.metadata) as w:
         for rec in session.recordings:
@@ -528,14 +530,86 @@ def _cross_check(p: Path, reader, recs: dict, frfs: dict, counts: dict) -> None:
             raise DataFormatError(f"{p}: FRF '{name}' has no topic {h['topic']}")
 
 
+#: MCAP opcodes and the fixed part of a Message record (channel id, sequence, times)
+_OP_MESSAGE, _OP_CHUNK = 0x05, 0x06
+_MESSAGE_HEAD = 2 + 4 + 8 + 8
+#: largest chunk record hid reads (its writer makes ~4 MiB chunks)
+_CHUNK_LIMIT = 1 << 31
+
+
+def _topic_messages(p: Path, reader, topic: str) -> Iterator[memoryview]:
+    """Payloads of one topic's messages in file order, one chunk in memory at a time.
+
+    The chunks are found through the summary's chunk index (read by the ``mcap``
+    library) and parsed here with zero-copy views: ``SeekingReader.iter_messages``
+    copies every payload and, without log-time ordering, reads every chunk before it
+    yields the first message.
+    """
+    summary = reader.get_summary()
+    if summary is None:
+        raise DataFormatError(f"{p}: MCAP file has no summary section; write it again")
+    ids = {cid for cid, c in summary.channels.items() if c.topic == topic}
+    stream = reader._stream
+    for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        if ci.message_index_offsets and not ids & set(ci.message_index_offsets):
+            continue
+        records = _chunk_records(p, stream, ci.chunk_start_offset)
+        off, end = 0, len(records)
+        while off < end:
+            if off + 9 > end:
+                raise DataFormatError(f"{p}: chunk at byte {ci.chunk_start_offset} ends "
+                                      "inside a record; the file is damaged")
+            op, length = struct.unpack_from("<BQ", records, off)
+            off += 9
+            if off + length > end:
+                raise DataFormatError(f"{p}: record overruns its chunk at byte "
+                                      f"{ci.chunk_start_offset}; the file is damaged")
+            if op == _OP_MESSAGE and length >= _MESSAGE_HEAD:
+                (cid,) = struct.unpack_from("<H", records, off)
+                if cid in ids:
+                    yield records[off + _MESSAGE_HEAD:off + length]
+            off += length
+
+
+def _chunk_records(p: Path, stream, offset: int) -> memoryview:
+    """The decompressed, CRC-checked records of the chunk at ``offset``."""
+    stream.seek(offset)
+    head = stream.read(9)
+    if len(head) < 9 or head[0] != _OP_CHUNK:
+        raise DataFormatError(f"{p}: no chunk at byte {offset}; the file is damaged")
+    (length,) = struct.unpack_from("<Q", head, 1)
+    if length > _CHUNK_LIMIT:
+        raise DataFormatError(f"{p}: chunk at byte {offset} claims {length} bytes")
+    body = stream.read(length)
+    if len(body) != length or length < 40:
+        raise DataFormatError(f"{p}: chunk at byte {offset} is cut short")
+    _, _, usize, crc, clen = struct.unpack_from("<QQQII", body, 0)
+    comp = bytes(body[32:32 + clen])
+    (rlen,) = struct.unpack_from("<Q", body, 32 + clen)
+    data = memoryview(body)[40 + clen:40 + clen + rlen]
+    if comp == b"zstd":
+        import zstandard
+
+        data = memoryview(zstandard.ZstdDecompressor().decompress(data, max_output_size=usize))
+    elif comp == b"lz4":
+        import lz4.frame
+
+        data = memoryview(lz4.frame.decompress(data))
+    elif comp:
+        raise DataFormatError(f"{p}: chunk at byte {offset} uses unknown compression {comp!r}")
+    if len(data) != usize or (crc and zlib.crc32(data) != crc):
+        raise DataFormatError(f"{p}: chunk at byte {offset} fails its CRC/size check; the "
+                              "file is damaged, copy or write it again")
+    return data
+
+
 def _block_views(p: Path, reader, header: dict[str, Any]) -> Iterator[list[np.ndarray]]:
     """Decoded blocks of one recording, checked to be contiguous, in file order."""
     n_ch = len(header["channels"])
     expect = 0
-    for k, (_, _, msg) in enumerate(reader.iter_messages(topics=[header["topic"]],
-                                                          log_time_order=False)):
+    for k, payload in enumerate(_topic_messages(p, reader, header["topic"])):
         where = f"{p}: recording '{header['name']}' block {k}"
-        head, arrays = decode_arrays(msg.data, _BLOCK_HEAD.size, n_ch, where)
+        head, arrays = decode_arrays(payload, _BLOCK_HEAD.size, n_ch, where)
         _, _, first = _BLOCK_HEAD.unpack(head)
         if first != expect or len({len(a) for a in arrays}) > 1:
             raise DataFormatError(f"{where}: starts at sample {first}, expected {expect}, "
@@ -612,12 +686,11 @@ def _read_recording(p: Path, reader, header: dict[str, Any], n: int) -> Recordin
 
 
 def _read_frf(p: Path, reader, header: dict[str, Any]) -> FRF:
-    msgs = [m for _, _, m in reader.iter_messages(topics=[header["topic"]],
-                                                   log_time_order=False)]
+    msgs = list(_topic_messages(p, reader, header["topic"]))
     where = f"{p}: FRF '{header['name']}'"
     if len(msgs) != 1:
         raise DataFormatError(f"{where}: expected one message, found {len(msgs)}")
-    _, (f, re_, im, coh, var) = decode_arrays(msgs[0].data, 0, len(FRF_FIELDS), where)
+    _, (f, re_, im, coh, var) = decode_arrays(msgs[0], 0, len(FRF_FIELDS), where)
     return FRF(f.copy(), re_ + 1j * im, header["input"], header["output"], header["mode"],
                coh.copy() if len(coh) else None, var.copy() if len(var) else None,
                header["name"], header["metadata"], header["source"] or str(p))
