@@ -153,6 +153,7 @@ class DesignResult:
     inputs: dict[str, Any] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     stiffness_ff: float = float("nan")   # N/m, k_actuator + K: what ff_r/ff_x compensate
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def delay_margin(self) -> float:
@@ -177,7 +178,7 @@ class DesignResult:
             "mass_limit": dict(self.mass_limit),
             "recommendation": None if self.recommendation is None
             else self.recommendation.summary(),
-            "inputs": dict(self.inputs),
+            "inputs": dict(self.inputs), "warnings": list(self.warnings),
         }
         if self.lab:
             out["lab_units"] = self._lab_summary()
@@ -402,6 +403,12 @@ def design(params, stiffness: float, stiffness_range: tuple[float, float] | None
                        pd.kp, kp_fraction, dt, delay, source, stiffness_error, grid, {},
                        inputs=inputs)
     res.lab = _lab(ps)
+    if act.L2 is not None:
+        res.warnings.append("the parameter file's extended coil model (L2, R2) is not used: "
+                            "the loop models use the plain coil R + L s")
+    if res.lab is None:
+        res.warnings.append("no lab units: the parameter file lacks "
+                            "sensors.displacement.m_per_unit or G_v")
     res.stiffness_ff = act.k + stiffness
     res.options = {"stiffness": stiffness, "stiffness_range": _lst(stiffness_range),
                    "scheme": scheme, "kp": kp, "kp_fraction": kp_fraction, "dt": dt,
