@@ -195,3 +195,28 @@ def test_duplicate_names_are_refused(tmp_path):
     with pytest.raises(DataFormatError, match="declared twice"):
         write_session(s, tmp_path / "d.mcap")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_foxglove_ros2_decoder_reads_the_blocks(tmp_path):
+    """mcap-ros2-support parses the declared ros2msg schemas and decodes the CDR blocks."""
+    from mcap_ros2.decoder import DecoderFactory
+
+    s = _session()
+    p = write_session(s, tmp_path / "s.mcap", chunk_samples=1500)
+    with open(p, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        decoded = {}
+        for _, ch, _, msg in reader.iter_decoded_messages():
+            decoded.setdefault(ch.topic, []).append(msg)
+    rec = s.recordings[0]
+    blocks = decoded["/recordings/run 1"]
+    assert [b.first_sample for b in blocks] == [0, 1500, 3000, 4500]
+    np.testing.assert_array_equal(np.concatenate([b.lvdt for b in blocks]), rec["displacement"])
+    sim = decoded["/recordings/sim/out"]
+    np.testing.assert_array_equal(np.concatenate([b.ground_acceleration for b in sim]),
+                                  s.recordings[1]["ground_acceleration"])
+    (z,) = decoded["/frfs/H1 xs_v"]
+    np.testing.assert_array_equal(np.asarray(z.real) + 1j * np.asarray(z.imag),
+                                  s.frfs[0].response)
+    (z2,) = decoded["/frfs/Z"]
+    assert len(z2.coherence) == 0 and len(z2.freq_hz) == 2
