@@ -51,6 +51,8 @@ def command(
     rng = parse_range(stiffness_range, "--stiffness-range") if stiffness_range else None
     res = design(params, stiffness, rng, scheme, kp, 0.8 if kp_fraction is None else kp_fraction,
                  dt, delay, stiffness_error, structure, specimen_mass, specimen_damping)
+    for w in res.warnings:
+        err(f"warning: {w}")
     if output is not None:
         write_design(res, output, force)
         err(f"wrote {output}")

@@ -451,6 +451,10 @@ def _hybrid(res: DesignResult, act: EMActuator, structure, stiffness_error, desi
 
     res.recommendation = recommend(act, design_k, res.kp_fraction, kp_given, structure,
                                    stiffness_error, ki_fn)
+    if structure.physical_stiffness != res.stiffness:
+        res.warnings.append(f"hybrid bounds use the structure's physical spring "
+                            f"({structure.physical_stiffness:.6g} N/m), not the specimen "
+                            f"stiffness {res.stiffness:.6g} N/m")
     k_i = res.recommendation.k_i if res.primary == "ff_if" else 0.0
     res.hybrid = hybrid_bounds(act, structure, res.kp, res.primary, k_i)
 
