@@ -136,7 +136,7 @@ def find_segments(x: np.ndarray, fs: float) -> list[tuple[int, int]]:
     A segment starts at the release (the largest excursion at the burst onset) and runs
     until the next burst or the end of the recording.
     """
-    f0 = dominant_frequency(x, fs)
+    f0 = dominant_frequency(np.diff(x), fs)  # the velocity spectrum ignores holds and drift
     period = fs / f0
     v = _moving_mean(np.gradient(x) * fs, period / 8)
     r = np.sqrt(_moving_mean(v ** 2, period))
@@ -151,7 +151,15 @@ def find_segments(x: np.ndarray, fs: float) -> list[tuple[int, int]]:
         lo = max(a - int(period), 0)
         hi = min(a + int(period), len(x))
         base = np.median(x[min(_b, len(x) - 1):]) if _b < len(x) else np.median(x)
-        start = lo + int(np.argmax(np.abs(x[lo:hi] - base)))
+        peak = lo + int(np.argmax(np.abs(x[lo:hi] - base)))
+        # a hold before the release is not part of the free response: start where the
+        # motion departs from the held value (any start after the release fits exactly)
+        sig = noise_sigma(x)
+        held = x[max(peak - 20, 0):peak + 1]
+        level = float(np.median(held))
+        moved = np.flatnonzero(np.abs(x[peak:hi] - level) > 2 * ACTIVITY_SNR * sig)
+        is_hold = len(held) > 5 and np.std(held) < 2 * sig
+        start = peak + (int(moved[0]) if len(moved) and is_hold else 0)
         stop = bursts[i + 1][0] - int(period) if i + 1 < len(bursts) else len(x)
         segs.append((start, max(stop, start + 1)))
     return segs

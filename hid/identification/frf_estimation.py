@@ -208,27 +208,34 @@ def _noise_var(com: np.ndarray, n: int) -> np.ndarray:
 def drop_transients(acc: _Periodic, excited: np.ndarray) -> tuple[_Periodic, int]:
     """Leading held-back periods that deviate from the steady state are dropped.
 
-    Returns the accumulator with the steady held-back periods merged and the number of
-    transient periods dropped.
+    Each held-back period is compared with the mean and variance of all the *other*
+    periods (leave-one-out, so a transient does not hide itself by inflating the
+    variance). Returns the accumulator with the steady held-back periods merged and the
+    number of transient periods dropped.
     """
     kept = acc.first
     if len(kept) == 0:
         return acc, 0
-    if acc.n >= 2:
-        ref_mean, ref_var = acc.mean, _noise_var(acc.com, acc.n)
-    else:
-        tail = kept[len(kept) // 2:]
-        ref_mean, ref_var = tail.mean(axis=0), tail.var(axis=0, ddof=1) if len(tail) > 1 \
-            else np.ones(tail.shape[1:])
-    floor = 1e-30 + 1e-12 * np.abs(ref_mean[:, excited]) ** 2
-    dev = np.abs(kept[:, :, excited] - ref_mean[None, :, excited]) ** 2 / (
-        ref_var[None, :, excited] + floor)
-    score = dev.mean(axis=(1, 2))
+    full = _merge(acc, kept) if acc.n else _merge(None, kept)
+    n = full.n
+    if n < 4:
+        out = full
+        out.first, out.first_used = kept, len(kept)
+        return out, 0
+    mean = full.mean[:, excited]
+    m2 = np.real(np.einsum("iif->if", full.com))[:, excited]
+    score = []
+    for x in kept[:, :, excited]:
+        mean_o = (n * mean - x) / (n - 1)
+        m2_o = m2 - np.real((x - mean_o) * np.conj(x - mean))
+        # a noise-free channel (the command read back digitally) has round-off variance
+        var_o = np.maximum(m2_o / (n - 2), 1e-12 * np.abs(mean_o) ** 2 + 1e-300)
+        score.append(float(np.mean(np.abs(x - mean_o) ** 2 / var_o)))
     n_drop = 0
     while n_drop < len(kept) - 1 and score[n_drop] > TRANSIENT_RATIO:
         n_drop += 1
     steady = kept[n_drop:]
-    out = _merge(acc, steady) if len(steady) else acc
+    out = _merge(acc, steady) if acc.n else _merge(None, steady)
     out.first, out.first_used = kept, len(steady)
     return out, n_drop
 

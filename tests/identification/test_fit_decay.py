@@ -1,0 +1,93 @@
+"""Decay analysis against analytic damped sinusoids and a Coulomb (dry-friction) decay."""
+
+import numpy as np
+import pytest
+from fit_helpers import decay_signal
+
+from hid.datasets.recording import Channel, Recording
+from hid.errors import DataFormatError
+from hid.identification.decay import analyse_recording, analyse_segment
+
+FS = 2000.0
+WN, ZETA = 9.608, 0.1144          # thesis current-off: sqrt(210/2.275), 5/(2 sqrt(210 m))
+NOISE = 2e-6                      # m, LVDT noise
+#: NLS estimates must sit within this many of their own standard errors of the truth
+SIGMAS = 4.0
+#: the exact log decrement on 50-sigma peaks is within this of the true zeta
+LOGDEC_REL = 0.01
+
+
+def _rec(x, mode="current-off", name="decay"):
+    return Recording(name, FS, [Channel("d", "displacement", x, "m", "in")], mode, "decay")
+
+
+def test_damped_sinusoid_with_offset_and_drift():
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 8, 1 / FS)
+    x = decay_signal(t, 4e-3, WN, ZETA, offset=1.3e-3, drift=2e-5) + rng.normal(0, NOISE,
+                                                                              len(t))
+    d = analyse_segment(t, x, FS)
+    a, wd = ZETA * WN, WN * np.sqrt(1 - ZETA ** 2)
+    assert abs(d.decay_rate - a) < SIGMAS * d.std["decay_rate"]
+    assert abs(d.omega_d - wd) < SIGMAS * d.std["omega_d"]
+    assert abs(d.zeta - ZETA) < SIGMAS * d.std["zeta"]
+    assert abs(d.offset - 1.3e-3) < 1e-6
+    assert abs(d.drift - 2e-5) < 1e-6
+    assert abs(d.zeta_logdec - ZETA) < LOGDEC_REL * ZETA
+    # eq 5.1 is the small-damping form: it overestimates by 1/sqrt(1 - zeta^2)
+    assert d.zeta_eq51 == pytest.approx(d.zeta_logdec / np.sqrt(1 - d.zeta_logdec ** 2),
+                                        rel=1e-3)
+    assert d.envelope_kind == "viscous"
+
+
+def test_coulomb_decay_has_linear_envelope():
+    """Dry friction F: each half cycle the amplitude drops by 2F/k (exact piecewise solution)."""
+    wn, k, fc = 9.6, 210.0, 0.06
+    t = np.arange(0, 6, 1 / FS)
+    x = np.empty_like(t)
+    xs, t0, step = 4e-3, 0.0, fc / k
+    while abs(xs) > step:  # half cycle about the friction-shifted centre
+        c = step * np.sign(xs)
+        sel = (t >= t0) & (t < t0 + np.pi / wn)
+        x[sel] = c + (xs - c) * np.cos(wn * (t[sel] - t0))
+        xs, t0 = 2 * c - xs, t0 + np.pi / wn
+    x[t >= t0] = xs
+    x += np.random.default_rng(2).normal(0, NOISE, len(t))
+    d = analyse_segment(t, x, FS)
+    assert d.envelope_kind == "coulomb"
+    assert d.envelope_rss["coulomb"] < d.envelope_rss["viscous"]
+
+
+def test_segments_mean_spread_and_mechanics():
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 6, 1 / FS)
+    parts = []
+    for x0 in (3e-3, -2e-3):
+        parts += [np.full(int(FS), x0), decay_signal(t, x0, WN, ZETA)]
+    x = np.concatenate(parts)
+    x = x + rng.normal(0, NOISE, len(x))
+    an = analyse_recording(_rec(x))
+    assert len(an.decays) == 2
+    starts = [d.t_start for d in an.decays]
+    # the analysis starts where the motion leaves the held value: within 20 ms of release
+    assert 1.0 <= starts[0] < 1.02
+    assert 8.0 <= starts[1] < 8.02
+    m = 2.275
+    mech = an.mechanical(m)
+    assert mech["k"] == pytest.approx(m * WN ** 2, rel=1e-3)
+    assert mech["c_m"] == pytest.approx(2 * m * ZETA * WN, rel=5e-3)
+    s = an.summary()
+    assert s["n"] == 2 and s["zeta"]["spread"] >= 0
+
+
+def test_too_short_decay_is_an_error():
+    t = np.arange(0, 0.4, 1 / FS)  # less than one period of 0.65 s
+    x = decay_signal(t, 3e-3, WN, ZETA) + np.random.default_rng(4).normal(0, NOISE, len(t))
+    with pytest.raises(DataFormatError, match="too short to measure"):
+        analyse_segment(t, x, FS, "short.csv")
+
+
+def test_no_decay_in_noise():
+    x = np.random.default_rng(5).normal(0, NOISE, 4000)
+    with pytest.raises(DataFormatError):
+        analyse_recording(_rec(x))
