@@ -1,16 +1,91 @@
-"""`hid fit` (placeholder: being built)."""
+"""`hid fit`: recordings, FRF tables or a session -> a parameter file with uncertainties."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import err, handle_errors, parse_assignments, parse_range, print_json
 
 NAME = "fit"
-HELP = "Not built yet."
-EPILOG = "Example: hid fit --help"
+HELP = ("Fit m, c_m, K_d, k, Bl, L, R, G_c, G_v and per-path delays to decays, recordings "
+        "and FRF tables at once, with standard errors, correlations and identifiability.")
+EPILOG = ("Example: hid fit session.mcap -o params.toml --known R=3.58 --band 0.2:40  "
+          "(known values and masses in SI, or with a unit: --added-mass imp.zma='8.017 g')")
 
 
-def command() -> None:
-    err("hid fit: not built yet")
-    raise typer.Exit(1)
+@handle_errors
+def command(
+    data: list[Path] = typer.Argument(..., help="Recordings, FRF tables or a session MCAP."),
+    output: Path = typer.Option(..., "-o", "--output", help="Parameter file to write (TOML)."),
+    known: list[str] = typer.Option(None, "--known", help="Fix a parameter: NAME=VALUE (SI)."),
+    band: str = typer.Option(None, "--band", help="Fit band LO:HI in Hz, e.g. 0.5:40."),
+    added_mass: list[str] = typer.Option(
+        None, "--added-mass", help="FILE=MASS: mass (kg, or '8.017 g') added in that file."),
+    params_in: Path = typer.Option(None, "--params", help="Start from (and keep 'known' "
+                                   "values of) this parameter file."),
+    actuator: str = typer.Option(None, "--actuator", help="electromagnetic or hydraulic."),
+    extended_coil: bool = typer.Option(False, "--extended-coil",
+                                       help="Fit the extended coil model (L2, R2)."),
+    strict: bool = typer.Option(False, "--strict", help="Fail if any parameter is not "
+                                "determined by the data."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON on stdout."),
+    force: bool = typer.Option(False, "--force", help="Overwrite the output file."),
+) -> None:
+    from hid.cli.common import progress_bar
+    from hid.fileio import check_writable
+    from hid.identification.fit import fit
+    from hid.units import parse_quantity
+
+    check_writable(output, force)
+    kn = {k: _known_value(k, v) for k, v in parse_assignments(known, "--known").items()}
+    masses = {Path(k).name: parse_quantity(v, "mass", f"--added-mass {k}")
+              for k, v in parse_assignments(added_mass, "--added-mass").items()}
+    rng = parse_range(band, "--band") if band else None
+    if actuator and actuator not in ("electromagnetic", "hydraulic"):
+        err(f"error: --actuator {actuator}: use electromagnetic or hydraulic")
+        raise typer.Exit(2)
+    with progress_bar("fitting") as update:
+        result = fit([str(p) for p in data], known=kn, band=rng, added_mass=masses,
+                     params_in=str(params_in) if params_in else None, actuator=actuator,
+                     extended_coil=extended_coil, strict=strict,
+                     progress=lambda frac, *a: update(frac))
+    result.write(output, force)
+    for p in result.problems:
+        err(f"warning: {p}")
+    if as_json:
+        print_json(result.summary())
+    else:
+        _table(result)
+        err(f"wrote {output}")
+
+
+def _known_value(name: str, value: str) -> float:
+    """SI number; a mass or a delay may carry a unit ('8.017 g', '2 ms')."""
+    from hid.units import parse_quantity
+
+    if name == "m":
+        return parse_quantity(value, "mass", f"--known {name}")
+    if name.startswith("tau_"):
+        return parse_quantity(value, "time", f"--known {name}")
+    return _number(name, value)
+
+
+def _number(name: str, value: str) -> float:
+    from hid.errors import SchemaError
+
+    try:
+        return float(value)
+    except ValueError:
+        raise SchemaError(f"--known {name}={value}: not a number (SI units, e.g. "
+                          "R=3.58)") from None
+
+
+def _table(result) -> None:
+    typer.echo(f"{'parameter':<12}{'value':>14}{'std':>12}  {'unit':<8}status")
+    for n, p in result.params.parameters.items():
+        std = f"{p.std:.3g}" if p.std is not None else "-"
+        typer.echo(f"{n:<12}{p.value:>14.6g}{std:>12}  {p.unit:<8}{p.status}")
+    for line in result.identifiability.explanations:
+        typer.echo(f"identifiability: {line}")
