@@ -25,6 +25,12 @@ def command(
     csv_dir: Path = typer.Option(None, "--csv", metavar="DIR",
                                  help="Also write every recording and FRF as CSV into DIR."),
     seed: int = typer.Option(0, "--seed", help="Random seed (noise, phases); reproducible."),
+    fs: float = typer.Option(1000.0, "--fs", help="Sample rate in Hz."),
+    k3: float = typer.Option(0.0, "--k3", help="Rubber-band stiffening k3 x^3, in N/m^3."),
+    friction: float = typer.Option(0.0, "--friction", help="Coulomb friction force, in N."),
+    no_noise: bool = typer.Option(False, "--no-noise", help="Noise-free (exact) recordings."),
+    compress: bool = typer.Option(False, "--compress", help="zstd chunk compression "
+                                  "(smaller file, slower to read)."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
 ) -> None:
@@ -32,7 +38,9 @@ def command(
     from hid.datasets.synth import synth
 
     with progress_bar("synthesising") as update:
-        result = synth(params, output, csv_dir, seed, force, progress=update)
+        result = synth(params, output, csv_dir, seed, force, progress=update, fs=fs,
+                       cubic_stiffness=k3, coulomb_friction=friction, noise=not no_noise,
+                       compression="zstd" if compress else "none")
     summary = result.summary()
     if json_out:
         print_json(summary)

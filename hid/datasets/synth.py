@@ -22,7 +22,8 @@ stimulus channel is the command itself. A parameter set whose ``tau_xi_v`` diffe
 ``d_x - d_i`` gets a warning in the session metadata.
 
 Sensor noise is white Gaussian with lab-like levels (:class:`NoiseLevels`); the LVDT is
-read in inches (``original_unit = "in"``) and quantised to its resolution.
+read in the parameter set's displacement sensor unit (inches by default,
+``original_unit = "in"``) and quantised to its resolution.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ class NoiseLevels:
     stimulus: float = 2e-5  # V: read-back of the command (16-bit over +-0.6 V)
     current: float = 5e-4  # A: current monitor (0.5 mA)
     displacement: float = 2e-6  # m: LVDT conditioner noise
-    lvdt_lsb_in: float = 1e-5  # in: LVDT read-out resolution (0 = not quantised)
+    lvdt_lsb: float = 1e-5  # LVDT read-out resolution in its unit (0 = not quantised)
 
 
 @dataclass
@@ -182,7 +183,8 @@ def _multisine(act, ps, run: Run, plan: SynthPlan, rng) -> tuple[dict, dict]:
             sig[r] = np.tile(ms.period(h), run.n_periods)
     info = {"period_s": ms.period_s, "n_periods": run.n_periods,
             "lines_hz": ms.freq_hz.tolist(), "amplitudes": ms.amplitudes.tolist(),
-            "phases_rad": ms.phases.tolist(), "periodic_steady_state": True}
+            "phases_rad": ms.phases.tolist(), "periodic_steady_state": not plan.nonlinear,
+            "settling_periods_dropped": 2 if plan.nonlinear else 0}
     return sig, info
 
 
@@ -223,24 +225,32 @@ def _nonlinear(act, mode, s, plan: SynthPlan, roles, delays, x0=None) -> np.ndar
                               [delays[r] for r in roles])
 
 
-def _add_noise(sig: dict[str, np.ndarray], noise: NoiseLevels | None, rng) -> None:
+def lvdt_unit(ps: ParameterSet) -> tuple[str, float]:
+    """The LVDT's unit and metres per unit from the parameter set (default inches)."""
+    sensor = ps.sensors.get("displacement", {})
+    return str(sensor.get("unit", "in")), float(sensor.get("m_per_unit", INCH))
+
+
+def _add_noise(sig: dict[str, np.ndarray], noise: NoiseLevels | None, rng,
+               m_per_unit: float) -> None:
     if noise is None:
         return
     for role in sig:
         sig[role] = sig[role] + rng.normal(0.0, getattr(noise, role), len(sig[role]))
-    if noise.lvdt_lsb_in > 0:
-        lsb = noise.lvdt_lsb_in
-        sig["displacement"] = np.round(sig["displacement"] / INCH / lsb) * lsb * INCH
+    if noise.lvdt_lsb > 0:
+        lsb = noise.lvdt_lsb
+        sig["displacement"] = np.round(sig["displacement"] / m_per_unit / lsb) * lsb * m_per_unit
 
 
-def _channels(sig: dict[str, np.ndarray], noise: NoiseLevels | None) -> list[Channel]:
-    units = {"stimulus": ("V", "V"), "current": ("A", "A"), "displacement": ("m", "in")}
+def _channels(sig: dict[str, np.ndarray], noise: NoiseLevels | None,
+              lvdt: tuple[str, float]) -> list[Channel]:
+    units = {"stimulus": ("V", "V"), "current": ("A", "A"), "displacement": ("m", lvdt[0])}
     out = []
     for role in ("stimulus", "current", "displacement"):
         unit, orig = units[role]
         meta: dict[str, Any] = {"noise_std": getattr(noise, role) if noise else 0.0}
         if role == "displacement":
-            meta["m_per_unit"] = INCH
+            meta["m_per_unit"] = lvdt[1]
             meta["sensor"] = "LVDT"
         out.append(Channel(role, role, sig[role], unit, orig, meta))
     return out
@@ -261,7 +271,8 @@ def synth_run(act: EMActuator, ps: ParameterSet, run: Run, plan: SynthPlan,
     rng = np.random.default_rng([seed, index])
     make = _multisine if run.stimulus == "multisine" else _transient
     sig, info = make(act, ps, run, plan, rng)
-    _add_noise(sig, plan.noise, rng)
+    lvdt = lvdt_unit(ps)
+    _add_noise(sig, plan.noise, rng, lvdt[1])
     d_a, d_x = channel_delays(ps, run.mode)
     meta = {"synthetic": True, "generator": "hid.datasets.synth", "seed": seed,
             "run": asdict(run), "parameters": ps.values(),
@@ -269,7 +280,7 @@ def synth_run(act: EMActuator, ps: ParameterSet, run: Run, plan: SynthPlan,
             "noise": asdict(plan.noise) if plan.noise else None,
             "cubic_stiffness": plan.cubic_stiffness,
             "coulomb_friction": plan.coulomb_friction, **info}
-    rec = Recording(run.name, plan.fs, _channels(sig, plan.noise), run.mode, run.stimulus,
+    rec = Recording(run.name, plan.fs, _channels(sig, plan.noise, lvdt), run.mode, run.stimulus,
                     0.0, meta, source="synthetic")
     meta["run"]["duration"] = rec.duration
     return rec
@@ -299,6 +310,8 @@ def synthesize(params: ParameterSet, plan: SynthPlan | None = None, seed: int = 
     from hid import __version__
 
     plan = default_plan() if plan is None else plan
+    if plan.coulomb_friction < 0:
+        raise SchemaError(f"Coulomb friction {plan.coulomb_friction} N must be >= 0")
     act = EMActuator.from_params(params)
     recs = []
     for i, run in enumerate(plan.runs):
@@ -338,8 +351,20 @@ class SynthResult:
 
 def synth(params_path: str | os.PathLike, output: str | os.PathLike,
           csv_dir: str | os.PathLike | None = None, seed: int = 0, force: bool = False,
-          plan: SynthPlan | None = None, progress=None) -> SynthResult:
-    """Read a parameter file, synthesise a session and write it as MCAP (and CSV)."""
+          plan: SynthPlan | None = None, progress=None, fs: float = 1000.0,
+          cubic_stiffness: float = 0.0, coulomb_friction: float = 0.0,
+          noise: bool = True, compression: str = "none") -> SynthResult:
+    """Read a parameter file, synthesise a session and write it as MCAP (and CSV).
+
+    Without ``plan`` the :func:`default_plan` at ``fs`` is used, with the given
+    nonlinearities and with (``noise``) or without sensor noise.
+    """
+    if plan is None:
+        if not fs > 0:
+            raise SchemaError(f"sample rate {fs} must be > 0")
+        plan = default_plan(fs)
+        plan.cubic_stiffness, plan.coulomb_friction = cubic_stiffness, coulomb_friction
+        plan.noise = NoiseLevels() if noise else None
     from hid.datasets.csv_io import write_session_csv
     from hid.datasets.mcap_io import write_session
     from hid.datasets.paramfile import read_params
@@ -349,6 +374,6 @@ def synth(params_path: str | os.PathLike, output: str | os.PathLike,
     check_writable(output, force)
     session = synthesize(ps, plan, seed, progress)
     session.metadata["parameter_file"] = str(params_path)
-    out = write_session(session, output, force)
+    out = write_session(session, output, force, compression=compression)
     csvs = write_session_csv(session, csv_dir, force) if csv_dir is not None else []
     return SynthResult(Path(params_path), out, csvs, session)

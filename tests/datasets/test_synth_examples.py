@@ -111,3 +111,18 @@ def test_cli_synth_refuses_to_overwrite_and_bad_params(tmp_path):
     r = CliRunner().invoke(app, ["synth", str(bad), "-o", str(tmp_path / "n.mcap")])
     assert r.exit_code == 2 and "parameters.m" in r.output and "Traceback" not in r.output
     assert not (tmp_path / "n.mcap").exists()
+
+
+def test_cli_synth_options_noise_free_nonlinear(tmp_path):
+    out = tmp_path / "n.mcap"
+    r = CliRunner().invoke(app, ["synth", str(ds.example_params_path()), "-o", str(out),
+                                 "--fs", "500", "--no-noise", "--friction", "0.02",
+                                 "--compress"])
+    assert r.exit_code == 0, r.output
+    s = read_session(out)
+    dec = next(x for x in s.recordings if x.name == "decay_4mm")
+    assert dec.fs == 500.0 and dec.metadata["coulomb_friction"] == 0.02
+    assert dec.metadata["noise"] is None and np.all(dec["current"] == 0.0)
+    r = CliRunner().invoke(app, ["synth", str(ds.example_params_path()), "-o",
+                                 str(tmp_path / "b.mcap"), "--friction", "-1"])
+    assert r.exit_code == 2 and "friction" in r.output and "Traceback" not in r.output

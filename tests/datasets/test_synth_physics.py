@@ -180,7 +180,7 @@ def test_seeds_are_reproducible_and_distinct():
 
 
 def test_noise_levels_and_lvdt_resolution():
-    noise = NoiseLevels(stimulus=1e-4, current=2e-3, displacement=5e-6, lvdt_lsb_in=1e-5)
+    noise = NoiseLevels(stimulus=1e-4, current=2e-3, displacement=5e-6, lvdt_lsb=1e-5)
     ps = thesis_parameters()
     run = [Run("d", "current-off", "decay", 10.0, offset=1e-3)]
     quiet = synthesize(ps, _quiet(run)).recordings[0]
