@@ -7,7 +7,8 @@ A :class:`GroundMotion` holds uniformly sampled ground acceleration in m/s^2.
     FILE.AT2 | FILE.csv               a PEER NGA record or a CSV accelerogram
     sine:f=1,a=0.5,T=10               amplitude a m/s^2, frequency f Hz, duration T s
     square:f=0.5,a=0.5,T=10
-    multisine:f=0.5-20,a=0.5,T=20,seed=1   random-phase multisine, RMS a m/s^2
+    multisine:f=0.5-20,a=0.5,T=20,seed=1,periods=3   random-phase multisine, RMS a m/s^2,
+                                      period T, repeated (the FRF skips the first period)
 
 :func:`on_grid` interpolates a record linearly onto the integration step ``dt``;
 when ``dt`` does not divide the record step this resamples and says so in a warning.
@@ -54,9 +55,12 @@ def _kv(text: str, where: str) -> dict[str, str]:
 
 
 def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: float = 1e-3,
-              seed: int = 0) -> GroundMotion:
-    """sine, square (f in Hz) or multisine (f = 'lo-hi' Hz band; a is the RMS)."""
-    n = int(round(T / dt)) + 1
+              seed: int = 0, periods: int = 3) -> GroundMotion:
+    """sine, square (f in Hz, duration T) or multisine (f = 'lo-hi' Hz band, a its RMS,
+    period T, repeated ``periods`` times so the FRF can skip the first one)."""
+    if not (T > 0 and dt > 0 and periods >= 1):
+        raise SimulationError(f"{kind}: T = {T}, dt = {dt} and periods = {periods} must be > 0")
+    n = int(round(T * (periods if kind == "multisine" else 1) / dt)) + 1
     t = np.arange(n) * dt
     if kind in ("sine", "square"):
         w = 2 * np.pi * float(f)
@@ -72,7 +76,8 @@ def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: floa
         acc = np.cos(2 * np.pi * np.outer(t, k * df) + ph).sum(axis=1)
         acc *= a / np.sqrt(np.mean(acc[:-1] ** 2))
         return GroundMotion(dt, acc, f"multisine {lo_f:g}-{hi_f:g} Hz", "synthetic",
-                            metadata={"lines_hz": (k * df).tolist(), "period": period})
+                            metadata={"lines_hz": (k * df).tolist(), "period": period,
+                                      "periods": periods})
     else:
         raise SimulationError(f"unknown synthetic ground motion '{kind}'")
     return GroundMotion(dt, acc, f"{kind} {f} Hz", "synthetic")
@@ -91,7 +96,7 @@ def ground_motion(spec, dt: float = 1e-3) -> GroundMotion:
         try:
             return synthetic(kind, kv.get("f", "1"), float(kv.get("a", 0.5)),
                              float(kv.get("T", 10.0)), float(kv.get("dt", dt)),
-                             int(kv.get("seed", 0)))
+                             int(kv.get("seed", 0)), int(kv.get("periods", 3)))
         except ValueError as exc:
             raise SimulationError(f"ground motion '{s}': {exc}") from None
     return read_record(s)

@@ -21,24 +21,46 @@ from scipy import signal
 from hid.datasets.recording import FRF
 
 
-def delay_estimate(r: np.ndarray, x: np.ndarray, h: float, max_lag_s: float = 0.1) -> float:
-    """Delay (s) of x behind r from the cross-correlation peak with sub-sample refinement."""
-    r = np.asarray(r, float) - np.mean(r)
-    x = np.asarray(x, float) - np.mean(x)
-    if not np.any(r) or not np.any(x):
-        return 0.0
+def _integer_lag(r: np.ndarray, x: np.ndarray, max_lag: int) -> int:
+    """Lag (samples) of the unbiased cross-correlation maximum of x against r."""
     n = len(r)
     nfft = 1 << int(np.ceil(np.log2(2 * n)))
     cc = np.fft.irfft(np.fft.rfft(x, nfft) * np.conj(np.fft.rfft(r, nfft)), nfft)
-    m = max(2, min(n - 1, int(round(max_lag_s / h))))
-    lags = np.r_[np.arange(0, m + 1), np.arange(-m, 0)]
-    vals = np.r_[cc[:m + 1], cc[-m:]]
-    k = int(np.argmax(vals))
-    lag = lags[k]
-    y0, y1, y2 = cc[(lag - 1) % nfft], cc[lag % nfft], cc[(lag + 1) % nfft]
-    den = y0 - 2 * y1 + y2
-    frac = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-    return float((lag + np.clip(frac, -0.5, 0.5)) * h)
+    lags = np.r_[np.arange(0, max_lag + 1), np.arange(-max_lag, 0)]
+    vals = np.r_[cc[:max_lag + 1], cc[-max_lag:]] / (n - np.abs(lags))
+    return int(lags[int(np.argmax(vals))])
+
+
+def delay_estimate(r: np.ndarray, x: np.ndarray, h: float, max_lag_s: float = 0.1) -> float:
+    """Delay (s) of x behind r: cross-correlation peak, then sub-sample least squares.
+
+    The integer lag comes from the cross-correlation; the fraction maximises the fit of
+    ``x ~ g r(t - tau)`` (linear interpolation of r, any gain g) within a sample of it.
+    The fit is used because low-frequency records have a flat correlation peak that
+    spectral leakage shifts by a good fraction of a sample.
+    """
+    from scipy.optimize import minimize_scalar
+
+    r = np.asarray(r, float) - np.mean(r)
+    x = np.asarray(x, float) - np.mean(x)
+    n = len(r)
+    if n < 4 or not np.any(r) or not np.any(x):
+        return 0.0
+    m = max(2, min(n // 2, int(round(max_lag_s / h))))
+    k = _integer_lag(r, x, m)
+    t = np.arange(n, dtype=float)
+    keep = slice(abs(k) + 2, n - abs(k) - 2)
+    if keep.stop - keep.start < 4:
+        return float(k * h)
+
+    def cost(lag):
+        rs = np.interp(t - lag, t, r)[keep]
+        xs = x[keep]
+        return -(xs @ rs) ** 2 / max(rs @ rs, 1e-300)
+
+    best = minimize_scalar(cost, bounds=(k - 1.0, k + 1.0), method="bounded",
+                           options={"xatol": 1e-4})
+    return float(best.x * h)
 
 
 def tracking(r: np.ndarray, x: np.ndarray, h: float) -> dict[str, float]:

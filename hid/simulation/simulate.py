@@ -69,6 +69,17 @@ class SimulationResult:
     def tracking(self) -> dict[str, float]:
         return metrics.tracking(self.histories["r"], self.histories["x_meas"], self.h)
 
+    def frf(self, dof: int = 0, numerical: bool = False):
+        """FRF ground acceleration -> DOF ``dof`` displacement (multisine lines or Welch H1)."""
+        H = self.numerical if numerical else self.histories
+        if H is None:
+            raise SimulationError("the purely numerical solution was not computed")
+        n = min(len(H["u"]), len(self.histories["ag"]))
+        ex = self.config.get("excitation", {})
+        name = f"{'numerical' if numerical else 'hybrid'} u{dof + 1}/ag"
+        return metrics.frf_estimate(self.histories["ag"][:n], H["u"][:n, dof], self.h,
+                                    ex.get("lines_hz"), ex.get("period"), name=name)
+
     def energy_error(self) -> float:
         H = self.histories
         return metrics.energy_error(H["F_fb"], H["r"], H["x_meas"])
@@ -112,6 +123,10 @@ def _load_params(params) -> tuple[ParameterSet, str | None]:
     return ps, sha256_file(params)
 
 
+def _params_path(params) -> str | None:
+    return None if isinstance(params, ParameterSet) else str(params)
+
+
 def _load_structure(structure) -> Structure:
     if structure is None:
         return thesis_structure()
@@ -122,7 +137,7 @@ def _load_structure(structure) -> Structure:
     return read_structure(structure)
 
 
-def load_design(design, params_sha: str | None) -> dict[str, Any]:
+def load_design(design, params_path, warnings: list[str]) -> dict[str, Any]:
     """Gains from a design file or dict; a file made for another parameter file is an error."""
     if design is None:
         return {}
@@ -130,7 +145,7 @@ def load_design(design, params_sha: str | None) -> dict[str, Any]:
         return dict(design)
     from hid.simulation.designinput import read_design_gains
 
-    return read_design_gains(design, params_sha)
+    return read_design_gains(design, params_path, warnings)
 
 
 def _specimen(specimen, structure: Structure, opts: dict | None):
@@ -147,7 +162,7 @@ def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_ma
 
     scheme = scheme or design.get("scheme") or "ff_if"
     K0 = spec_obj.initial_stiffness
-    k_ff = feedforward_stiffness(act, Specimen(K0), design.get("error_factor", 1.0))
+    k_ff = design.get("k_ff", feedforward_stiffness(act, Specimen(K0)))
     kp = kp if kp is not None else design.get("kp")
     if kp is None and dact is not None:
         kp, kmax = default_kp(dact, scheme, k_ff, act.R, act.Bl, K0)
@@ -169,8 +184,10 @@ def _omega_warning(spec, structure: Structure, dt: float) -> str | None:
 
 
 def build_loop(act: EMActuator | None, structure: Structure, spec_obj, ctrl: ControllerSpec,
-               integ, dt: float, extrapolation: int = 0, lead: float = 0.0) -> HybridLoop:
-    """The assembled hybrid loop (``act`` None for the ideal actuator)."""
+               integ, dt: float, extrapolation: int = 0, lead: float = 0.0,
+               delay: float | None = None) -> HybridLoop:
+    """The assembled hybrid loop (``act`` None for the ideal actuator; ``delay`` overrides
+    the parameter set's tau_xs_v)."""
     M, C, K = structure.M, structure.C, structure.K
     b = structure.physical_vector()
     K_num = K - structure.physical_stiffness * np.outer(b, b)
@@ -178,8 +195,8 @@ def build_loop(act: EMActuator | None, structure: Structure, spec_obj, ctrl: Con
     lin = spec_obj.linear()
     dact = None
     if act is not None:
-        dact = (discretize(act, dt, K=lin.K, C=lin.C, M=lin.M) if lin is not None
-                else discretize(act, dt))
+        dact = (discretize(act, dt, delay, K=lin.K, C=lin.C, M=lin.M) if lin is not None
+                else discretize(act, dt, delay))
     R, Bl = (act.R, act.Bl) if act is not None else (1.0, 1.0)
     return HybridLoop(stepper, M, structure.r, dact, spec_obj, ctrl, R, Bl, extrapolation, lead,
                       linear_specimen=lin is not None)
@@ -219,6 +236,7 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
              noise_F: float = 0.0, u_max: float | None = None, duration: float | None = None,
              alpha: float | None = None, rho: float | None = None,
              divergence_limit: float | None = None, fast: bool | None = None, seed: int = 0,
+             delay: float | None = None,
              compare_numerical: bool = True, **aliases) -> SimulationResult:
     """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``."""
     ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
@@ -231,14 +249,16 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
         raise SimulationError(f"dt = {dt} must be > 0")
     t0 = time.perf_counter()
     ps, sha = _load_params(params)
-    des = load_design(design, sha)
+    warnings: list[str] = []
+    des = load_design(design, _params_path(params), warnings)
+    if "dt" in des and abs(des["dt"] - dt) > 1e-12:
+        warnings.append(f"the design was made for dt = {des['dt']:g} s; simulating at {dt:g} s")
     st = _load_structure(structure)
     if st.physical is None and not st.physical_dofs:
         raise SchemaError("the structure has no physical spring; mark one (physical_spring = 1)")
     act = EMActuator.from_params(ps)
     spec_obj = _specimen(specimen, st, specimen_options)
     integ = integrator(integrator_name, alpha=alpha, rho=rho)
-    warnings: list[str] = []
     msg = _omega_warning(integ, st, dt)
     if msg:
         warnings.append(msg)
@@ -247,9 +267,11 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
         gm = scaled(gm, scale)
     ag, w = on_grid(gm, dt, duration)
     warnings += w
-    dact_probe = discretize(act, dt, K=spec_obj.initial_stiffness) if actuator == "model" else None
+    dact_probe = (discretize(act, dt, delay, K=spec_obj.initial_stiffness)
+                  if actuator == "model" else None)
     ctrl = _controller(act, dact_probe, spec_obj, des, scheme, kp, ki, kd, k_i, u_max, warnings)
-    lead = act.delay("xs_v") if extrapolation_lead is None else extrapolation_lead
+    lead = ((act.delay("xs_v") if delay is None else delay) if extrapolation_lead is None
+            else extrapolation_lead)
     rng = np.random.default_rng(seed)
     noise = (rng.normal(0, noise_x, len(ag)) if noise_x else None,
              rng.normal(0, noise_F, len(ag)) if noise_F else None)
@@ -262,7 +284,7 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
         if limit is None:
             limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical["u"]))))
     loop = build_loop(act if actuator == "model" else None, st, spec_obj, ctrl, integ, dt,
-                      extrapolation, lead)
+                      extrapolation, lead, delay)
     Z, k, radius = _run(loop, ag, noise, limit, fast)
     H = _histories(loop, Z)
     H["ag"] = ag[:len(Z)]
@@ -271,6 +293,12 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=warnings,
                            loop_spectral_radius=radius, numerical=numerical)
     _verdict(res, k, radius, limit)
+    if "lines_hz" in gm.metadata:
+        res.config["excitation"] = {"lines_hz": gm.metadata["lines_hz"],
+                                    "period": gm.metadata["period"]}
+        if res.stable:
+            res.frfs = [res.frf(j, num) for j in range(st.n) for num in
+                        ((False, True) if numerical is not None else (False,))]
     res.elapsed_s = time.perf_counter() - t0
     return res
 

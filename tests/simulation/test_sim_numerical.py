@@ -1,0 +1,121 @@
+"""Ideal actuator: the hybrid result is the numerical solution; checked against independent
+solvers (a plain Newmark loop, scipy.signal.lsim, OpenSees) and reference El Centro peaks."""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from hid.models.params import thesis_parameters
+from hid.models.structure import chain, thesis_structure
+from hid.simulation.excitation import ground_motion, on_grid
+from hid.simulation.simulate import simulate
+
+ROUNDOFF = 1e-10     # same algorithm, different code: round-off relative to the peak
+LSIM_RMS = 2e-3      # CAA at dt = 2.5e-4 vs the exact solution: Omega_3 = 0.015, phase drift
+ELCENTRO_REL = 2e-4  # CAA at dt = 2 ms vs the exact recurrence: table rounding (4 digits) + 5e-5
+
+
+def _newmark_caa(M, C, K, r, ag, h):
+    """Textbook implicit CAA on the whole structure (independent of hid.simulation)."""
+    n = M.shape[0]
+    u, v = np.zeros(n), np.zeros(n)
+    a = np.linalg.solve(M, -M @ r * ag[0])
+    Keff = K + 2 / h * C + 4 / h**2 * M
+    out = np.empty((len(ag), n))
+    out[0] = u
+    for i in range(1, len(ag)):
+        p = -M @ r * ag[i] + M @ (4 / h**2 * u + 4 / h * v + a) + C @ (2 / h * u + v)
+        u1 = np.linalg.solve(Keff, p)
+        v1 = 2 / h * (u1 - u) - v
+        a = 4 / h**2 * (u1 - u) - 4 / h * v - a
+        u, v = u1, v1
+        out[i] = u
+    return out
+
+
+def test_ideal_hybrid_equals_plain_newmark_on_the_whole_structure():
+    st = thesis_structure()
+    res = simulate(thesis_parameters(), actuator="ideal", duration=8.0)
+    ag, _ = on_grid(ground_motion("elcentro"), 1e-3, 8.0)
+    ref = _newmark_caa(st.M, st.C, st.K, st.r, ag, 1e-3)
+    u = res.histories["u"]
+    assert np.max(np.abs(u - ref)) < ROUNDOFF * np.max(np.abs(ref))
+    np.testing.assert_array_equal(res.histories["x"], res.histories["r"])  # applied = command
+    assert res.summary()["tracking"]["peak_error"] == 0.0
+
+
+def test_numerical_solution_agrees_with_lsim():
+    st = thesis_structure()
+    h, T = 2.5e-4, 10.0
+    res = simulate(thesis_parameters(), actuator="ideal", dt=h, duration=T)
+    ag, _ = on_grid(ground_motion("elcentro"), h, T)
+    n = st.n
+    Mi = np.linalg.inv(st.M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ st.K, -Mi @ st.C]])
+    B = np.r_[np.zeros(n), -st.r][:, None]
+    sys = signal.StateSpace(A, B, np.c_[np.eye(n), np.zeros((n, n))], np.zeros((n, 1)))
+    _, y, _ = signal.lsim(sys, ag, np.arange(len(ag)) * h)
+    u = res.histories["u"]
+    for j in range(n):
+        err = np.sqrt(np.mean((u[:, j] - y[:, j]) ** 2)) / np.sqrt(np.mean(y[:, j] ** 2))
+        assert err < LSIM_RMS
+
+
+def _opensees_chain(st, ag, h):
+    ops = pytest.importorskip("openseespy.opensees")
+    ops.wipe()
+    ops.model("basic", "-ndm", 1, "-ndf", 1)
+    n = st.n
+    ops.node(0, 0.0)
+    ops.fix(0, 1)
+    k = [-st.K[i, i - 1] if i > 0 else st.K[0, 0] + st.K[0, 1] for i in range(n)]
+    c = [-st.C[i, i - 1] if i > 0 else st.C[0, 0] + st.C[0, 1] for i in range(n)]
+    for i in range(n):
+        ops.node(i + 1, 0.0, "-mass", st.M[i, i])
+        ops.uniaxialMaterial("Elastic", 100 + i, k[i])
+        ops.uniaxialMaterial("Viscous", 200 + i, c[i], 1.0)
+        ops.element("zeroLength", 300 + i, i, i + 1, "-mat", 100 + i, 200 + i, "-dir", 1, 1)
+    # one extra value so that round-off in OpenSees' time at the last step stays inside
+    ops.timeSeries("Path", 1, "-dt", h, "-values", *ag.tolist(), float(ag[-1]))
+    ops.pattern("UniformExcitation", 1, 1, "-accel", 1)
+    for cmd in (("constraints", "Plain"), ("numberer", "Plain"), ("system", "FullGeneral"),
+                ("algorithm", "Linear"), ("integrator", "Newmark", 0.5, 0.25),
+                ("analysis", "Transient")):
+        getattr(ops, cmd[0])(*cmd[1:])
+    out = np.zeros((len(ag), n))
+    for i in range(1, len(ag)):
+        assert ops.analyze(1, h) == 0
+        out[i] = [ops.nodeDisp(j + 1, 1) for j in range(n)]
+    ops.wipe()
+    return out
+
+
+def test_numerical_solution_agrees_with_opensees():
+    try:
+        import openseespy.opensees  # noqa: F401
+    except (ImportError, RuntimeError) as exc:  # missing libblas makes it a RuntimeError
+        pytest.skip(f"openseespy not usable: {exc}")
+    st = thesis_structure()
+    h, T = 1e-3, 6.0
+    res = simulate(thesis_parameters(), actuator="ideal", dt=h, duration=T)
+    ag, _ = on_grid(ground_motion("elcentro"), h, T)
+    ref = _opensees_chain(st, ag, h)
+    u = res.histories["u"]
+    assert np.max(np.abs(u - ref)) < 1e-8 * np.max(np.abs(ref))
+
+
+@pytest.mark.parametrize("Tn, peak", [(0.5, 0.06794), (1.0, 0.15159), (2.0, 0.18967)])
+def test_el_centro_sdof_peaks_match_reference(Tn, peak):
+    """/work/shared/data/elcentro_1940_ns.md: zeta 2 %, g = 9.81 (the record uses 9.80665).
+
+    The table's peaks are maxima over the record's own 0.02 s samples (the exact
+    recurrence is evaluated there), so the simulated response is compared at those times.
+    """
+    m = 1.0
+    k = m * (2 * np.pi / Tn) ** 2
+    c = 2 * 0.02 * np.sqrt(k * m)
+    st = chain([m], [k], [c], physical_spring=1)
+    res = simulate(thesis_parameters(), structure=st, actuator="ideal", dt=2e-3,
+                   scale=9.81 / 9.80665, compare_numerical=False, divergence_limit=10.0)
+    at_record_steps = res.histories["u"][::10, 0]  # dt 2 ms, record step 20 ms
+    assert np.max(np.abs(at_record_steps)) == pytest.approx(peak, rel=ELCENTRO_REL)
