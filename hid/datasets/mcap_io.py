@@ -40,6 +40,18 @@ On-disk layout (format ``hid.session/1``)
 Integrity: chunk CRCs are validated on read, the summary CRC is checked, and every
 JSON record carries its own CRC32, so a truncated or corrupted file raises
 :class:`~hid.errors.DataFormatError` naming the file and the fault, never a traceback.
+
+Speed and memory: chunks are uncompressed by default (``compression="zstd"`` makes
+quantised lab data 20-30 % smaller and reads about 4x slower). The summary and the
+metadata are read with ``mcap.reader``; the bulk blocks are read chunk by chunk from
+the summary's chunk index with zero-copy views, so streaming holds one chunk (a few
+MiB) in memory and :func:`read_session` holds the samples once.
+
+API: :func:`write_session`, :class:`SessionWriter` (streaming: ``add_recording_header``,
+``write_block``, ``add_recording``, ``add_frf``), :func:`read_session`,
+:func:`read_index` (headers and counts only), :func:`read_recording`,
+:func:`iter_blocks` (streaming), :func:`read_frfs`, :func:`read_frf`,
+:func:`read_provenance`.
 """
 
 from __future__ import annotations
@@ -720,3 +732,25 @@ def read_session(path: str | os.PathLike) -> Session:
 def read_provenance(path: str | os.PathLike) -> dict[str, str]:
     """The writer's provenance record (hid version, time written, writer)."""
     return read_index(path).provenance
+
+
+def read_frfs(path: str | os.PathLike) -> list[FRF]:
+    """The FRFs of an MCAP session, without reading its recordings."""
+    p = Path(path)
+    idx = read_index(p)
+    if not idx.frfs:
+        return []
+    with _guard(p), open(p, "rb") as f:
+        reader = _open_reader(p, f)
+        return [_read_frf(p, reader, h) for h in idx.frfs.values()]
+
+
+def read_frf(path: str | os.PathLike, name: str) -> FRF:
+    """One FRF of an MCAP session by name."""
+    p = Path(path)
+    idx = read_index(p)
+    if name not in idx.frfs:
+        raise DataFormatError(f"{p}: no FRF '{name}'; it holds "
+                              f"{', '.join(idx.frfs) or 'no FRFs'}")
+    with _guard(p), open(p, "rb") as f:
+        return _read_frf(p, _open_reader(p, f), idx.frfs[name])

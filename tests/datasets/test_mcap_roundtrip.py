@@ -220,3 +220,16 @@ def test_foxglove_ros2_decoder_reads_the_blocks(tmp_path):
                                   s.frfs[0].response)
     (z2,) = decoded["/frfs/Z"]
     assert len(z2.coherence) == 0 and len(z2.freq_hz) == 2
+
+
+def test_read_frfs_without_recordings(tmp_path):
+    from hid.datasets.mcap_io import read_frf, read_frfs
+
+    s = _session()
+    p = write_session(s, tmp_path / "s.mcap")
+    got = read_frfs(p)
+    assert [f.name for f in got] == ["H1 xs_v", "Z"]
+    np.testing.assert_array_equal(got[0].variance, s.frfs[0].variance)
+    np.testing.assert_array_equal(read_frf(p, "Z").response, s.frfs[1].response)
+    with pytest.raises(DataFormatError, match="no FRF 'Y'"):
+        read_frf(p, "Y")
