@@ -20,7 +20,7 @@ import control  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hid.design.delay import delay_margin  # noqa: E402
-from hid.design.discrete import discrete_kp_limits  # noqa: E402
+from hid.design.discrete import discrete_kp_limits, kp_max_bisect_batch  # noqa: E402
 from hid.design.gain_limits import kp_limits  # noqa: E402
 from hid.models import closed_loop, thesis_actuator  # noqa: E402
 from hid.models.control import SCHEMES  # noqa: E402
@@ -78,6 +78,10 @@ def main() -> dict:
     for k in sample[:50]:
         discrete_kp_limits(act, "none", spring(k), 1e-3, "zoh", 1)
     t_disc = (time.perf_counter() - t0) / 50
+    k_batch = np.linspace(0.0, 1e5, 10_000)
+    t0 = time.perf_counter()
+    kp_max_bisect_batch(act, "none", k_batch, 1e-3, 1)
+    t_batch = time.perf_counter() - t0
     result = {
         "n_stiffness_values": N, "schemes": rows,
         "all_four_schemes_seconds_for_1e6": t_all,
@@ -86,6 +90,7 @@ def main() -> dict:
                          "max_rel_diff": float(np.max(np.abs(np.array(dm)[finite]
                                                              / np.array(pm)[finite] - 1)))},
         "discrete_zoh_one_step_delay_seconds_per_value": t_disc,
+        "discrete_zoh_one_step_delay_batched_seconds_for_1e4": t_batch,
         "machine": {"python": platform.python_version(), "numpy": np.__version__,
                     "control": control.__version__, "cpu_count": os.cpu_count(),
                     "loadavg_1_5_15_at_start": list(load),
@@ -118,7 +123,10 @@ def markdown(r: dict) -> str:
               f"{dm['python_control_seconds_per_value'] * 1e3:.2f} ms, max rel. diff "
               f"{dm['max_rel_diff']:.1e}.",
               f"Sampled loop (ZOH, one step of delay, Jury): "
-              f"{r['discrete_zoh_one_step_delay_seconds_per_value'] * 1e3:.2f} ms per value.", ""]
+              f"{r['discrete_zoh_one_step_delay_seconds_per_value'] * 1e3:.2f} ms per value; "
+              f"vectorised bisection on max |z| (batched expm/eigvals): "
+              f"{r['discrete_zoh_one_step_delay_batched_seconds_for_1e4']:.2f} s for 10^4 values.",
+              ""]
     return "\n".join(lines)
 
 

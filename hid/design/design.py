@@ -72,8 +72,8 @@ from hid.models.structure import Structure
 
 #: points of the stiffness grid for the continuous limit curves
 N_STIFF = 201
-#: points of the stiffness grid for the sampled-loop limits (each needs an expm)
-N_STIFF_DISCRETE = 21
+#: points of the stiffness grid for the sampled-loop limits (ZOH, no computation delay)
+N_STIFF_DISCRETE = 51
 #: frequency grid of the FRFs (Hz)
 FREQ_HZ = np.logspace(-1, np.log10(200.0), 300)
 FF_UNITS = {"none": "", "ff_r": "V/m", "ff_x": "V/m", "ff_if": "V/N"}
@@ -337,8 +337,11 @@ def _curves(res: DesignResult, act: EMActuator, spec: Specimen) -> None:
         ks = np.linspace(g[0], g[-1], N_STIFF_DISCRETE)
         res.discrete_stiffness = ks
         for s in res.schemes:
-            res.discrete_grid[s] = np.array([dsc.discrete_kp_limits(
-                act, s, Specimen(float(k), spec.C, spec.M), res.dt).kp_max for k in ks])
+            if spec.M == 0 and spec.C == 0:   # springs: vectorised bisection on max |z|
+                res.discrete_grid[s] = dsc.kp_max_bisect_batch(act, s, ks, res.dt)
+            else:
+                res.discrete_grid[s] = np.array([dsc.discrete_kp_limits(
+                    act, s, Specimen(float(k), spec.C, spec.M), res.dt).kp_max for k in ks])
     kp = res.kp
     res.deformation = deformation_per_force(act, kp, FREQ_HZ)
     prim = res.primary

@@ -91,3 +91,33 @@ def kp_max_bisect(act: EMActuator, scheme: str, spec: Specimen | None, h: float,
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if rho(mid) < 1 else (lo, mid)
     return 0.5 * (lo + hi)
+
+
+def kp_max_bisect_batch(act: EMActuator, scheme: str, K: np.ndarray, h: float,
+                        delay_steps: int = 0, rtol: float = 1e-9) -> np.ndarray:
+    """Vectorised ZOH Kp_max for many stiffnesses: bisection on max |z| = 1, all values at
+    once (batched matrix exponential and eigenvalues).
+
+    Brackets: a gain 1e-3 x the continuous limit (stable) and twice it (checked
+    unstable); values whose bracket fails are NaN. Equals :func:`discrete_kp_limits`
+    (Jury) where the stable interval starts at 0.
+    """
+    from hid.design.gain_limits import kp_limits
+    from hid.models.digital import closed_loop_batch, displacement_feedback, zoh_plant_batch
+
+    K = np.atleast_1d(np.asarray(K, dtype=float))
+    kc = kp_limits(act, scheme, K).kp_max
+    lo, hi = 1e-3 * kc, 2.0 * kc
+    phi, gam = zoh_plant_batch(act, K, h)
+    g = displacement_feedback(act, scheme, K)
+
+    def rho(kp):
+        mats = closed_loop_batch(phi, gam, g - kp, delay_steps)
+        return np.max(np.abs(np.linalg.eigvals(mats)), axis=-1)
+
+    ok = (rho(lo) < 1) & (rho(hi) >= 1)
+    while np.nanmax((hi - lo) / hi) > rtol:
+        mid = 0.5 * (lo + hi)
+        stable = rho(mid) < 1
+        lo, hi = np.where(stable, mid, lo), np.where(stable, hi, mid)
+    return np.where(ok, 0.5 * (lo + hi), np.nan)

@@ -19,7 +19,7 @@ from scipy.signal import cont2discrete
 
 from hid.errors import DesignError
 from hid.models.electromagnetic import EMActuator
-from hid.models.loop import feedback_row, plant_state_space
+from hid.models.loop import feedback_row, feedforward_gains, plant_state_space
 from hid.models.specimens import Specimen
 
 METHODS = ("zoh", "tustin")
@@ -87,3 +87,52 @@ def discrete_char_poly(dp: DiscretePlant, act: EMActuator, scheme: str = "none",
 
     p0 = cleared(0.0)
     return p0, cleared(1.0) - p0
+
+
+def zoh_plant_batch(act: EMActuator, K: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH ``(Phi, Gamma)`` of actuator + spring for every stiffness in ``K``: (N,3,3), (N,3,1)."""
+    from scipy.linalg import expm
+
+    K = np.atleast_1d(np.asarray(K, dtype=float))
+    aug = np.zeros((len(K), 4, 4))
+    aug[:, :3, :3] = plant_state_space(act, Specimen()).A
+    aug[:, 1, 0] = -(act.k + K) / act.m
+    aug[:, 2, 3] = 1.0 / act.L
+    e = expm(aug * h)
+    return e[:, :3, :3], e[:, :3, 3:]
+
+
+def displacement_feedback(act: EMActuator, scheme: str, K: np.ndarray,
+                          error_factor: float = 1.0) -> np.ndarray:
+    """``g(K)`` with ``u = (-Kp + g) x`` for a spring K (F = K x): ``g_x + g_F K``, read off
+    the control law at K = 0 and K = 1 (it is affine in K)."""
+    def fb(k: float) -> float:
+        g = feedforward_gains(act, scheme, Specimen(K=k), error_factor)
+        return g.g_x + g.g_F * k
+
+    return fb(0.0) + (fb(1.0) - fb(0.0)) * np.atleast_1d(np.asarray(K, dtype=float))
+
+
+def closed_loop_batch(phi: np.ndarray, gam: np.ndarray, gain: np.ndarray,
+                      delay_steps: int = 0) -> np.ndarray:
+    """Transition matrices of ``u_n = gain * x_n`` (0 or 1 step of delay), batched."""
+    n_k = phi.shape[0]
+    row = np.zeros((n_k, 1, 3))
+    row[:, 0, 0] = gain
+    if delay_steps == 0:
+        return phi + gam @ row
+    top = np.concatenate([phi, gam], axis=2)
+    bottom = np.concatenate([row, np.zeros((n_k, 1, 1))], axis=2)
+    return np.concatenate([top, bottom], axis=1)
+
+
+def discrete_closed_loop_batch(act: EMActuator, scheme: str, K: np.ndarray, kp: np.ndarray,
+                               h: float, delay_steps: int = 0,
+                               error_factor: float = 1.0) -> np.ndarray:
+    """ZOH closed-loop transition matrices for spring stiffnesses ``K`` and gains ``kp``,
+    shape (N, n, n): the batched form of :func:`discrete_closed_loop_matrix`."""
+    K = np.atleast_1d(np.asarray(K, dtype=float))
+    phi, gam = zoh_plant_batch(act, K, h)
+    gain = -np.broadcast_to(np.asarray(kp, dtype=float), K.shape) + displacement_feedback(
+        act, scheme, K, error_factor)
+    return closed_loop_batch(phi, gam, gain, delay_steps)

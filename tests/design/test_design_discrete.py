@@ -67,3 +67,14 @@ def test_discrete_dc_feedforward_equals_continuous(method):
         c, d = ff_gains(ACT, K), discrete_dc_gains(ACT, K, H, method)
         for s in ("ff_r", "ff_x", "ff_if"):
             assert d[s] == pytest.approx(c[s], rel=1e-8)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("steps", [0, 1])
+def test_vectorised_bisection_equals_jury(scheme, steps):
+    from hid.design.discrete import kp_max_bisect_batch
+
+    K = np.linspace(0.0, 1e5, 6)
+    batch = kp_max_bisect_batch(ACT, scheme, K, H, steps)
+    jury = [discrete_kp_limits(ACT, scheme, spring(k), H, "zoh", steps).kp_max for k in K]
+    np.testing.assert_allclose(batch, jury, rtol=JURY_REL)
