@@ -1,16 +1,60 @@
-"""`hid demo` (placeholder: being built)."""
+"""`hid demo`: the whole pipeline on the bundled example, ending in one HTML + PDF report."""
 
 from __future__ import annotations
 
+import sys
+import time
+from pathlib import Path
+
 import typer
 
-from hid.cli.common import err
+from hid.cli.common import EXIT_INTERNAL, err, handle_errors, print_json
 
 NAME = "demo"
-HELP = "Not built yet."
-EPILOG = "Example: hid demo --help"
+HELP = ("Ingest the bundled example session, fit it, design the controller for the bundled "
+        "specimen, simulate the hybrid test under El Centro 1940, and write one combined "
+        "report.html and report.pdf into DIR (with session.mcap, params.toml, design.toml "
+        "and run.mcap). Prints the report paths on stdout; progress goes to stderr.")
+EPILOG = "Example: hid demo -o hid-demo"
 
 
-def command() -> None:
-    err("hid demo: not built yet")
-    raise typer.Exit(1)
+def _progress(enabled: bool):
+    """One stderr line per step with the elapsed time, and a bar on a terminal."""
+    t0 = time.perf_counter()
+    last = [""]
+
+    def say(fraction: float, text: str = "") -> None:
+        if not enabled or text == last[0]:
+            return
+        last[0] = text
+        bar = "#" * int(round(20 * fraction))
+        err(f"[{bar:<20}] {100 * fraction:3.0f}%  {time.perf_counter() - t0:5.1f} s  {text}")
+    return say
+
+
+@handle_errors
+def command(
+    output: Path = typer.Option(Path("hid-demo"), "-o", "--output", metavar="DIR",
+                                help="Folder to write the demo's files into."),
+    force: bool = typer.Option(False, "--force", help="Overwrite the demo's files in DIR."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress lines on stderr."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+) -> None:
+    """Run the whole pipeline on the bundled example."""
+    from hid.pipeline import demo
+
+    result = demo(output, force=force, progress=_progress(not quiet))
+    if json_out:
+        print_json(result.summary())
+    else:
+        for key in ("html", "pdf"):
+            if result.files[key].exists():
+                typer.echo(str(result.files[key]))
+    for step, why in result.skipped.items():
+        err(f"warning: {step} was skipped: {why}")
+    if "report" in result.skipped:
+        raise typer.Exit(EXIT_INTERNAL)
+    if not quiet:
+        total = sum(result.timings.values())
+        err(f"hid demo: finished in {total:.1f} s; open {result.html}")
+    sys.stdout.flush()

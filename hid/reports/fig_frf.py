@@ -16,6 +16,8 @@ ROLE_UNIT = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s²", "c
 MODE_WORD = {"voltage": "voltage mode", "current": "current mode", "current-off": "current off"}
 #: coherence below this is drawn as a warning band (a common rule of thumb for H1 FRFs)
 LOW_COHERENCE = 0.8
+#: colour of poorly measured (low-coherence) lines
+POOR_COLOUR = "#b8c4d6"
 
 
 def frf_unit(frf: FRF) -> str:
@@ -50,18 +52,27 @@ def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "mode
     ax = dict(zip(rows, np.atleast_1d(axes), strict=True))
     f = measured.freq_hz
     ok = f > 0
-    ax["mag"].loglog(f[ok], np.abs(measured.response[ok]), ".", ms=2.5, color=C_MEAS,
-                     label="measured")
-    phase = np.degrees(np.unwrap(np.angle(measured.response[ok])))
-    ax["phase"].semilogx(f[ok], phase, ".", ms=2.5, color=C_MEAS)
+    good = ok if measured.coherence is None else ok & (measured.coherence >= LOW_COHERENCE)
+    poor = ok & ~good
+    h = measured.response
+    phase = np.degrees(np.unwrap(np.angle(h[ok])))
     if model is not None:
         fm = model.freq_hz > 0
-        ax["mag"].loglog(model.freq_hz[fm], np.abs(model.response[fm]), "-", lw=1.3,
-                         color=C_MODEL, label=model_label)
         mphase = np.degrees(np.unwrap(np.angle(model.response[fm])))
-        shift = 360.0 * np.round((np.median(phase) - np.median(mphase)) / 360.0) if len(
-            phase) and len(mphase) else 0.0
-        ax["phase"].semilogx(model.freq_hz[fm], mphase + shift, "-", lw=1.3, color=C_MODEL)
+        ax["mag"].loglog(model.freq_hz[fm], np.abs(model.response[fm]), "-", lw=1.3,
+                         color=C_MODEL, label=model_label, zorder=3)
+        ax["phase"].semilogx(model.freq_hz[fm], mphase, "-", lw=1.3, color=C_MODEL, zorder=3)
+        if _same_lines(measured, model):
+            # measured phase drawn next to the model's branch: noisy lines cannot make the
+            # unwrapped phase wander off by whole turns
+            phase = mphase + np.degrees(np.angle(h[ok] / model.response[ok]))
+    ph = np.full(f.shape, np.nan)
+    ph[ok] = phase
+    for sel, colour, label in ((good, C_MEAS, "measured"),
+                               (poor, POOR_COLOUR, f"coherence < {LOW_COHERENCE}")):
+        if np.any(sel):
+            ax["mag"].loglog(f[sel], np.abs(h[sel]), ".", ms=2.5, color=colour, label=label)
+            ax["phase"].semilogx(f[sel], ph[sel], ".", ms=2.5, color=colour)
     style_axes(ax["mag"], ylabel=f"|H| [{frf_unit(measured)}]", title=frf_title(measured))
     style_axes(ax["phase"], ylabel="phase [deg]")
     legend(ax["mag"], loc="best")
@@ -71,6 +82,10 @@ def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "mode
         _residual(ax["res"], measured, model, ok)
     style_axes(ax[rows[-1]], xlabel="frequency [Hz]")
     return fig
+
+
+def _same_lines(a: FRF, b: FRF) -> bool:
+    return a.freq_hz.shape == b.freq_hz.shape and bool(np.allclose(a.freq_hz, b.freq_hz))
 
 
 def _coherence(ax, f: np.ndarray, coh: np.ndarray) -> None:
@@ -84,8 +99,7 @@ def _coherence(ax, f: np.ndarray, coh: np.ndarray) -> None:
 
 
 def _residual(ax, measured: FRF, model: FRF, ok: np.ndarray) -> None:
-    if model.freq_hz.shape == measured.freq_hz.shape and np.allclose(model.freq_hz,
-                                                                     measured.freq_hz):
+    if _same_lines(measured, model):
         res, label = normalised_residual(measured, model.response)
         ax.semilogx(measured.freq_hz[ok], res[ok], ".", ms=2.5, color="#444444")
         if label.endswith("[σ]"):

@@ -60,7 +60,9 @@ def add_decays(sec: Section, decays: list, sensors: dict | None = None) -> None:
               caption="Log decrement (eq 5.1, exact and small-damping forms) and the "
                       "damped-sinusoid fit with offset and drift")
     disp = (sensors or {}).get("displacement") or {}
-    unit, per = str(disp.get("unit", "m")), float(disp.get("m_per_unit", 1.0) or 1.0)
+    # the lab's sensor unit when the file names one, else mm (readable for LVDT strokes)
+    unit, per = (str(disp["unit"]), float(disp["m_per_unit"])) if disp.get("unit") and \
+        disp.get("m_per_unit") else ("mm", 1e-3)
     for d in decays:
         sec.figure(decay_figure(d, unit, per),
                    f"Free decay of {d.recording or 'the recording'} with its fitted damped "
@@ -89,7 +91,94 @@ def add_fit(sec: Section, ps: ParameterSet, frfs: list[FRF] | None = None,
             problems: list[str] | None = None, source: str = "", what: str = "fitted",
             overview: bool = False) -> None:
     """The whole fit section: data, problems, decays, FRFs, parameters and verdicts."""
+    from hid.reports.params_section import sensors_from_recordings
+
     add_data(sec, list(recordings or []), list(frfs or []), problems, overview=overview)
-    add_decays(sec, list(decays or []), ps.sensors)
+    sensors = ps.sensors if ps.sensors.get("displacement", {}).get("unit") else \
+        sensors_from_recordings(recordings)
+    add_decays(sec, list(decays or []), sensors)
     add_frfs(sec, ps, list(frfs or []), what)
-    add_parameters(sec, ps, source)
+    add_parameters(sec, ps, source, with_verdicts=True, recordings=recordings)
+
+
+_ROLE = {"x": "displacement", "v": "velocity", "a": "acceleration", "i": "current",
+         "s": "stimulus", "u": "voltage"}
+_MODE = {"c": "current", "v": "voltage", "o": "current-off"}
+
+
+def frffit_pair(ff) -> tuple[FRF, FRF]:
+    """(measured, model) FRFs of one :class:`hid.identification.validation.FRFFit`."""
+    inp, out, mode = _ROLE[ff.path[1]], _ROLE[ff.path[0]], _MODE[ff.path[3]]
+    meas = FRF(ff.freq_hz, ff.measured, inp, out, mode, ff.coherence, ff.variance, ff.name,
+               {"added_mass": ff.added_mass}, ff.source)
+    return meas, FRF(ff.freq_hz, ff.model, inp, out, mode, name=f"model {ff.path}")
+
+
+def fit_quality_rows(frfs) -> list[list[str]]:
+    """Per fitted FRF: lines, weights, normalised rms, whiteness of the residuals."""
+    rows = []
+    for ff in frfs:
+        w = ff.whiteness or {}
+        rows.append([ff.name, ff.path, str(len(ff.freq_hz)), ff.weight_source,
+                     fmt(ff.added_mass * 1e3) if ff.added_mass else "–", fmt(ff.rms),
+                     "white" if w.get("white") else f"not white (p = {fmt(w.get('p_value'))})",
+                     "yes" if ff.used_in_fit else "no"])
+    return rows
+
+
+def add_fit_frfs(sec: Section, frfs) -> None:
+    """Every fitted FRF with the fit's own model curve and normalised residuals."""
+    if not frfs:
+        return
+    sec.heading("Frequency responses: measured against the fitted model")
+    sec.table(["FRF", "path", "lines", "weights", "added mass [g]", "normalised rms",
+               "residuals", "fitted"], fit_quality_rows(frfs), align="llrlrrll",
+              caption="Normalised rms of about 1 means the model explains the data to the "
+                      "noise level; larger values mean model error or underestimated noise")
+    for ff in frfs:
+        meas, model = frffit_pair(ff)
+        sec.figure(frf_figure(meas, model, "fitted model"),
+                   f"{frf_title(meas)}: measured (dots), fitted model (line), coherence and "
+                   "residual.", f"frf-{ff.path}")
+
+
+def add_identifiability(sec: Section, ident: dict) -> None:
+    """Which parameters the data determine, which they cannot separate, and what would help."""
+    if not ident:
+        return
+    sec.heading("Identifiability")
+    groups = [("determined by the data", ident.get("identifiable", [])),
+              ("not separable from other parameters", ident.get("unidentifiable", [])),
+              ("no measurement depends on it", ident.get("unmeasured", []))]
+    rows = [[verdict, ", ".join(map(str, names))] for verdict, names in groups if names]
+    if rows:
+        sec.table(["verdict", "parameters"], rows,
+                  caption=f"Structural identifiability: rank {ident.get('rank')} of "
+                          f"{ident.get('n_parameters')} (from the model's Jacobian)")
+    for e in ident.get("explanations", []):
+        sec.para(str(e), "ok" if not (ident.get("unidentifiable") or ident.get("unmeasured"))
+                 else "warning")
+    for c in ident.get("combinations", []):
+        sec.para(f"determined only in combination: {c.get('name')} = {fmt(c.get('value'))}"
+                 + (f" ± {fmt(c.get('std'))}" if c.get("std") is not None else ""), "note")
+    for s in ident.get("suggestions", []):
+        sec.para(f"to pin it down: {s}", "note")
+
+
+def add_fit_result(sec: Section, result, recordings: list[Recording] | None = None) -> None:
+    """The fit section of a :class:`hid.identification.fit.FitResult`."""
+    ps = result.params
+    conv = result.convergence
+    sec.para(f"{result.method.get('estimator', 'fit')}: {conv.get('message', '')} "
+             f"({conv.get('nfev')} evaluations, reduced χ² = {fmt(conv.get('reduced_chi2'))}, "
+             f"{conv.get('dof')} degrees of freedom)", "note")
+    add_data(sec, list(recordings or []), list(result.all_frfs), result.problems,
+             overview=False)
+    from hid.reports.params_section import sensors_from_recordings
+
+    sensors = ps.sensors if ps.sensors.get("displacement", {}).get("unit") else \
+        sensors_from_recordings(recordings)
+    add_decays(sec, list(result.decays.decays), sensors)
+    add_fit_frfs(sec, result.frfs)
+    add_parameters(sec, ps, "the fit", recordings=recordings)
+    add_identifiability(sec, result.identifiability.summary())

@@ -40,7 +40,8 @@ th { background: #eef1f5; text-align: left; }
 td.nw { white-space: nowrap; }
 td.r { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 div.tablewrap { overflow-x: auto; }
-caption, figcaption { font-size: 13px; color: #444; text-align: left; padding: 4px 0; }
+p.caption { margin: 12px 0 0; }
+p.caption, figcaption { font-size: 13px; color: #444; text-align: left; padding: 4px 0; }
 figure { margin: 14px 0 18px; }
 figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e3e6ea; }
 @page { size: A4; margin: 14mm 12mm; }
@@ -49,7 +50,7 @@ figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e
   nav.toc { display: none; }
   figure, table, p.warning { break-inside: avoid; page-break-inside: avoid; }
   h2 { break-before: page; page-break-before: always; } h2:first-of-type { break-before: auto; }
-  h2, h3 { break-after: avoid; page-break-after: avoid; }
+  h2, h3, p.caption { break-after: avoid; page-break-after: avoid; }
   figure img { max-height: 245mm; width: auto; max-width: 100%; border: none; }
 }
 """
@@ -104,9 +105,8 @@ def _section(sec: Section, number: int, counter: list[int]) -> str:
 
 
 def _table(t: Table) -> str:
-    out = ['<div class="tablewrap"><table>']
-    if t.caption:
-        out.append(f"<caption>{esc(t.caption)}</caption>")
+    out = [f'<p class="caption">{esc(t.caption)}</p>'] if t.caption else []
+    out.append('<div class="tablewrap"><table>')
     out.append("<thead><tr>" + "".join(f"<th>{esc(h)}</th>" for h in t.header)
                + "</tr></thead><tbody>")
     for row in t.rows:

@@ -54,16 +54,35 @@ def lab_unit(unit: str, sensors: dict[str, dict[str, Any]]) -> tuple[float, str]
     return None
 
 
-def parameter_rows(ps: ParameterSet) -> list[list[str]]:
+def sensors_from_recordings(recordings) -> dict[str, dict[str, Any]]:
+    """The displacement sensor's unit as the lab's files wrote it (when not SI metres)."""
+    from hid.errors import HidError
+    from hid.units import quantity_factor
+
+    for rec in recordings or []:
+        for ch in rec.channels:
+            unit = ch.original_unit
+            if ch.role == "displacement" and unit and unit != "m":
+                try:
+                    return {"displacement": {"unit": unit,
+                                             "m_per_unit": quantity_factor(unit, "length"),
+                                             "source": f"unit of channel '{ch.name}'"}}
+                except HidError:
+                    continue
+    return {}
+
+
+def parameter_rows(ps: ParameterSet, sensors: dict | None = None) -> list[list[str]]:
     """One row per parameter: name, meaning, SI value, unit, 95 % interval, status, lab."""
     table = parameter_table(ps.actuator)
+    sensors = ps.sensors if sensors is None else sensors
     rows = []
     for name, p in ps.parameters.items():
         meaning = ("delay of path " + name[len(DELAY_PREFIX):]) if name.startswith(
             DELAY_PREFIX) else table.get(name, ("", ""))[1]
         ci = p.interval95()
         interval = "–" if ci is None else f"{fmt(ci[0])} … {fmt(ci[1])}"
-        lab = lab_unit(p.unit, ps.sensors)
+        lab = lab_unit(p.unit, sensors)
         if p.status == "unidentifiable":
             value, interval = "not identifiable", "–"
             lab_text = "–"
@@ -96,14 +115,22 @@ def correlation_figure(names: list[str], matrix: np.ndarray):
     return fig
 
 
-def add_parameters(sec: Section, ps: ParameterSet, source: str = "") -> None:
-    """Parameter table, correlation heat map, identifiability verdicts and warnings."""
+def add_parameters(sec: Section, ps: ParameterSet, source: str = "",
+                   with_verdicts: bool = False, recordings=None) -> None:
+    """Parameter table, correlation heat map, identifiability verdicts and warnings.
+
+    Lab units follow the parameter set's displacement sensor, else the unit the
+    recordings' displacement channels were written in.
+    """
     sec.heading("Parameters")
-    disp = ps.sensors.get("displacement")
-    lab_note = (f"lab units use the displacement sensor's {disp.get('unit')}"
-                if disp else "no sensor calibration in the file; lab units as SI")
+    sensors = ps.sensors if ps.sensors.get("displacement", {}).get("unit") else (
+        sensors_from_recordings(recordings) or ps.sensors)
+    disp = sensors.get("displacement")
+    lab_note = ("no sensor calibration in the file; lab units as SI" if not disp else
+                f"lab units use the displacement sensor's {disp.get('unit')}"
+                + (f" ({disp['source']})" if disp.get("source") else ""))
     sec.table(["name", "meaning", "value (SI)", "unit", "95 % interval", "status", "lab units"],
-              parameter_rows(ps), caption=f"{ps.actuator} actuator parameters"
+              parameter_rows(ps, sensors), caption=f"{ps.actuator} actuator parameters"
               + (f" from {source}" if source else "") + f"; {lab_note}", align="llrlrll")
     unident = [n for n, p in ps.parameters.items() if p.status == "unidentifiable"]
     if unident:
@@ -113,39 +140,7 @@ def add_parameters(sec: Section, ps: ParameterSet, source: str = "") -> None:
                    "Correlation of the estimated parameters (from the Jacobian at the optimum)."
                    " |r| near 1 means the data cannot separate the two parameters.",
                    "correlation")
-    add_verdicts(sec, ps.identifiability, "Identifiability")
-    warnings = _warnings(ps.diagnostics)
-    for w in warnings:
-        sec.para(w, "warning")
+    if with_verdicts:
+        from hid.reports.fit_section import add_identifiability
 
-
-def _warnings(diag: dict[str, Any]) -> list[str]:
-    out = []
-    for key in ("warnings", "problems"):
-        val = diag.get(key)
-        if isinstance(val, list):
-            out += [str(v) for v in val]
-        elif isinstance(val, str) and val:
-            out.append(val)
-    return out
-
-
-def add_verdicts(sec: Section, verdicts: dict[str, Any], title: str) -> None:
-    """A free-form verdict dict (identifiability, diagnostics) as a two-column table."""
-    if not verdicts:
-        return
-    sec.heading(title)
-    rows = [[str(k), _flat(v)] for k, v in verdicts.items()]
-    sec.table(["item", "verdict"], rows)
-
-
-def _flat(v: Any, depth: int = 0) -> str:
-    if isinstance(v, dict):
-        return "; ".join(f"{k}: {_flat(x, depth + 1)}" for k, x in v.items())
-    if isinstance(v, list | tuple):
-        if len(v) > 12:
-            return ", ".join(_flat(x, depth + 1) for x in v[:12]) + f", … ({len(v)} items)"
-        return ", ".join(_flat(x, depth + 1) for x in v)
-    if isinstance(v, float):
-        return fmt(v)
-    return str(v)
+        add_identifiability(sec, ps.identifiability)

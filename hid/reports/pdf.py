@@ -30,6 +30,7 @@ BODY_CHARS = int(TEXT_W * 72 / 5.6)
 TABLE_CHARS = int(TEXT_W * 72 / 4.25)
 #: a figure may be shrunk to this fraction of its size to fit the rest of a page
 SHRINK_TO_FIT = 0.75
+TITLE_CHARS = int(TEXT_W * 72 / 10.5)  # 16 pt bold
 LINE = {BODY_PT: 0.165, TABLE_PT: 0.118}
 KIND_STYLE = {"text": ("", "#1b1b1b"), "note": ("Note: ", "#1f3f78"),
               "warning": ("Warning: ", "#b3400c"), "ok": ("", "#1e6b30"),
@@ -82,8 +83,10 @@ def render_pdf(doc: Document, path: str | os.PathLike) -> list[dict]:
                                   "CreationDate": datetime.now(UTC)}) as pdf:
         pages = _Pages(pdf, doc.title)
         pages.need(1.0)
-        pages.text(doc.title, 16, "bold")
-        pages.y += 0.4
+        for line in textwrap.wrap(doc.title, TITLE_CHARS):
+            pages.text(line, 16, "bold")
+            pages.y += 0.3
+        pages.y += 0.1
         for key, value in doc.facts:
             _lines(pages, f"{key}: {value}", BODY_PT, "#444444")
         if len(doc.sections) > 1:

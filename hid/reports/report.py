@@ -85,35 +85,23 @@ def _params_section(sec: Section, f: InputFile) -> set[Path]:
     if not paths and not warnings:
         sec.para("the parameter file lists no input data in its provenance, so only the "
                  "parameters are shown", "note")
-    recs, frfs, decays, problems = [], [], [], []
+    recs: list = []
     for p in paths:
-        session = read_data(p)
-        recs += session.recordings
-        frfs += session.frfs
-    more_frfs, decays, problems = prepare_fit_data(recs)
-    add_fit(sec, ps, frfs + more_frfs, decays, recs, problems, f.path.name,
-            what="the file's")
+        recs += read_data(p).recordings
+    frfs, decays, problems = prepare_fit_data(paths)
+    problems += [str(p) for p in ps.diagnostics.get("problems", []) if str(p) not in problems]
+    add_fit(sec, ps, frfs, decays, recs, problems, f.path.name, what="the file's")
     return {p.resolve() for p in paths}
 
 
-def prepare_fit_data(recs: list) -> tuple[list, list, list[str]]:
-    """FRFs estimated from recordings and decays analysed, as the fit did (no fitting)."""
-    from hid.errors import HidError
-    from hid.identification.decay import analyse_recording
-    from hid.identification.frf_estimation import estimate_frfs
+def prepare_fit_data(paths: list[Path]) -> tuple[list, list, list[str]]:
+    """FRFs and decays from the data files exactly as the fit read them (no fitting)."""
+    if not paths:
+        return [], [], []
+    from hid.identification.inputs import gather
 
-    frfs, decays, problems = [], [], []
-    for r in recs:
-        try:
-            if r.mode == "current-off" or r.stimulus == "decay":
-                decays += analyse_recording(r, r.metadata.get("added_mass")).decays
-            else:
-                est = estimate_frfs(r)
-                frfs += [fr for fr in est.frfs if fr.path in est.fit_paths] or est.frfs
-                problems += [f"{r.name}: {p}" for p in est.problems]
-        except HidError as exc:
-            problems.append(f"{r.name}: {exc}")
-    return frfs, decays, problems
+    g = gather(list(paths))
+    return list(g.fit_frfs), list(g.decays.decays), list(g.problems)
 
 
 def _design_section(sec: Section, f: InputFile, files: list[InputFile]) -> None:

@@ -1,74 +1,10 @@
-"""Shared inputs for the report tests: a small fitted-looking session on disk.
+"""Fixtures of the report tests (the data they write live in report_fixtures.py)."""
 
-The FRFs are the thesis actuator's own model plus complex Gaussian noise of a known
-variance, so the report's residual column has a known truth (about 1 sigma rms).
-"""
-
-from pathlib import Path
-
-import numpy as np
 import pytest
-
-from hid.datasets.frf_io import write_frf_csv
-from hid.datasets.paramfile import write_params
-from hid.datasets.recording import FRF
-from hid.fileio import sha256_file
-from hid.models.electromagnetic import EMActuator
-from hid.models.params import thesis_parameters
-
-#: relative noise of each synthetic FRF line (complex, per component)
-NOISE = 0.02
-PATHS = ("xs_c", "xs_v", "is_v")
-#: a channel name that is HTML markup: it must appear as text in every report
-MARKUP = "<b>x</b>"
-
-
-def _decay_csv(path: Path) -> None:
-    fs, wn, zeta = 500.0, 2 * np.pi * 1.53, 0.06
-    t = np.arange(int(8 * fs)) / fs
-    wd = wn * np.sqrt(1 - zeta**2)
-    x = 2e-3 * np.exp(-zeta * wn * t) * np.cos(wd * t) + 1e-4
-    x = x + np.random.default_rng(3).normal(0, 2e-6, t.size)
-    tt = t
-    lines = ["# mode: current-off", "# stimulus: decay",
-             f"time [s],displacement:{MARKUP} [m]"]
-    lines += [f"{float(a)!r},{float(b)!r}" for a, b in zip(tt, x, strict=True)]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+from report_fixtures import make_fit_files
 
 
 @pytest.fixture
 def fit_files(tmp_path):
     """(params.toml, [data files]) with provenance hashes, as `hid fit` would leave them."""
     return make_fit_files(tmp_path)
-
-
-def make_fit_files(tmp_path: Path) -> tuple[Path, list[Path]]:
-    """Write the synthetic session and its parameter file into ``tmp_path``."""
-    rng = np.random.default_rng(7)
-    ps = thesis_parameters()
-    act = EMActuator.from_params(ps)
-    f = np.linspace(0.5, 40.0, 300)
-    files = []
-    for path in PATHS:
-        model = act.frf(path, f)
-        var = 2 * (NOISE * np.abs(model.response)) ** 2
-        noise = NOISE * np.abs(model.response) * (rng.normal(size=f.size)
-                                                  + 1j * rng.normal(size=f.size))
-        frf = FRF(f, model.response + noise, model.input, model.output, model.mode,
-                  coherence=np.full(f.size, 0.97), variance=var, name=f"{MARKUP} {path}")
-        out = tmp_path / f"frf_{path}.csv"
-        write_frf_csv(frf, out)
-        files.append(out)
-    decay = tmp_path / "decay.csv"
-    _decay_csv(decay)
-    files.append(decay)
-    for p in ps.parameters.values():
-        p.status, p.std = "estimated", abs(p.value) * 0.01
-    names = ["m", "k", "Bl"]
-    ps.correlation_names = names
-    ps.correlation = np.array([[1.0, 0.9, 0.3], [0.9, 1.0, 0.2], [0.3, 0.2, 1.0]])
-    ps.identifiability = {"m": "identified", "L": "identified by is_v"}
-    ps.provenance = {"inputs": [{"path": p.name, "sha256": sha256_file(p)} for p in files]}
-    params = tmp_path / "params.toml"
-    write_params(ps, params)
-    return params, files

@@ -7,7 +7,7 @@ from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-from conftest import MARKUP
+from report_fixtures import MARKUP
 
 from hid.datasets.paramfile import read_params
 from hid.errors import HidError, OutputExistsError

@@ -1,0 +1,181 @@
+"""``demo()``: the whole hid pipeline on the bundled example, ending in one combined report.
+
+Ingest the bundled example session, fit it, design the controller for the bundled
+specimen (the physical first spring of the bundled 3-DOF structure, thesis Fig. 7.1),
+simulate the hybrid test under El Centro 1940, and write ``report.html`` and
+``report.pdf`` with every step's figures. Each step is one call into the library
+function the CLI command of the same name uses, so the files it leaves
+(``session.mcap``, ``params.toml``, ``design.toml``, ``run.mcap``) are exactly what
+``hid ingest/fit/design/simulate`` would write.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hid.errors import HidError
+from hid.fileio import check_writable
+
+#: the specimen's stiffness is taken as known within this percentage (a calibrated
+#: spring), which is what lets the design recommend I-modification (thesis 7.6)
+DEMO_STIFFNESS_ERROR = 5.0
+#: controller step of the demo (s), as in the thesis's hybrid tests (1 kHz)
+DEMO_DT = 1e-3
+FILES = {"session": "session.mcap", "params": "params.toml", "design": "design.toml",
+         "run": "run.mcap", "html": "report.html", "pdf": "report.pdf"}
+#: (fraction of the run when the step starts, what it does)
+#: (measured shares of a 25 s run on a loaded 2-core machine: the figures dominate)
+STEPS = {"ingest": (0.0, "ingesting the bundled example session"),
+         "fit": (0.02, "fitting the actuator parameters"),
+         "design": (0.22, "designing the controller for the bundled specimen"),
+         "simulate": (0.3, "simulating the hybrid test under El Centro 1940"),
+         "report": (0.34, "drawing the figures and writing the HTML report")}
+PDF_AT = 0.88
+
+Progress = Callable[[float, str], None]
+
+
+@dataclass
+class DemoResult:
+    """Where the demo's files are, what each step concluded, and how long it took."""
+
+    out_dir: Path
+    files: dict[str, Path]
+    timings: dict[str, float] = field(default_factory=dict)
+    summaries: dict[str, Any] = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def html(self) -> Path:
+        return self.files["html"]
+
+    @property
+    def pdf(self) -> Path:
+        return self.files["pdf"]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-safe: paths, per-step timings and summaries, skipped steps with reasons."""
+        return {"out_dir": str(self.out_dir), "report_html": str(self.html),
+                "report_pdf": str(self.pdf),
+                "files": {k: str(v) for k, v in self.files.items()},
+                "timings_s": dict(self.timings), "total_s": sum(self.timings.values()),
+                "skipped": dict(self.skipped), **self.summaries}
+
+
+@dataclass
+class _State:
+    out: Path
+    force: bool
+    say: Progress
+    result: DemoResult
+    objects: dict[str, Any] = field(default_factory=dict)
+
+    def run(self, step: str, func: Callable[[], Any]) -> Any:
+        """Run one step, timing it; a missing module or a hid error skips it visibly."""
+        frac, text = STEPS[step]
+        self.say(frac, text)
+        t0 = time.perf_counter()
+        try:
+            value = func()
+        except ImportError as exc:
+            self.result.skipped[step] = f"hid {step} is not available in this build ({exc})"
+            value = None
+        except HidError as exc:
+            self.result.skipped[step] = f"{type(exc).__name__}: {exc}"
+            value = None
+        self.result.timings[step] = time.perf_counter() - t0
+        self.objects[step] = value
+        return value
+
+
+def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
+         progress: Progress | None = None) -> DemoResult:
+    """Run ingest -> fit -> design -> simulate -> report into ``out_dir``.
+
+    Refuses to overwrite any of its files unless ``force``. A step that fails (or whose
+    module is missing) is skipped with a visible note in the report and listed in
+    ``DemoResult.skipped``; the steps after it that need its output are skipped too.
+    """
+    out = Path(out_dir)
+    files = {k: out / name for k, name in FILES.items()}
+    for p in files.values():
+        check_writable(p, force)
+    out.mkdir(parents=True, exist_ok=True)
+    st = _State(out, force, progress or (lambda f, t="": None), DemoResult(out, files))
+    st.run("ingest", lambda: _ingest(st))
+    st.run("fit", lambda: _fit(st) if st.objects["ingest"] else _skip("ingest"))
+    st.run("design", lambda: _design(st) if st.objects["fit"] else _skip("fit"))
+    st.run("simulate", lambda: _simulate(st) if st.objects["design"] else _skip("design"))
+    st.run("report", lambda: _report(st))
+    st.say(1.0, "done")
+    return st.result
+
+
+def _skip(after: str):
+    raise HidError(f"not run because the {after} step did not complete")
+
+
+def _ingest(st: _State):
+    from hid.datasets import example_session_path
+    from hid.datasets.ingest import ingest
+
+    res = ingest([example_session_path()], st.result.files["session"], force=st.force)
+    st.result.summaries["ingest"] = {"recordings": len(res.session.recordings),
+                                     "frfs": len(res.session.frfs),
+                                     "problems": list(res.problems)}
+    return res
+
+
+def _fit(st: _State):
+    from hid.identification.fit import fit
+
+    res = fit([st.result.files["session"]])
+    res.write(st.result.files["params"], force=st.force)
+    st.result.summaries["fit"] = res.summary()
+    return res
+
+
+def _design(st: _State):
+    from hid.datasets import example_structure, example_structure_path
+    from hid.design.design import design
+    from hid.design.designfile import write_design
+
+    k = example_structure().physical_stiffness
+    res = design(st.result.files["params"], stiffness=k, structure=example_structure_path(),
+                 dt=DEMO_DT, stiffness_error=DEMO_STIFFNESS_ERROR)
+    write_design(res, st.result.files["design"], force=st.force)
+    st.result.summaries["design"] = res.summary()
+    return res
+
+
+def _simulate(st: _State):
+    from hid.datasets import example_structure_path
+    from hid.simulation.simulate import simulate
+
+    res = simulate(st.result.files["params"], design=st.result.files["design"],
+                   structure=example_structure_path(), ground_motion_spec="elcentro",
+                   dt=DEMO_DT)
+    res.write(st.result.files["run"], force=st.force)
+    summ = res.summary()
+    summ.pop("config", None)
+    st.result.summaries["simulate"] = summ
+    return res
+
+
+def _report(st: _State):
+    from hid.reports.demo_report import demo_document
+    from hid.reports.render import write_document
+
+    doc = demo_document(st.result, st.objects)
+    try:
+        write_document(doc, st.result.files["html"], force=st.force)
+        st.say(PDF_AT, "writing the PDF report")
+        write_document(doc, st.result.files["pdf"], force=st.force)
+    finally:
+        doc.close()
+    return True

@@ -1,0 +1,95 @@
+"""The combined report of ``hid demo``: overview, identification, design, simulation."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hid.reports.document import Document
+from hid.reports.params_section import fmt
+from hid.reports.report import new_document
+
+COMMANDS = {"ingest": "hid ingest {example} -o {session}",
+            "fit": "hid fit {session} -o {params}",
+            "design": "hid design {params} --stiffness {k} --structure {structure} "
+                      "--dt {dt} --stiffness-error {err} -o {design}",
+            "simulate": "hid simulate {params} --design {design} --structure {structure} "
+                        "--ground-motion elcentro -o {run}"}
+OUTPUT = {"ingest": "session", "fit": "params", "design": "design", "simulate": "run"}
+
+
+def _commands(result) -> dict[str, str]:
+    from hid.datasets import example_session_path, example_structure, example_structure_path
+    from hid.pipeline import DEMO_DT, DEMO_STIFFNESS_ERROR
+
+    names = {k: p.name for k, p in result.files.items()}
+    return {step: cmd.format(example=example_session_path().name,
+                             structure=example_structure_path().name,
+                             k=fmt(example_structure().physical_stiffness), dt=DEMO_DT,
+                             err=DEMO_STIFFNESS_ERROR, **names)
+            for step, cmd in COMMANDS.items()}
+
+
+def demo_document(result, objects: dict[str, Any]) -> Document:
+    """The document of a demo run (``objects``: each step's library result or None)."""
+    doc = new_document("hid demo: from actuator recordings to a rehearsed hybrid test",
+                       [result.files["session"]])
+    doc.facts[0] = ("output folder", str(result.out_dir))
+    _overview(doc, result)
+    sec = doc.section("Identification of the actuator")
+    fit = objects.get("fit")
+    if fit is None:
+        sec.para(result.skipped.get("fit", "the fit did not run"), "skipped")
+    else:
+        from hid.reports.fit_section import add_fit_result
+
+        ing = objects.get("ingest")
+        add_fit_result(sec, fit, ing.session.recordings if ing is not None else None)
+    sec = doc.section("Controller design for the bundled specimen")
+    des = objects.get("design")
+    if des is None:
+        sec.para(result.skipped.get("design", "the design did not run"), "skipped")
+    else:
+        from hid.reports.design_section import add_design
+
+        add_design(sec, des)
+    sec = doc.section("Hybrid simulation: El Centro 1940")
+    sim = objects.get("simulate")
+    if sim is None:
+        sec.para(result.skipped.get("simulate", "the simulation did not run"), "skipped")
+    else:
+        from hid.reports.sim_section import add_run, from_result
+
+        add_run(sec, from_result(sim))
+    return doc
+
+
+def _overview(doc: Document, result) -> None:
+    sec = doc.section("Overview")
+    sec.para("The bundled example session (synthetic recordings of the thesis's "
+             "electromagnetic actuator: free decays, multisine, random and sweep tests in "
+             "current and voltage mode, and impedance curves with and without an added "
+             "mass) was ingested and fitted; the controller was designed for the bundled "
+             "specimen, the physical first spring of the 3-DOF structure of thesis Figure "
+             "7.1, whose stiffness is taken as known within ±5 %; and the hybrid test was "
+             "rehearsed under the El Centro 1940 N-S record.")
+    cmds = _commands(result)
+    rows = []
+    for step in ("ingest", "fit", "design", "simulate"):
+        status = "skipped" if step in result.skipped else "done"
+        rows.append([step, cmds[step], result.files[OUTPUT[step]].name,
+                     fmt(result.timings.get(step)), status])
+    sec.table(["step", "equivalent command", "output", "time [s]", "status"], rows,
+              align="lllrl", caption="The steps the demo ran (each is one library call, the "
+                                     "same as the command shown)")
+    for step, why in result.skipped.items():
+        sec.para(f"{step}: {why}", "skipped")
+    summ = result.summaries
+    sim = summ.get("simulate")
+    if sim:
+        tr = sim.get("tracking", {})
+        verdict = "stable" if sim.get("stable") else "UNSTABLE"
+        sec.para(f"Hybrid test: {verdict}; RMS tracking error "
+                 f"{fmt(tr.get('rms_error', 0) * 1e3)} mm, peak "
+                 f"{fmt(tr.get('peak_error', 0) * 1e3)} mm, delay "
+                 f"{fmt(tr.get('delay', 0) * 1e3)} ms; energy error "
+                 f"{fmt(sim.get('energy_error'))} J.", "ok" if sim.get("stable") else "warning")
