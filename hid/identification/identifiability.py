@@ -240,19 +240,37 @@ def explain(res: Identifiability) -> list[str]:
     return out
 
 
-def choose_free(res: Identifiability, prob: Problem) -> list[str]:
-    """An independent subset of the measured parameters to fit (pivoted QR).
+#: which parameter of a null direction to hold fixed first: the overall scale (mass),
+#: then the gains; a damping or stiffness is the last choice, so that a parameter the
+#: data push towards zero still shows up (stuck at its bound) instead of hiding
+FIX_PREFERENCE = ("m", "Bl", "G_c", "G_v", "L", "R", "L2", "R2", "k", "c_m", "K_d",
+                  "K_act", "omega_a", "p", "zeta_a")
 
-    The others in a null direction stay at their start values; they are reported as
+
+def choose_free(res: Identifiability, prob: Problem) -> list[str]:
+    """An independent subset of the measured parameters to fit.
+
+    Parameters of null directions are fixed in :data:`FIX_PREFERENCE` order while the
+    rank stays the same. The fixed ones stay at their start values; they are reported as
     unidentifiable whatever value they hold.
     """
-    from scipy.linalg import qr
-
     measured = res.identifiable + res.unidentifiable
     names = [n for n in res.names if n in measured]
     if not res.unidentifiable:
         return names
     jac = structural_jacobian(prob, names)
-    _, _, piv = qr(jac, pivoting=True, mode="economic")
-    keep = set(np.asarray(names)[piv[:res.rank]])
-    return [n for n in names if n in keep]
+    keep = list(range(len(names)))
+
+    def rank(cols):
+        sv = np.linalg.svd(jac[:, cols], compute_uv=False)
+        return int(np.sum(sv > RANK_TOL * sv.max())) if len(sv) else 0
+
+    order = sorted(res.unidentifiable, key=lambda n: FIX_PREFERENCE.index(n)
+                   if n in FIX_PREFERENCE else len(FIX_PREFERENCE))
+    for name in order:
+        if len(keep) <= res.rank:
+            break
+        trial = [c for c in keep if names[c] != name]
+        if rank(trial) == rank(keep):
+            keep = trial
+    return [names[c] for c in keep]

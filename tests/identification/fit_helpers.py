@@ -1,12 +1,13 @@
 """Synthetic truth for the identification tests, independent of hid's transfer functions.
 
-Responses come from the state space of :class:`EMActuator` (``C (jwI - A)^-1 B + D`` by
-linear solves), not from ``EMActuator.tf``; periodic signals are exact
+Responses come from the state space of :class:`EMActuator` (``C (jwI - A)^-1 B + D`` in
+modal form), not from ``EMActuator.tf``; periodic signals are exact
 steady states (inverse FFT of the line spectrum); FRF tables get complex Gaussian noise
 of a stated variance.
 """
 
 import numpy as np
+
 from hid.datasets.recording import FRF, Channel, Recording
 from hid.models import thesis_actuator
 
@@ -20,9 +21,10 @@ def ss_response(act, mode, role, w):
     """Frequency response stimulus -> role from the state space (scipy.signal)."""
     A, B, C, D = act.state_space(mode)
     i = OUT[role]
-    eye = np.eye(len(A))
-    return np.array([C[i] @ np.linalg.solve(1j * wk * eye - A, B[:, 0]) + D[i, 0]
-                     for wk in np.atleast_1d(w)])
+    lam, V = np.linalg.eig(A)  # modal form: C V (jw - lam)^-1 V^-1 B + D
+    cv, vb = C[i] @ V, np.linalg.solve(V, B[:, 0])
+    w = np.atleast_1d(np.asarray(w, float))
+    return (cv * vb / (1j * w[:, None] - lam[None, :])).sum(axis=1) + D[i, 0]
 
 
 def true_path(act, path, f, tau=0.0, added_mass=0.0):
