@@ -51,9 +51,9 @@ def command(
     res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
                    scale=scale, integrator=integrator, dt=dt, actuator=actuator, scheme=scheme,
                    kp=kp, k_i=k_i, specimen=specimen, extrapolation=extrapolation,
-                   duration=duration)
-    for w in res.warnings:
-        err(f"warning: {w}")
+                   duration=duration, on_warning=lambda w: err(f"warning: {w}"))
+    if res.message:
+        err(f"warning: {res.message}")
     res.write(output, force=force, csv_dir=csv)
     if json_out:
         print_json(res.summary())

@@ -198,7 +198,7 @@ def spectral_radius(A: np.ndarray) -> float:
 
 
 def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: float,
-            check: np.ndarray, keep: np.ndarray | None = None, block: int = 64,
+            check: np.ndarray, keep: np.ndarray | None = None, block: int = 32,
             group: int = 256):
     """Run z' = A z + B w from z0 over the rows of W with a blocked matrix kernel.
 
@@ -221,6 +221,8 @@ def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: 
     W, B = W[:, used], B[:, used]
     core = np.nonzero(np.any(A != 0, axis=0))[0]
     K = _Kernel(A[np.ix_(core, core)], B[core], A[np.ix_(cols, core)], B[cols], block)
+    if K.rho > 1.0:  # bound the growth within one group so it cannot overflow
+        group = int(max(1, min(group, np.log(1e100) / (K.L * np.log(K.rho)))))
     N, nk = W.shape[0], len(keep)
     Z = np.empty((N + 1, nk))
     Z[0] = z0[keep]
@@ -228,7 +230,8 @@ def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: 
     s = 0
     while s < N:
         n_g = min(group * K.L, N - s)
-        Y, zc = K.run(zc, W[s:s + n_g])
+        with np.errstate(over="ignore", invalid="ignore"):
+            Y, zc = K.run(zc, W[s:s + n_g])
         Z[s + 1:s + n_g + 1] = Y[:, :nk]
         k = _first_exceed(Y[:, nk:], limit)
         if k is not None:
@@ -250,7 +253,7 @@ class _Kernel:
         for k in range(1, L + 1):
             P[k] = Ac @ P[k - 1]
         H = P[:L] @ Bc                                          # (L, nc, m): A^k B
-        self.L, self.nc, self.m, self.ny, self.AL = L, nc, m, ny, P[L]
+        self.L, self.nc, self.m, self.ny, self.AL, self.rho = L, nc, m, ny, P[L], rho
         self.Ac, self.Bc = Ac, Bc
         self.free = (Cy @ P[:L]).reshape(L * ny, nc)            # rows j: C A^(j-1)
         self.endsT = np.transpose(H[::-1], (0, 2, 1)).reshape(L * m, nc)

@@ -38,6 +38,8 @@ from hid.simulation.integrators import Stepper, integrator
 DIVERGENCE_FACTOR = 100.0
 #: ... and at least this (m), so a quiet record does not trip it
 DIVERGENCE_FLOOR = 0.01
+#: a purely numerical run that exceeds this (m) has diverged (and limits the hybrid run then)
+NUMERICAL_LIMIT = 1e3
 #: spectral radius above 1 + this is an unstable loop (round-off of the eigensolve)
 RADIUS_TOL = 1e-7
 
@@ -109,6 +111,24 @@ class SimulationResult:
         from hid.simulation.output import write_result
 
         return write_result(self, path, force, csv_dir)
+
+
+class _Warnings(list):
+    """A list of warnings that also reports each one as it arises (before the run)."""
+
+    def __init__(self, callback=None) -> None:
+        super().__init__()
+        self.callback = callback
+
+    def append(self, msg: str) -> None:
+        super().append(msg)
+        if self.callback is not None:
+            self.callback(msg)
+
+    def __iadd__(self, msgs):
+        for m in msgs:
+            self.append(m)
+        return self
 
 
 # -- inputs -------------------------------------------------------------------------
@@ -236,9 +256,14 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
              noise_F: float = 0.0, u_max: float | None = None, duration: float | None = None,
              alpha: float | None = None, rho: float | None = None,
              divergence_limit: float | None = None, fast: bool | None = None, seed: int = 0,
-             delay: float | None = None,
+             delay: float | None = None, on_warning=None,
              compare_numerical: bool = True, **aliases) -> SimulationResult:
-    """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``."""
+    """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``.
+
+    ``on_warning(msg)`` is called with each warning as soon as it arises, so problems found
+    while setting up (an integrator unstable at the chosen Omega, resampling) are reported
+    before the run starts; all warnings are also in ``result.warnings``.
+    """
     ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
     integrator_name = aliases.pop("integrator", integrator_name)
     if aliases:
@@ -249,7 +274,7 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
         raise SimulationError(f"dt = {dt} must be > 0")
     t0 = time.perf_counter()
     ps, sha = _load_params(params)
-    warnings: list[str] = []
+    warnings = _Warnings(on_warning)
     des = load_design(design, _params_path(params), warnings)
     if "dt" in des and abs(des["dt"] - dt) > 1e-12:
         warnings.append(f"the design was made for dt = {des['dt']:g} s; simulating at {dt:g} s")
@@ -279,9 +304,14 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     limit = divergence_limit
     if compare_numerical or limit is None:
         nloop = build_loop(None, st, spec_obj, ctrl, integ, dt)
-        Zn, kn, _ = _run(nloop, ag, (None, None), np.inf, fast)
+        Zn, kn, _ = _run(nloop, ag, (None, None), NUMERICAL_LIMIT, fast)
         numerical = _histories(nloop, Zn)
-        if limit is None:
+        if kn is not None:
+            warnings.append(f"the purely numerical solution (ideal actuator) itself diverges at "
+                            f"t = {kn * dt:.4f} s: integrator '{integ.name}' is unstable for "
+                            "this structure at this dt")
+            limit = NUMERICAL_LIMIT if limit is None else limit
+        elif limit is None:
             limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical["u"]))))
     loop = build_loop(act if actuator == "model" else None, st, spec_obj, ctrl, integ, dt,
                       extrapolation, lead, delay)
@@ -290,7 +320,7 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     H["ag"] = ag[:len(Z)]
     config = _config(ps, sha, gm, scale, integ, dt, actuator, ctrl, spec_obj, st, extrapolation,
                      lead, noise_x, noise_F, limit, loop, fast)
-    res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=warnings,
+    res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=list(warnings),
                            loop_spectral_radius=radius, numerical=numerical)
     _verdict(res, k, radius, limit)
     if "lines_hz" in gm.metadata:
