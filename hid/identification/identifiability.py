@@ -52,6 +52,7 @@ COMBINATIONS: dict[str, Grad] = {
     "Bl*G_c/k": _mono(Bl=1, G_c=1, k=-1), "Bl/m": _mono(Bl=1, m=-1),
     "G_v*Bl/m": _mono(G_v=1, Bl=1, m=-1), "G_v/R": _mono(G_v=1, R=-1),
     "G_v/L": _mono(G_v=1, L=-1), "L/R": _mono(L=1, R=-1), "Bl^2/R": _mono(Bl=2, R=-1),
+    "G_v*Bl/(m*L)": _mono(G_v=1, Bl=1, m=-1, L=-1), "R/L": _mono(R=1, L=-1),
     "K_act/omega_a^2": _mono(K_act=1, omega_a=-2),
 }
 

@@ -22,6 +22,8 @@ from hid.identification.problem import DELAY_SCALE, Problem, from_theta, is_dela
 
 #: central-difference step in log-parameters: truncation ~1e-12 relative, round-off ~1e-11
 FD_STEP = 1e-5
+#: forward-difference step (multi-start stage only, where 1e-7 accuracy is plenty)
+FORWARD_STEP = 1e-7
 #: a log-parameter may move this factor from its start either way
 BOUND_FACTOR = 1e4
 #: delay bounds (s): a negative delay means swapped channels or a non-causal filter
@@ -84,10 +86,12 @@ def residuals(prob: Problem, theta: np.ndarray, log: bool = False) -> np.ndarray
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def jacobian(prob: Problem, theta: np.ndarray, log: bool = False) -> np.ndarray:
-    """d residuals / d theta: central differences, exact for delays."""
+def jacobian(prob: Problem, theta: np.ndarray, log: bool = False,
+             central: bool = True) -> np.ndarray:
+    """d residuals / d theta: central (or forward) differences, exact for delays."""
     values = prob.with_theta(theta)
     base = _predictions(prob, values)
+    base_d = _decay_pred(prob, values) if prob.decays else np.zeros(0)
     cols = []
     for j, name in enumerate(prob.free):
         if is_delay(name):
@@ -95,14 +99,17 @@ def jacobian(prob: Problem, theta: np.ndarray, log: bool = False) -> np.ndarray:
                    else np.zeros_like(hp)) for it, hp in zip(prob.items, base, strict=True)]
             dd = np.zeros(2 * len(prob.decays))
         else:
+            h = FD_STEP if central else FORWARD_STEP
             tp, tm = theta.copy(), theta.copy()
-            tp[j] += FD_STEP
-            tm[j] -= FD_STEP
+            tp[j] += h
+            tm[j] -= h if central else 0.0
             vp, vm = prob.with_theta(tp), prob.with_theta(tm)
-            hp_, hm_ = _predictions(prob, vp), _predictions(prob, vm)
-            dh = [(a - b) / (2 * FD_STEP) for a, b in zip(hp_, hm_, strict=True)]
-            dd = ((_decay_pred(prob, vp) - _decay_pred(prob, vm)) / (2 * FD_STEP)
-                  if prob.decays else np.zeros(0))
+            hp_ = _predictions(prob, vp)
+            hm_ = _predictions(prob, vm) if central else base
+            span = 2 * h if central else h
+            dh = [(a - b) / span for a, b in zip(hp_, hm_, strict=True)]
+            dm = _decay_pred(prob, vm) if central and prob.decays else base_d
+            dd = ((_decay_pred(prob, vp) - dm) / span if prob.decays else np.zeros(0))
         cols.append(_dres(prob, base, dh, dd, log))
     if not cols:
         return np.zeros((len(residuals(prob, theta, log)), 0))
@@ -134,7 +141,7 @@ def bounds(prob: Problem, theta0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _run(prob: Problem, theta0, lo, hi, log: bool, max_nfev: int):
     return optimize.least_squares(
         lambda t: residuals(prob, t, log), np.clip(theta0, lo, hi),
-        jac=lambda t: jacobian(prob, t, log), bounds=(lo, hi), method="trf",
+        jac=lambda t: jacobian(prob, t, log, central=False), bounds=(lo, hi), method="trf",
         x_scale="jac", ftol=FTOL, xtol=XTOL, gtol=GTOL, max_nfev=max_nfev)
 
 
