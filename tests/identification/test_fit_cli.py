@@ -1,0 +1,117 @@
+"""`hid fit` end to end: the bundled example session, and every bad input -> exit 2."""
+
+import json
+
+import numpy as np
+import pytest
+from fit_helpers import decay_signal, noisy_frf, thesis
+from typer.testing import CliRunner
+
+from hid.cli.main import app
+from hid.datasets import example_params, example_session_path
+from hid.datasets.frf_io import write_zma
+
+#: a delay is recovered within this at the example's 1 kHz (issue: 0.1 ms at 2 kHz)
+DELAY_TOL = 1e-4
+runner = CliRunner()
+
+
+def _run(*args):
+    res = runner.invoke(app, ["fit", *map(str, args)])
+    return res, res.stdout + (res.stderr or "")
+
+
+def _bad(args, *needles):
+    res, out = _run(*args)
+    assert res.exit_code == 2, out
+    assert "Traceback" not in out
+    for n in needles:
+        assert n in out, out
+    return out
+
+
+def test_example_session_recovers_generating_parameters(tmp_path):
+    out = tmp_path / "p.toml"
+    res, text = _run(example_session_path(), "-o", out, "--json")
+    assert res.exit_code == 0, text
+    s = json.loads(res.stdout)
+    assert set(s) == {"parameters", "correlation", "identifiability", "diagnostics"}
+    truth = example_params()
+    for name in ("m", "c_m", "K_d", "k", "Bl", "L", "R", "G_c", "G_v"):
+        p = s["parameters"][name]
+        assert p["status"] == "estimated"
+        assert abs(p["value"] - truth[name]) < 1.96 * p["std"], (name, p)
+    for name in ("tau_xs_c", "tau_is_c", "tau_xs_v", "tau_is_v", "tau_xi_v"):
+        assert abs(s["parameters"][name]["value"] - truth[name]) < DELAY_TOL
+    assert out.exists()
+    _bad([example_session_path(), "-o", out], "exists", "--force")
+
+
+def _csv(path, header, rows, meta):
+    lines = [f"# {k}: {v}" for k, v in meta.items()] + [",".join(header)]
+    lines += [",".join(f"{v:.9g}" for v in r) for r in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_recording_without_needed_channels(tmp_path):
+    t = np.arange(4000) / 1000.0
+    f = _csv(tmp_path / "stim_only.csv", ["time [s]", "stimulus [V]"],
+             np.c_[t, np.sin(2 * np.pi * 3 * t)], {"mode": "voltage", "stimulus": "random"})
+    _bad([f, "-o", tmp_path / "p.toml"], "stim_only", "response")
+    assert not (tmp_path / "p.toml").exists()
+
+
+def test_decay_too_short(tmp_path):
+    t = np.arange(0, 0.4, 1e-3)
+    x = decay_signal(t, 3e-3, 9.608, 0.1144) / 0.0254
+    f = _csv(tmp_path / "short_decay.csv", ["time [s]", "displacement [in]"], np.c_[t, x],
+             {"mode": "current-off", "stimulus": "decay"})
+    _bad([f, "-o", tmp_path / "p.toml"], "short_decay", "decay")
+
+
+def _zma(tmp_path, name="imp.zma"):
+    frf = noisy_frf(thesis(), "ui_v", np.geomspace(1, 500, 100), 0.003,
+                    np.random.default_rng(0))
+    return write_zma(frf, tmp_path / name)
+
+
+def test_band_without_overlap(tmp_path):
+    _bad([_zma(tmp_path), "-o", tmp_path / "p.toml", "--band", "2000:3000"], "band",
+         "--band")
+
+
+def test_strict_singular_jacobian_says_what_to_measure(tmp_path):
+    _bad([_zma(tmp_path), "-o", tmp_path / "p.toml", "--strict"], "singular Jacobian",
+         "added mass")
+
+
+def test_impedance_alone_reports_unidentifiable(tmp_path):
+    out = tmp_path / "p.toml"
+    res, text = _run(_zma(tmp_path), "-o", out, "--json")
+    assert res.exit_code == 0, text
+    s = json.loads(res.stdout)
+    assert s["parameters"]["m"]["status"] == "unidentifiable"
+    assert s["parameters"]["m"]["std"] is None
+    assert s["parameters"]["R"]["status"] == "estimated"
+    assert any("added mass" in e for e in s["identifiability"]["explanations"])
+
+
+def test_added_mass_option_separates_m_and_bl(tmp_path):
+    rng = np.random.default_rng(1)
+    f = np.geomspace(1, 500, 100)
+    a = write_zma(noisy_frf(thesis(), "ui_v", f, 0.003, rng), tmp_path / "free.zma")
+    b = write_zma(noisy_frf(thesis(), "ui_v", f, 0.003, rng, added_mass=0.5),
+                  tmp_path / "mass.zma")
+    res, text = _run(a, b, "-o", tmp_path / "p.toml", "--json", "--added-mass",
+                     "mass.zma=500 g")
+    assert res.exit_code == 0, text
+    s = json.loads(res.stdout)
+    for name, truth in (("m", 2.275), ("Bl", 26.31), ("k", 210.0)):
+        p = s["parameters"][name]
+        assert p["status"] == "estimated" and abs(p["value"] - truth) < 4 * p["std"], name
+
+
+@pytest.mark.parametrize("known", ["X=3", "R=abc", "R"])
+def test_bad_known_values(tmp_path, known):
+    _bad([_zma(tmp_path), "-o", tmp_path / "p.toml", "--known", known], "--known")
