@@ -119,7 +119,12 @@ def _default(obj: Any) -> Any:
 
 
 def _json_record(obj: Any, **keys: str) -> dict[str, str]:
-    text = json.dumps(obj, default=_default, sort_keys=True)
+    try:
+        text = json.dumps(obj, default=_default, sort_keys=True)
+    except (TypeError, ValueError) as exc:
+        what = keys.get("name", "session")
+        raise DataFormatError(f"metadata of '{what}' cannot be stored ({exc}); use numbers, "
+                              "strings, lists and dicts") from None
     return {**keys, "json": text, "crc32": str(zlib.crc32(text.encode()))}
 
 
@@ -285,14 +290,20 @@ class SessionWriter:
         self._stack.__exit__(exc_type, exc, tb)
 
     def _finish(self) -> None:
+        self._writer.add_metadata("hid.session", _json_record(self.metadata))
         for name in self._recs:
             self._flush(name)
         index = {n: {"n_samples": s.n_samples, "n_blocks": s.n_blocks}
                  for n, s in self._recs.items()}
-        self._writer.add_metadata("hid.session", _json_record(self.metadata))
         self._writer.add_metadata("hid.index", _json_record(
             {"recordings": index, "frfs": sorted(self._frf_names)}))
         self._writer.finish()
+
+    def _open(self):
+        if self._writer is None:
+            raise DataFormatError(f"{self.path}: SessionWriter is not open; use it as "
+                                  "'with SessionWriter(path) as w:'")
+        return self._writer
 
     def add_recording_header(self, name: str, fs: float,
                              channels: Sequence[Channel | ChannelInfo], mode: str = "voltage",
@@ -300,6 +311,7 @@ class SessionWriter:
                              metadata: dict[str, Any] | None = None, source: str = "",
                              problems: Sequence[str] = ()) -> None:
         """Declare a recording (its channels' roles, units and metadata) before its blocks."""
+        self._open()
         if name in self._recs:
             raise DataFormatError(f"{self.path}: recording '{name}' is declared twice")
         Recording(name, fs, [], mode, stimulus)  # validates mode, stimulus and fs
@@ -378,6 +390,7 @@ class SessionWriter:
 
     def add_frf(self, frf: FRF) -> None:
         """Store an FRF (one message plus its metadata record)."""
+        self._open()
         name = frf.name or f"frf{len(self._frf_names)}"
         if name in self._frf_names:
             raise DataFormatError(f"{self.path}: FRF name '{name}' is used twice; rename one")

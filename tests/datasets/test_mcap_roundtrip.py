@@ -233,3 +233,28 @@ def test_read_frfs_without_recordings(tmp_path):
     np.testing.assert_array_equal(read_frf(p, "Z").response, s.frfs[1].response)
     with pytest.raises(DataFormatError, match="no FRF 'Y'"):
         read_frf(p, "Y")
+
+
+def test_interleaved_streams_empty_recordings_and_bad_metadata(tmp_path):
+    rng = np.random.default_rng(7)
+    a, b = rng.normal(size=(2, 2600)), rng.normal(size=3100)
+    p = tmp_path / "i.mcap"
+    with SessionWriter(p, chunk_samples=500) as w:
+        w.add_recording_header("A", 100.0, [ChannelInfo("r", "reference", "m"),
+                                            ChannelInfo("y", "response", "m")])
+        w.add_recording_header("B", 50.0, [ChannelInfo("g", "ground_acceleration", "m/s^2")])
+        w.add_recording_header("empty", 10.0, [ChannelInfo("v", "voltage", "V")])
+        for k in range(0, 3100, 310):  # both recordings grow together
+            w.write_block("B", [b[k:k + 310]])
+            if k < 2600:
+                w.write_block("A", a[:, k:k + 310])
+    s = read_session(p)
+    np.testing.assert_array_equal(s.recordings[0]["response"], a[1])
+    np.testing.assert_array_equal(s.recordings[1]["ground_acceleration"], b)
+    assert s.recordings[2].n_samples == 0
+    with pytest.raises(DataFormatError, match="metadata of 'r'"):
+        write_session(Session([Recording("r", 1.0, [], metadata={"x": {1, 2}})]),
+                      tmp_path / "bad.mcap")
+    assert not (tmp_path / "bad.mcap").exists()
+    with pytest.raises(DataFormatError, match="not open"):
+        SessionWriter(tmp_path / "n.mcap").add_recording_header("x", 1.0, [])
