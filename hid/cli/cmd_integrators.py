@@ -43,13 +43,13 @@ def command(
                     "integrators": {p.name: p.summary() for p in props}})
         return
     pick = [i for i in (0, len(W) // 2, len(W) - 1)]
-    typer.echo(f"{'integrator':24s} {'unstable from':>13s}  " + "  ".join(
+    typer.echo(f"{'integrator':24s} {'stable up to':>13s}  " + "  ".join(
         f"rho/zeta/PE @ {W[i]:.3g}" for i in pick))
     for p in props:
-        lim = p.stable_limit()
+        lim = p.limit
         cells = "  ".join(f"{p.spectral_radius[i]:.4f}/{_f(p.numerical_damping[i])}/"
                           f"{_f(p.period_elongation[i])}" for i in pick)
-        typer.echo(f"{p.name:24s} {('-' if lim is None else f'{lim:.4g}'):>13s}  {cells}")
+        typer.echo(f"{p.name:24s} {('any' if lim is None else f'{lim:.4g}'):>13s}  {cells}")
 
 
 def _f(v: float) -> str:

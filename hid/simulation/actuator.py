@@ -56,30 +56,36 @@ class DiscreteActuator:
         return self.Phi @ q + self.G1 * s_old + self.G0 * s_new
 
     def step_nonlinear(self, q, s_old: float, s_new: float, force) -> np.ndarray:
-        """RK4 with the specimen force ``force(x, v)`` as an input."""
-        q = np.array(q, float)
+        """RK4 with the specimen force ``force(x, v)`` as an input (scalar arithmetic)."""
+        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = self.A.tolist()
+        b0, b1, b2 = self.B_s.tolist()
+        f0, f1, f2 = self.B_F.tolist()
+        x, v, i = (float(c) for c in q)
         for T, s in ((self.f * self.h, s_old), ((1 - self.f) * self.h, s_new)):
             if T <= 0:
                 continue
             dt = T / self.substeps
+            c0, c1, c2 = b0 * s, b1 * s, b2 * s
+
+            def rhs(x, v, i, c0=c0, c1=c1, c2=c2):
+                F = force(x, v)
+                return (a00 * x + a01 * v + a02 * i + c0 + f0 * F,
+                        a10 * x + a11 * v + a12 * i + c1 + f1 * F,
+                        a20 * x + a21 * v + a22 * i + c2 + f2 * F)
+
             for _ in range(self.substeps):
-                q = _rk4(self.A, self.B_s * s, self.B_F, q, dt, force)
-        return q
+                k1 = rhs(x, v, i)
+                k2 = rhs(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], i + 0.5 * dt * k1[2])
+                k3 = rhs(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], i + 0.5 * dt * k2[2])
+                k4 = rhs(x + dt * k3[0], v + dt * k3[1], i + dt * k3[2])
+                x += dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+                v += dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+                i += dt / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+        return np.array([x, v, i])
 
     def accel(self, q: np.ndarray, F: float = 0.0) -> float:
         """x'' from the state (voltage has no direct path to the acceleration)."""
         return float(self.A[1] @ q + self.B_F[1] * F)
-
-
-def _rk4(A, bs, bF, q, dt, force):
-    def f(y):
-        return A @ y + bs + bF * force(y[0], y[1])
-
-    k1 = f(q)
-    k2 = f(q + 0.5 * dt * k1)
-    k3 = f(q + 0.5 * dt * k2)
-    k4 = f(q + dt * k3)
-    return q + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def discretize(act: EMActuator, h: float, delay: float | None = None, K: float = 0.0,

@@ -56,6 +56,7 @@ class Properties:
     numerical_damping: np.ndarray
     period_elongation: np.ndarray
     zeta: float = 0.0
+    limit: float | None = None   # largest stable Omega (bisection), None = unconditional
 
     def stable_limit(self) -> float | None:
         """The smallest Omega of the grid where the spectral radius exceeds 1 (None if none)."""
@@ -67,7 +68,7 @@ class Properties:
                 "spectral_radius": self.spectral_radius.tolist(),
                 "numerical_damping": _nan_none(self.numerical_damping),
                 "period_elongation": _nan_none(self.period_elongation),
-                "unstable_from": self.stable_limit()}
+                "unstable_from": self.stable_limit(), "stability_limit": self.limit}
 
 
 #: spectral radius above 1 + this is called unstable (round-off of a 3x3 eigensolve)
@@ -106,7 +107,7 @@ def properties(name: str, omega_h, zeta: float = 0.0, **params) -> Properties:
         lam = principal_root(A)
         if lam is not None:
             damp[j], pe[j] = root_properties(lam, w, zeta)
-    return Properties(name, W, rad, damp, pe, zeta)
+    return Properties(name, W, rad, damp, pe, zeta, stability_limit(spec, zeta))
 
 
 def integrator_properties(names=None, omega_h=None, zeta: float = 0.0) -> list[Properties]:
