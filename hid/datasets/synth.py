@@ -374,6 +374,8 @@ def synth(params_path: str | os.PathLike, output: str | os.PathLike,
     check_writable(output, force)
     session = synthesize(ps, plan, seed, progress)
     session.metadata["parameter_file"] = str(params_path)
-    out = write_session(session, output, force, compression=compression)
+    # CSV first: write_session_csv checks every target before it writes, so an existing
+    # CSV stops the run before the MCAP (checked above) is written
     csvs = write_session_csv(session, csv_dir, force) if csv_dir is not None else []
+    out = write_session(session, output, force, compression=compression)
     return SynthResult(Path(params_path), out, csvs, session)

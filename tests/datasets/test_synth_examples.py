@@ -126,3 +126,14 @@ def test_cli_synth_options_noise_free_nonlinear(tmp_path):
     r = CliRunner().invoke(app, ["synth", str(ds.example_params_path()), "-o",
                                  str(tmp_path / "b.mcap"), "--friction", "-1"])
     assert r.exit_code == 2 and "friction" in r.output and "Traceback" not in r.output
+
+
+def test_cli_synth_existing_csv_stops_before_any_output(tmp_path):
+    csv = tmp_path / "csv"
+    csv.mkdir()
+    (csv / "decay_2mm.csv").write_text("keep")
+    out = tmp_path / "s.mcap"
+    r = CliRunner().invoke(app, ["synth", str(ds.example_params_path()), "-o", str(out),
+                                 "--csv", str(csv)])
+    assert r.exit_code == 2 and "decay_2mm.csv" in r.output and "Traceback" not in r.output
+    assert not out.exists() and sorted(p.name for p in csv.iterdir()) == ["decay_2mm.csv"]
