@@ -268,6 +268,10 @@ def synth_run(act: EMActuator, ps: ParameterSet, run: Run, plan: SynthPlan,
     if run.stimulus not in ("decay", "multisine", "random", "sweep"):
         raise SchemaError(f"run '{run.name}': stimulus '{run.stimulus}' is not decay, "
                           "multisine, random or sweep")
+    if run.mode == "voltage" and act.L2 is not None:
+        raise SchemaError(f"run '{run.name}': voltage-mode time series need the plain coil "
+                          "model; the parameter set has L2/R2 (extended coil), which hid "
+                          "models in the frequency domain only (impedance FRFs work)")
     rng = np.random.default_rng([seed, index])
     make = _multisine if run.stimulus == "multisine" else _transient
     sig, info = make(act, ps, run, plan, rng)
@@ -291,9 +295,12 @@ def synth_impedance(act: EMActuator, imp: ImpedanceRun, seed: int, index: int,
     """Electrical impedance u/i (voltage mode) from the state space, with line noise."""
     a = act.with_specimen(M=imp.added_mass)
     f = np.geomspace(imp.f_lo, imp.f_hi, imp.n_lines)
-    A, B, C, D = a.state_space("voltage")
-    h_is = freq_response(A, B[:, 0], C[3:4], D[3:4, 0], f)[0]  # current per stimulus volt
-    z = a.G_v / h_is
+    if a.L2 is None:
+        A, B, C, D = a.state_space("voltage")
+        h_is = freq_response(A, B[:, 0], C[3:4], D[3:4, 0], f)[0]  # current per stimulus V
+        z = a.G_v / h_is
+    else:  # the extended coil model exists in the frequency domain only
+        z = a.response("ui_v", f, delay=False)
     rel = imp.rel_noise if noisy else 0.0
     rng = np.random.default_rng([seed, 1000 + index])
     noise = rel * np.abs(z) * (rng.standard_normal(len(f)) + 1j * rng.standard_normal(len(f)))

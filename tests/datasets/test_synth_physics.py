@@ -199,3 +199,35 @@ def test_bad_run_is_a_schema_error():
     ps = _params(tau_is=2e-3, tau_xs=1e-3)
     with pytest.raises(SchemaError, match="tau_xs_c"):
         synthesize(ps, _quiet([Run("m", "current", "multisine", period=1.0, n_periods=1)]))
+
+
+def test_extended_coil_impedance_and_its_time_series_limit():
+    from hid.datasets.synth import ImpedanceRun
+    from hid.errors import SchemaError
+
+    ps = thesis_parameters()
+    ps.set("L2", 0.02, status="known")
+    ps.set("R2", 15.0, status="known")
+    plan = SynthPlan(1000.0, [], [ImpedanceRun("z", 0.0, n_lines=50)], noise=None)
+    z = synthesize(ps, plan).frfs[0]
+    s = 2j * np.pi * z.freq_hz
+    a = EMActuator.from_params(ps)
+    expect = (a.R + a.L * s + a.R2 * a.L2 * s / (a.R2 + a.L2 * s)
+              + a.Bl ** 2 * s / (a.m * s ** 2 + a.c * s + a.k))
+    np.testing.assert_allclose(z.response, expect, rtol=EXACT_REL)
+    with pytest.raises(SchemaError, match="extended coil"):
+        synthesize(ps, _quiet([Run("v", "voltage", "random", 1.0)]))
+    rec = synthesize(ps, _quiet([Run("c", "current", "random", 1.0)])).recordings[0]
+    assert rec.n_samples == 1000  # current mode does not involve the coil
+
+
+def test_plain_impedance_equals_the_closed_form():
+    from hid.datasets.synth import ImpedanceRun
+
+    ps = thesis_parameters()
+    plan = SynthPlan(1000.0, [], [ImpedanceRun("z", 8.017e-3, n_lines=60)], noise=None)
+    z = synthesize(ps, plan).frfs[0]
+    s = 2j * np.pi * z.freq_hz
+    a = EMActuator.from_params(ps)
+    expect = a.R + a.L * s + a.Bl ** 2 * s / ((a.m + 8.017e-3) * s ** 2 + a.c * s + a.k)
+    np.testing.assert_allclose(z.response, expect, rtol=EXACT_REL)
