@@ -131,9 +131,12 @@ def read_at2(path: str | os.PathLike) -> GroundMotion:
 
 
 def _at2_unit(line: str, p: Path) -> str:
-    for u in ("cm/s^2", "cm/s2", "m/s^2", "m/s2", "gal"):
-        if u in line.lower():
-            return u
+    low = line.lower().replace("sec", "s")
+    for pattern, unit in (("cm/s/s", "cm/s^2"), ("cm/s^2", "cm/s^2"), ("cm/s2", "cm/s^2"),
+                          ("m/s/s", "m/s^2"), ("m/s^2", "m/s^2"), ("m/s2", "m/s^2"),
+                          ("gal", "gal")):
+        if pattern in low:
+            return unit
     raise DataFormatError(f"{p}: line 3 does not state the units (expected 'UNITS OF G')")
 
 

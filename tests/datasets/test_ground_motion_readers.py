@@ -92,3 +92,14 @@ def test_ground_motion_rejects_bad_samples():
         GroundMotion(0.01, [0.0, np.nan, 1.0], "x")
     with pytest.raises(DataFormatError, match="time step"):
         GroundMotion(0.0, [0.0, 1.0], "x")
+
+
+def test_at2_in_cm_per_s2(tmp_path):
+    p = tmp_path / "cm.AT2"
+    p.write_text(AT2.replace("IN UNITS OF G", "IN UNITS OF CM/SEC/SEC"))
+    gm = read_at2(p)
+    assert gm.original_unit == "cm/s^2"
+    np.testing.assert_allclose(gm.accel[:2], [1e-4, 2e-4], rtol=1e-12)
+    p.write_text(AT2.replace("IN UNITS OF G", "IN FURLONGS"))
+    with pytest.raises(DataFormatError, match="line 3 does not state the units"):
+        read_at2(p)
