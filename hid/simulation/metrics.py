@@ -1,14 +1,17 @@
 """Metrics of a hybrid run: tracking, delay, energy error, FRFs.
 
 * tracking error ``e = r - x`` (target minus measured applied displacement): RMS, peak.
-* delay of x behind r: the lag of the cross-correlation maximum, refined to a fraction
-  of a sample by a parabola through the peak and its neighbours.
-* energy error (eq 7.2): the energy the tracking error puts into the hybrid system,
-  ``E = int F_fb (dx - dr) = int F_fb (x' - r') dt`` with F_fb the force fed back to the
-  numerical substructure. The specimen absorbs ``int F dx`` while the numerical model
-  is given ``-int F_fb dr``; for a spring and an actuator lagging by delta this is
-  ``pi k A^2 omega delta`` per cycle, positive (energy added, destabilising), and zero
-  for perfect tracking. Trapezoidal rule on the samples.
+* delay of x behind r: the integer lag of the cross-correlation maximum, refined by a
+  least-squares fit of ``x ~ g r(t - tau)``.
+* energy error (eq 7.2): the work the tracking error adds to the numerical substructure,
+  ``E = -int (F_fb - F_ideal) dr``, with F_fb the force fed back (measured force plus
+  I-modification) and ``F_ideal`` the force the specimen would give at the target r
+  (perfect tracking). The numerical model receives the work ``-int F_fb dr`` from the
+  physical part; subtracting the perfectly tracked share leaves the error. For a spring
+  and an actuator lagging by delta it is ``pi k A^2 sin(omega delta)`` per cycle
+  (eq 7.2: ``pi k A^2 omega delta`` for small delta): positive = energy added
+  (destabilising, the negative damping ``c_eq = -k delta``); an over-compensating
+  I-modification makes it negative. Trapezoidal rule on the samples.
 * FRF from ground acceleration to a displacement: ratio of spectra at the lines of a
   periodic multisine (whole periods after the first), else Welch H1.
 """
@@ -72,13 +75,19 @@ def tracking(r: np.ndarray, x: np.ndarray, h: float) -> dict[str, float]:
             "delay": delay_estimate(r, x, h)}
 
 
-def energy_error(F_fb: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:
-    """int F_fb (dx - dr), trapezoidal (J); positive = energy added by tracking error."""
-    F = np.asarray(F_fb, float)
-    if F.size < 2:
-        return 0.0
-    d = np.diff(np.asarray(x, float) - np.asarray(r, float))
-    return float(np.sum(0.5 * (F[1:] + F[:-1]) * d))
+def energy_history(F_fb: np.ndarray, r: np.ndarray, F_ideal: np.ndarray) -> np.ndarray:
+    """Cumulative ``-int (F_fb - F_ideal) dr`` (J) at every sample, trapezoidal."""
+    d = np.asarray(F_fb, float) - np.asarray(F_ideal, float)
+    if d.size < 2:
+        return np.zeros(d.size)
+    inc = -0.5 * (d[1:] + d[:-1]) * np.diff(np.asarray(r, float))
+    return np.r_[0.0, np.cumsum(inc)]
+
+
+def energy_error(F_fb: np.ndarray, r: np.ndarray, F_ideal: np.ndarray) -> float:
+    """``-int (F_fb - F_ideal) dr`` (J); positive = energy added by the tracking error."""
+    E = energy_history(F_fb, r, F_ideal)
+    return float(E[-1]) if E.size else 0.0
 
 
 def structure_frf(M, C, K, r_g, freq_hz, dof: int) -> np.ndarray:

@@ -27,6 +27,8 @@ CHANNELS = {
     "F": ("force", "N", "interface force"),
     "F_meas": ("force", "N", "measured interface force"),
     "F_fb": ("force", "N", "force fed back to the numerical model (with I-modification)"),
+    "F_ideal": ("force", "N", "force the specimen would give at the target (perfect tracking)"),
+    "E_err": ("other", "J", "cumulative energy added by tracking error, -int (F_fb - F_ideal) dr"),
     "i": ("current", "A", "coil current"),
     "u_coil": ("voltage", "V", "coil voltage commanded over the step ending here"),
 }

@@ -83,8 +83,9 @@ class SimulationResult:
                                     ex.get("lines_hz"), ex.get("period"), name=name)
 
     def energy_error(self) -> float:
-        H = self.histories
-        return metrics.energy_error(H["F_fb"], H["r"], H["x_meas"])
+        """-int (F_fb - F_ideal) dr (J), eq 7.2; the history is ``histories['E_err']``."""
+        E = self.histories["E_err"]
+        return float(E[-1]) if len(E) else 0.0
 
     def summary(self) -> dict[str, Any]:
         """JSON-safe summary (SI)."""
@@ -318,6 +319,8 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     Z, k, radius = _run(loop, ag, noise, limit, fast)
     H = _histories(loop, Z)
     H["ag"] = ag[:len(Z)]
+    H["F_ideal"] = _ideal_force(spec_obj, H["r"], dt)
+    H["E_err"] = metrics.energy_history(H["F_fb"], H["r"], H["F_ideal"])
     config = _config(ps, sha, gm, scale, integ, dt, actuator, ctrl, spec_obj, st, extrapolation,
                      lead, noise_x, noise_F, limit, loop, fast)
     res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=list(warnings),
@@ -331,6 +334,18 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
                         ((False, True) if numerical is not None else (False,))]
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _ideal_force(spec_obj, r: np.ndarray, dt: float) -> np.ndarray:
+    """The force the specimen would give at the target r (perfect tracking)."""
+    if len(r) < 3:
+        return np.zeros(len(r))
+    v = np.gradient(r, dt)
+    a = np.gradient(v, dt)
+    lin = spec_obj.linear()
+    if lin is not None:
+        return lin.K * r + lin.C * v + lin.M * a
+    return np.array([spec_obj.force(x, vi, ai) for x, vi, ai in zip(r, v, a, strict=True)])
 
 
 def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: float) -> None:

@@ -42,7 +42,7 @@ def test_simulate_el_centro_ff_if_i_modification_json_and_mcap(params, tmp_path)
     assert s["stable"] is True and s["diverged_at"] is None
     assert len(s["peak_displacement"]) == 3
     assert set(s["tracking"]) == {"rms_error", "peak_error", "delay"}
-    assert s["energy_error"] > 0                 # a lagging actuator adds energy (eq 7.2)
+    assert s["energy_error"] < 0                 # K_I above the stiffness takes energy out
     sess = read_session(out)
     hyb = {rec.name: rec for rec in sess.recordings}["hybrid"]
     roles = {c.role for c in hyb.channels}

@@ -66,15 +66,28 @@ def test_delay_estimate_recovers_a_fractional_lag(lag):
 
 
 def test_energy_error_of_a_lagging_spring_is_eq_7_2():
-    """Energy in per cycle: pi k A^2 sin(w delta) (eq 7.2 for small delta: k A^2 pi w delta)."""
+    """Energy in per cycle: pi k A^2 sin(w delta) (eq 7.2 for small delta: k A^2 pi w delta);
+    zero when the I-modification uses the true stiffness, negative when it over-compensates."""
     k, A, f, delta, h = 4000.0, 0.01, 1.0, 0.004, 1e-3
     w = 2 * np.pi * f
     t = np.arange(int(5 / f / h) + 1) * h           # five whole cycles
     r = A * np.sin(w * t)
     x = A * np.sin(w * (t - delta))
-    E = metrics.energy_error(k * x, r, x)
+    E = metrics.energy_error(k * x, r, k * r)
     assert E == pytest.approx(5 * np.pi * k * A * A * np.sin(w * delta), rel=ENERGY_REL)
-    assert metrics.energy_error(k * r, r, r) == 0.0
+    assert abs(metrics.energy_error(k * x + k * (r - x), r, k * r)) < 1e-12
+    assert metrics.energy_error(k * x + 2 * k * (r - x), r, k * r) == pytest.approx(-E, rel=1e-9)
+
+
+def test_energy_error_sign_follows_the_loop_stability():
+    """Without I-modification the lag adds energy; K_I above the stiffness removes it."""
+    kw = dict(kp=KP, ground_motion=SINE, duration=4.0, compare_numerical=False,
+              divergence_limit=10.0)
+    lagging = simulate(thesis_parameters(), k_i=0.0, **kw)
+    imod = simulate(thesis_parameters(), k_i=6000.0, **kw)
+    assert lagging.energy_error() > 0 > imod.energy_error()
+    H = imod.histories
+    assert H["E_err"][-1] == imod.energy_error() == imod.summary()["energy_error"]
 
 
 def test_multisine_frf_of_numerical_solution_matches_structure_frf():
