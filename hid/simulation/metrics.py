@@ -23,6 +23,9 @@ from scipy import signal
 
 from hid.datasets.recording import FRF
 
+#: integer lags either side of the correlation peak that the least-squares fit checks
+LS_SEARCH = 12
+
 
 def _integer_lag(r: np.ndarray, x: np.ndarray, max_lag: int) -> int:
     """Lag (samples) of the unbiased cross-correlation maximum of x against r."""
@@ -52,7 +55,8 @@ def delay_estimate(r: np.ndarray, x: np.ndarray, h: float, max_lag_s: float = 0.
     m = max(2, min(n // 2, int(round(max_lag_s / h))))
     k = _integer_lag(r, x, m)
     t = np.arange(n, dtype=float)
-    keep = slice(abs(k) + 2, n - abs(k) - 2)
+    span = LS_SEARCH + 1
+    keep = slice(abs(k) + span + 1, n - abs(k) - span - 1)
     if keep.stop - keep.start < 4:
         return float(k * h)
 
@@ -61,6 +65,9 @@ def delay_estimate(r: np.ndarray, x: np.ndarray, h: float, max_lag_s: float = 0.
         xs = x[keep]
         return -(xs @ rs) ** 2 / max(rs @ rs, 1e-300)
 
+    # a flat correlation peak may put the integer lag a few samples off: scan, then refine
+    cands = np.arange(k - LS_SEARCH, k + LS_SEARCH + 1)
+    k = int(cands[int(np.argmin([cost(c) for c in cands]))])
     best = minimize_scalar(cost, bounds=(k - 1.0, k + 1.0), method="bounded",
                            options={"xatol": 1e-4})
     return float(best.x * h)

@@ -29,7 +29,7 @@ from hid.models.structure import Structure, thesis_structure
 from hid.simulation import metrics
 from hid.simulation.actuator import discretize
 from hid.simulation.amplification import stability_limit
-from hid.simulation.controller import ControllerSpec, default_kp
+from hid.simulation.controller import ControllerSpec, actuator_loop_radius, default_kp
 from hid.simulation.excitation import GroundMotion, ground_motion, on_grid, scaled
 from hid.simulation.hybrid import REGISTERS, HybridLoop, run_lti, spectral_radius
 from hid.simulation.integrators import Stepper, integrator
@@ -189,6 +189,10 @@ def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_ma
         kp, kmax = default_kp(dact, scheme, k_ff, act.R, act.Bl, K0)
         warnings.append(f"no design file and no kp: using kp = {kp:.6g} V/m, half the largest "
                         f"gain ({kmax:.6g} V/m) that keeps the sampled actuator loop stable")
+    elif dact is not None and actuator_loop_radius(dact, scheme, float(kp), k_ff, act.R, act.Bl,
+                                                   K0) >= 1.0:
+        warnings.append(f"kp = {float(kp):.6g} V/m makes the sampled actuator loop (with its "
+                        "delay) unstable on its own; lower kp (hid design gives the limits)")
     k_i = k_i if k_i is not None else design.get("k_i", 0.0)
     return ControllerSpec(scheme, float(kp or 0.0), float(ki or design.get("ki", 0.0)),
                           float(kd or design.get("kd", 0.0)), k_ff, float(k_i or 0.0), u_max)

@@ -138,3 +138,10 @@ def test_integrators_json_and_table():
     assert t.exit_code == 0 and "chang" in t.stdout
     bad = runner.invoke(app, ["integrators", "--omega-h", "3:1"])
     _bad(bad, "--omega-h")
+
+
+def test_unstable_actuator_gain_warns_before_running(params):
+    seen = []
+    res = simulate(params, kp=5000.0, k_i=4900.0, duration=2.0, on_warning=seen.append)
+    assert any("unstable on its own" in w for w in seen)
+    assert not res.stable

@@ -1,0 +1,47 @@
+"""Lagrange extrapolation, amplifier saturation and sensor noise options."""
+
+import numpy as np
+import pytest
+
+from hid.models.params import thesis_parameters
+from hid.simulation.hybrid import lagrange_weights
+from hid.simulation.simulate import simulate
+
+KW = dict(kp=925.0, k_i=4900.0, ground_motion="sine:f=1,a=0.5,T=6", compare_numerical=False,
+          divergence_limit=1.0)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_lagrange_weights_extrapolate_polynomials_of_their_order_exactly(order):
+    h, lead = 1e-3, 2.4e-3
+    w = lagrange_weights(order, lead, h)
+    t = -h * np.arange(order + 1)
+    for deg in range(order + 1):
+        assert w @ (t ** deg) == pytest.approx(lead ** deg, rel=1e-12, abs=1e-15)
+
+
+def test_extrapolation_sends_the_target_ahead():
+    """The command leads the target by the extrapolation lead (second-order polynomial)."""
+    res = simulate(thesis_parameters(), extrapolation=2, extrapolation_lead=0.002, **KW)
+    H = res.histories
+    from hid.simulation.metrics import delay_estimate
+
+    lead = -delay_estimate(H["r"], H["r_sent"], 1e-3)
+    assert lead == pytest.approx(0.002, abs=1e-4)
+
+
+def test_saturation_clips_the_coil_voltage_and_runs_the_general_path():
+    res = simulate(thesis_parameters(), u_max=0.5, **KW)
+    assert res.config["path"] == "per-step"
+    u = res.histories["u_coil"]
+    assert np.max(np.abs(u)) == pytest.approx(0.5)
+    free = simulate(thesis_parameters(), **KW)
+    assert np.max(np.abs(free.histories["u_coil"])) > 1.0
+
+
+def test_sensor_noise_has_the_requested_spread():
+    res = simulate(thesis_parameters(), noise_x=2e-5, noise_F=0.1, seed=3, **KW)
+    H = res.histories
+    assert np.std(H["x_meas"] - H["x"]) == pytest.approx(2e-5, rel=0.05)
+    assert np.std(H["F_meas"] - H["F"]) == pytest.approx(0.1, rel=0.05)
+    assert res.config["path"] == "lti-fft"       # noise is an input: still linear
