@@ -36,17 +36,11 @@ def _toml_schema(p: Path) -> str:
     return str(doc.get("schema", ""))
 
 
-def _mcap_format(p: Path) -> str:
-    from mcap.reader import make_reader
+def _mcap_is_run(p: Path) -> bool:
+    """True for a run MCAP of hid simulate (its session metadata holds 'hid.simulation')."""
+    from hid.datasets.mcap_io import read_index
 
-    try:
-        with open(p, "rb") as f:
-            for rec in make_reader(f).iter_metadata():
-                if rec.name == "hid.format":
-                    return str(rec.metadata.get("format", ""))
-    except Exception as exc:  # noqa: BLE001 - any reader failure is a bad file for us
-        raise DataFormatError(f"{p}: not a readable MCAP file ({exc})") from None
-    return ""
+    return "hid.simulation" in read_index(p).metadata
 
 
 def classify(path: str | os.PathLike) -> InputFile:
@@ -66,10 +60,7 @@ def classify(path: str | os.PathLike) -> InputFile:
                                   f"({', '.join(kinds)})")
         return InputFile(p, kinds[schema])
     if suffix == ".mcap":
-        fmt = _mcap_format(p)
-        if fmt.startswith("hid.run"):
-            return InputFile(p, "run")
-        return InputFile(p, "session")
+        return InputFile(p, "run" if _mcap_is_run(p) else "session")
     return InputFile(p, "data")
 
 

@@ -42,8 +42,9 @@ class RunData:
     u: np.ndarray                      # (samples, DOFs) hybrid
     u_num: np.ndarray | None           # (samples, DOFs) purely numerical
     summary: dict[str, Any] = field(default_factory=dict)
-    frfs: list = field(default_factory=list)
+    frfs: list = field(default_factory=list)   # [(label, FRF)] ground acc. -> top DOF
     source: str = ""
+    energy: np.ndarray | None = None           # J, cumulative energy error (eq 7.2)
 
     @property
     def h(self) -> float:
@@ -51,11 +52,18 @@ class RunData:
 
 
 def from_result(res) -> RunData:
-    """RunData of a SimulationResult."""
+    """RunData of a SimulationResult (its own FRF estimates and energy history)."""
     H = res.histories
     num = None if res.numerical is None else np.asarray(res.numerical["u"])
-    return RunData(res.t, H["r"], H["x_meas"], H["F"], H["F_fb"], H.get("ag"),
-                   np.asarray(H["u"]), num, res.summary(), list(res.frfs))
+    u = np.asarray(H["u"])
+    frfs = []
+    if u.ndim == 2 and u.shape[1] and hasattr(res, "frf") and H.get("ag") is not None:
+        top = u.shape[1] - 1
+        frfs.append(("hybrid", res.frf(top)))
+        if num is not None:
+            frfs.append(("numerical", res.frf(top, numerical=True)))
+    return RunData(res.t, H["r"], H["x_meas"], H["F"], H["F_fb"], H.get("ag"), u, num,
+                   res.summary(), frfs, energy=H.get("E_err"))
 
 
 def _dofs(rec) -> np.ndarray:
@@ -74,9 +82,20 @@ def from_session(session, source: str = "") -> RunData:
     hy = recs["hybrid"]
     ch = {c.name: c.data for c in hy.channels}
     num = _dofs(recs["numerical"]) if "numerical" in recs else None
+    u = _dofs(hy)
+    frfs = []
+    if ch.get("ag") is not None and u.shape[1]:
+        from hid.simulation.metrics import frf_estimate
+
+        frfs.append(("hybrid", frf_estimate(ch["ag"], u[:, -1], hy.time[1] - hy.time[0])))
+        if num is not None and num.shape[1]:
+            m = min(len(num), len(ch["ag"]))
+            frfs.append(("numerical", frf_estimate(ch["ag"][:m], num[:m, -1],
+                                                   hy.time[1] - hy.time[0])))
     return RunData(hy.time, ch["r"], ch.get("x_meas", ch.get("x")), ch["F"],
-                   ch.get("F_fb", ch["F"]), ch.get("ag"), _dofs(hy), num,
-                   dict(session.metadata.get("hid.simulation", {})), list(session.frfs), source)
+                   ch.get("F_fb", ch["F"]), ch.get("ag"), u, num,
+                   dict(session.metadata.get("hid.simulation", {})), frfs, source,
+                   ch.get("E_err"))
 
 
 def tracking_figure(run: RunData):
@@ -109,10 +128,11 @@ def loop_figure(run: RunData):
     ax1.plot(run.x[sl] * 1e3, run.F[sl], color=C_MEAS, lw=0.6)
     style_axes(ax1, "applied displacement x [mm]", "interface force F [N]",
                "Force-displacement loop")
-    integrand = 0.5 * (run.F_fb[1:] + run.F_fb[:-1]) * np.diff(run.x - run.r)
-    energy = np.r_[0.0, np.cumsum(integrand)]  # the metric of eq 7.2 as it accumulates
-    ax2.plot(run.t[sl], energy[sl], color=C_MODEL, lw=1.0)
-    ax2.axhline(0, color="#888888", lw=0.6)
+    if run.energy is not None and len(run.energy):
+        ax2.plot(run.t[sl], np.asarray(run.energy)[sl], color=C_MODEL, lw=1.0)
+        ax2.axhline(0, color="#888888", lw=0.6)
+    else:
+        empty_note(ax2, "this run has no energy-error history")
     style_axes(ax2, "time [s]", "energy [J]", "Energy added by tracking error (eq 7.2)")
     return fig
 
@@ -141,22 +161,17 @@ def response_figure(run: RunData):
 
 def frf_vs_numerical_figure(run: RunData):
     """FRF ground acceleration -> top DOF, hybrid against numerical (Figures 7.11, 7.12)."""
-    from hid.simulation.metrics import frf_estimate
-
     fig = new_figure(4.4)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     j = run.u.shape[1] - 1
-    series = [("hybrid", run.u[:, j], C_MODEL, "-")]
-    if run.u_num is not None:
-        series.append(("numerical", run.u_num[:, j], C_MEAS, "--"))
-    for label, y, c, ls in series:
-        m = min(len(run.ag), len(y))
-        frf = frf_estimate(run.ag[:m], y[:m], run.h, name=label)
+    styles = {"hybrid": (C_MODEL, "-"), "numerical": (C_MEAS, "--")}
+    for label, frf in run.frfs:
+        c, ls = styles.get(label, ("#333333", ":"))
         keep = (frf.freq_hz > 0) & (frf.freq_hz <= 0.25 / run.h)
         ax1.loglog(frf.freq_hz[keep], np.abs(frf.response[keep]), ls, color=c, lw=1.1,
                    label=label)
-        ax2.semilogx(frf.freq_hz[keep], np.degrees(np.unwrap(np.angle(frf.response[keep]))),
-                     ls, color=c, lw=1.1)
+        ax2.semilogx(frf.freq_hz[keep], np.degrees(np.angle(frf.response[keep])), ls,
+                     color=c, lw=1.1)
     style_axes(ax1, ylabel=f"|u{j + 1} / a_g| [s²]",
                title="FRF ground acceleration to the top DOF (as thesis Figures 7.11, 7.12)")
     style_axes(ax2, "frequency [Hz]", "phase [deg]")
@@ -207,7 +222,7 @@ def add_run(sec: Section, run: RunData) -> None:
                "energy the tracking error put into the hybrid system.", "sim-loop")
     sec.figure(response_figure(run), "Response of each DOF: hybrid simulation against the "
                "purely numerical solution (ideal actuator).", "sim-dofs")
-    if run.ag is not None and run.u.shape[1]:
+    if run.frfs:
         sec.figure(frf_vs_numerical_figure(run), "FRF from ground acceleration to the top DOF "
                    "estimated from the hybrid and the numerical time histories.", "sim-frf")
     if s.get("stable") is False:

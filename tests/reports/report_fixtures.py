@@ -67,3 +67,21 @@ def make_fit_files(tmp_path: Path) -> tuple[Path, list[Path]]:
     params = tmp_path / "params.toml"
     write_params(ps, params)
     return params, files
+
+
+#: a plot (axes, ticks, labels, curves) inks at least this share of its box...
+FIGURE_INK = 0.04
+#: ...with more distinct colours than a blank or single-colour frame
+FIGURE_COLOURS = 8
+
+
+def check_region(px, x0, y0, w, h, what):
+    """Assert the pixels of one figure's box carry a plot, not an empty frame."""
+    from hid.reports import visual
+
+    rows, cols = px.shape[:2]
+    region = px[max(int(y0), 0):min(int(y0 + h), rows), max(int(x0), 0):min(int(x0 + w), cols)]
+    assert region.size, f"{what}: outside the rendered area"
+    ink, colours = visual.ink_fraction(region), visual.distinct_colours(region)
+    assert ink > FIGURE_INK, f"{what}: only {ink:.3f} ink; the figure looks empty"
+    assert colours > FIGURE_COLOURS, f"{what}: {colours} colours; not a plot"

@@ -10,6 +10,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from report_fixtures import check_region
 
 from hid.reports import visual
 from hid.reports.pdf import render_pdf
@@ -19,10 +20,6 @@ from hid.reports.report import build_document, report
 PAGE_INK = 0.02
 #: a PDF page with at least a heading and a paragraph
 PDF_PAGE_INK = 0.003
-#: a plot (axes, ticks, labels, curves) inks at least this share of its box...
-FIGURE_INK = 0.04
-#: ...with more distinct colours than a blank or single-colour frame
-FIGURE_COLOURS = 8
 #: screenshots taller than this are cut (figures below are checked by load state only)
 MAX_SHOT = 16000
 
@@ -39,15 +36,6 @@ def _keep(path: Path) -> None:
     if where:
         Path(where).mkdir(parents=True, exist_ok=True)
         shutil.copy(path, Path(where) / path.name)
-
-
-def _check_region(px, x0, y0, w, h, what):
-    rows, cols = px.shape[:2]
-    region = px[max(int(y0), 0):min(int(y0 + h), rows), max(int(x0), 0):min(int(x0 + w), cols)]
-    assert region.size, f"{what}: outside the rendered area"
-    ink, colours = visual.ink_fraction(region), visual.distinct_colours(region)
-    assert ink > FIGURE_INK, f"{what}: only {ink:.3f} ink; the figure looks empty"
-    assert colours > FIGURE_COLOURS, f"{what}: {colours} colours; not a plot"
 
 
 @needs_chromium
@@ -67,7 +55,7 @@ def test_report_renders_in_chromium(fit_files, tmp_path):
     checked = 0
     for i, im in enumerate(probe.images):
         if im["y"] + im["height"] <= px.shape[0]:
-            _check_region(px, im["x"], im["y"], im["width"], im["height"], f"figure {i + 1}")
+            check_region(px, im["x"], im["y"], im["width"], im["height"], f"figure {i + 1}")
             checked += 1
     assert checked >= 5
 
@@ -89,6 +77,6 @@ def test_report_pdf_pages_render(fit_files, tmp_path):
         px = visual.read_png(pages[f["page"] - 1])
         rows, cols = px.shape[:2]
         x0, y0, w, h = f["box"]
-        _check_region(px, x0 * cols, y0 * rows, w * cols, h * rows,
+        check_region(px, x0 * cols, y0 * rows, w * cols, h * rows,
                       f"figure {f['name']} on page {f['page']}")
     doc.close()

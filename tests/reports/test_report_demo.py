@@ -1,0 +1,102 @@
+"""`hid demo` end to end: every step runs, one combined report, outputs reusable by
+`hid report`, refuses to overwrite; the report looked at in Chromium and as PDF pages.
+
+The demo's runtime (< 60 s target) is measured by benchmarks/demo_runtime.py, not here.
+"""
+
+import re
+
+import pytest
+from report_fixtures import check_region
+from typer.testing import CliRunner
+
+from hid.cli.main import app
+from hid.errors import OutputExistsError
+from hid.pipeline import FILES, demo
+from hid.reports import visual
+from hid.reports.report import build_document
+
+SECTIONS = ["Overview", "Identification of the actuator",
+            "Controller design for the bundled specimen", "Hybrid simulation: El Centro 1940"]
+#: 3 decays + 10 fitted FRFs + correlation + 6 design + 4 simulation figures
+MIN_FIGURES = 20
+#: a PDF page with at least a heading and a few lines of text
+PDF_PAGE_INK = 0.003
+MAX_SHOT = 9000  # keeps the screenshot quick; figures below are checked by load state
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "hid-demo"
+    steps = []
+    res = demo(out, progress=lambda f, text="": steps.append((f, text)))
+    return res, steps
+
+
+def test_demo_runs_every_step_and_writes_one_report(demo_run):
+    res, steps = demo_run
+    assert res.skipped == {}
+    for key, name in FILES.items():
+        assert (res.out_dir / name).is_file(), key
+    fracs = [f for f, _ in steps]
+    assert fracs == sorted(fracs) and fracs[0] == 0.0 and fracs[-1] == 1.0
+    text = res.html.read_text(encoding="utf-8")
+    titles = [re.sub(r"^\d+\. ", "", t) for t in re.findall(r"<h2>(.*?)</h2>", text)]
+    assert titles == SECTIONS
+    assert text.count("<img ") >= MIN_FIGURES
+    assert 'class="skipped"' not in text
+    assert res.pdf.read_bytes().startswith(b"%PDF")
+    summ = res.summary()
+    assert summ["simulate"]["stable"] is True
+    assert set(summ["timings_s"]) == {"ingest", "fit", "design", "simulate", "report"}
+
+
+def test_demo_outputs_feed_hid_report(demo_run):
+    res, _ = demo_run
+    doc = build_document([res.files["params"], res.files["design"], res.files["run"]])
+    kinds = [s.title.split(":")[0] for s in doc.sections]
+    assert kinds == ["Identification", "Controller design", "Hybrid simulation"]
+    names = {f.name for f in doc.figures}
+    assert {"gain-limits", "robust", "closed-loop", "deformation", "sim-tracking",
+            "sim-loop", "sim-frf", "correlation"} <= names
+    doc.close()
+
+
+def test_demo_refuses_to_overwrite(demo_run):
+    res, _ = demo_run
+    before = res.html.stat().st_mtime_ns
+    with pytest.raises(OutputExistsError, match="--force"):
+        demo(res.out_dir)
+    r = CliRunner().invoke(app, ["demo", "-o", str(res.out_dir)])
+    assert r.exit_code == 2 and "--force" in r.output and "Traceback" not in r.output
+    assert res.html.stat().st_mtime_ns == before
+
+
+@pytest.mark.skipif(visual.chromium_binary() is None,
+                    reason="chromium is not installed: apt-get install chromium (CI installs it)")
+def test_demo_report_in_chromium(demo_run, tmp_path):
+    res, _ = demo_run
+    probe = visual.probe_html(res.html)
+    assert len(probe.images) >= MIN_FIGURES
+    assert all(im["ok"] and im["w"] > 0 for im in probe.images), "a figure did not load"
+    shot = visual.screenshot_html(res.html, tmp_path / "demo.png",
+                                  height=min(probe.height, MAX_SHOT))
+    px = visual.read_png(shot)
+    inside = [im for im in probe.images if im["y"] + im["height"] <= px.shape[0]]
+    assert len(inside) >= 10
+    for i, im in enumerate(inside):
+        check_region(px, im["x"], im["y"], im["width"], im["height"], f"demo figure {i + 1}")
+
+
+@pytest.mark.skipif(visual.pdftoppm_binary() is None,
+                    reason="pdftoppm is not installed: apt-get install poppler-utils")
+def test_demo_pdf_pages(demo_run, tmp_path):
+    res, _ = demo_run
+    pages = visual.pdf_to_pngs(res.pdf, tmp_path, dpi=30)
+    assert len(pages) >= 8
+    coloured = 0
+    for p in pages:
+        px = visual.read_png(p)
+        assert visual.ink_fraction(px) > PDF_PAGE_INK, f"{p.name} is blank"
+        coloured += visual.distinct_colours(px) > 64
+    assert coloured >= len(pages) // 2  # the figure pages carry colour plots
