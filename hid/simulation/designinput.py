@@ -3,7 +3,8 @@
 The file is read with :func:`hid.design.designfile.read_design`, and
 :func:`~hid.design.designfile.check_params_match` makes a design made for another
 parameter file an error. Used keys of ``[controller]``: ``scheme``, ``kp`` (coil V/m),
-``k_i`` (I-modification stiffness, N/m), ``k_ff`` (ff_r/ff_x stiffness, N/m), ``dt``.
+``k_i`` (I-modification stiffness, N/m), ``k_ff`` (ff_r/ff_x stiffness, N/m), ``dt``;
+and from ``[hybrid]`` the stable I-modification interval ``k_i_min``..``k_i_max``.
 """
 
 from __future__ import annotations
@@ -29,4 +30,7 @@ def read_design_gains(path: str | os.PathLike, params_path: str | os.PathLike | 
     for key in ("k_ff", "dt"):
         if key in ctl:
             out[key] = float(ctl[key])
+    hyb = d.hybrid or {}
+    if "k_i_min" in hyb and "k_i_max" in hyb and hyb.get("scheme", out["scheme"]) == out["scheme"]:
+        out["k_i_bounds"] = (float(hyb["k_i_min"]), float(hyb["k_i_max"]))
     return out

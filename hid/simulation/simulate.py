@@ -194,6 +194,10 @@ def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_ma
         warnings.append(f"kp = {float(kp):.6g} V/m makes the sampled actuator loop (with its "
                         "delay) unstable on its own; lower kp (hid design gives the limits)")
     k_i = k_i if k_i is not None else design.get("k_i", 0.0)
+    lo, hi = design.get("k_i_bounds", (None, None))
+    if lo is not None and not lo <= float(k_i or 0.0) <= hi:
+        warnings.append(f"K_I = {float(k_i or 0.0):.6g} N/m is outside the design's stable "
+                        f"I-modification interval [{lo:.6g}, {hi:.6g}] N/m: expect instability")
     return ControllerSpec(scheme, float(kp or 0.0), float(ki or design.get("ki", 0.0)),
                           float(kd or design.get("kd", 0.0)), k_ff, float(k_i or 0.0), u_max)
 

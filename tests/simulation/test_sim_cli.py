@@ -1,6 +1,7 @@
 """hid simulate / hid integrators: outputs, and every bad input as a one-line exit-2 error."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -145,3 +146,21 @@ def test_unstable_actuator_gain_warns_before_running(params):
     res = simulate(params, kp=5000.0, k_i=4900.0, duration=2.0, on_warning=seen.append)
     assert any("unstable on its own" in w for w in seen)
     assert not res.stable
+
+
+def test_k_i_outside_the_design_hybrid_bounds_warns(params, tmp_path):
+    import hid.datasets
+
+    design = tmp_path / "design.toml"
+    structure = Path(hid.datasets.__file__).parent / "examples" / "structure.toml"
+    d = runner.invoke(app, ["design", str(params), "--stiffness", "4028", "--scheme", "ff_if",
+                            "--structure", str(structure), "-o", str(design)])
+    assert d.exit_code == 0, d.stderr
+    seen = []
+    simulate(params, design=design, structure=structure, k_i=0.0, duration=0.5,
+             on_warning=seen.append)
+    assert any("outside the design's stable I-modification interval" in w for w in seen)
+    seen.clear()
+    simulate(params, design=design, structure=structure, k_i=4900.0, duration=0.5,
+             on_warning=seen.append)
+    assert not any("outside the design" in w for w in seen)

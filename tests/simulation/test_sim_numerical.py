@@ -119,3 +119,17 @@ def test_el_centro_sdof_peaks_match_reference(Tn, peak):
                    scale=9.81 / 9.80665, compare_numerical=False, divergence_limit=10.0)
     at_record_steps = res.histories["u"][::10, 0]  # dt 2 ms, record step 20 ms
     assert np.max(np.abs(at_record_steps)) == pytest.approx(peak, rel=ELCENTRO_REL)
+
+
+@pytest.mark.parametrize("spring", [2, 3])
+def test_physical_spring_between_two_masses(spring):
+    """The specimen is the deformation u_j - u_{j-1}: ideal hybrid = plain Newmark still."""
+    m, k, c = 3.5, 4000.0, 17.5
+    st = chain([m] * 3, [k] * 3, [c] * 3, physical_spring=spring)
+    res = simulate(thesis_parameters(), structure=st, actuator="ideal", duration=5.0)
+    ag, _ = on_grid(ground_motion("elcentro"), 1e-3, 5.0)
+    ref = _newmark_caa(st.M, st.C, st.K, st.r, ag, 1e-3)
+    assert np.max(np.abs(res.histories["u"] - ref)) < ROUNDOFF * np.max(np.abs(ref))
+    d = ref[:, spring - 1] - ref[:, spring - 2]
+    assert np.max(np.abs(res.histories["F"] - k * res.histories["x"])) < 1e-9
+    assert np.max(np.abs(res.histories["x"] - d)) < 1e-3 * np.max(np.abs(d))
