@@ -269,18 +269,27 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
              compare_numerical: bool = True, **aliases) -> SimulationResult:
     """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``.
 
+    params: ParameterSet or parameter-file path. design: design-file path (or a dict of
+    gains). structure: Structure or structure-file path (default thesis Fig 7.1).
+    ground_motion: 'elcentro', a .AT2/.csv path, 'sine:...', 'square:...', 'multisine:...'
+    or a GroundMotion; scale multiplies it. integrator: a name of
+    :data:`hid.simulation.integrators.METHODS` (alpha, rho override its parameters).
+    dt: controller and integration step (s). actuator: 'model' (identified, exact ZOH,
+    delay tau_xs_v or ``delay``) or 'ideal'. scheme, kp (coil V/m), ki, kd, k_i
+    (I-modification N/m): override the design. specimen: 'spring' (default), 'msd',
+    'stiffening', 'contact', 'friction' (``specimen_options``) or a specimen object.
+    extrapolation: Lagrange order of the command (lead ``extrapolation_lead``, default the
+    delay). noise_x (m), noise_F (N): sensor noise std; u_max: coil-voltage limit (V).
+    duration: simulate only so long. divergence_limit (m): default 100 x the numerical
+    peak. fast: None = LTI kernel when linear, False = per-step loop.
+
     ``on_warning(msg)`` is called with each warning as soon as it arises, so problems found
     while setting up (an integrator unstable at the chosen Omega, resampling) are reported
     before the run starts; all warnings are also in ``result.warnings``.
     """
     ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
     integrator_name = aliases.pop("integrator", integrator_name)
-    if aliases:
-        raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
-    if actuator not in ("model", "ideal"):
-        raise SimulationError(f"actuator '{actuator}' is not 'model' or 'ideal'")
-    if not dt > 0:
-        raise SimulationError(f"dt = {dt} must be > 0")
+    _check_args(actuator, dt, aliases)
     t0 = time.perf_counter()
     ps, sha = _load_params(params)
     warnings = _Warnings(on_warning)
@@ -309,19 +318,10 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     rng = np.random.default_rng(seed)
     noise = (rng.normal(0, noise_x, len(ag)) if noise_x else None,
              rng.normal(0, noise_F, len(ag)) if noise_F else None)
-    numerical = None
-    limit = divergence_limit
+    numerical, limit = None, divergence_limit
     if compare_numerical or limit is None:
-        nloop = build_loop(None, st, spec_obj, ctrl, integ, dt)
-        Zn, kn, _ = _run(nloop, ag, (None, None), NUMERICAL_LIMIT, fast)
-        numerical = _histories(nloop, Zn)
-        if kn is not None:
-            warnings.append(f"the purely numerical solution (ideal actuator) itself diverges at "
-                            f"t = {kn * dt:.4f} s: integrator '{integ.name}' is unstable for "
-                            "this structure at this dt")
-            limit = NUMERICAL_LIMIT if limit is None else limit
-        elif limit is None:
-            limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical["u"]))))
+        numerical, limit = _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit,
+                                                warnings)
     loop = build_loop(act if actuator == "model" else None, st, spec_obj, ctrl, integ, dt,
                       extrapolation, lead, delay)
     Z, k, radius = _run(loop, ag, noise, limit, fast)
@@ -334,14 +334,44 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=list(warnings),
                            loop_spectral_radius=radius, numerical=numerical)
     _verdict(res, k, radius, limit)
-    if "lines_hz" in gm.metadata:
-        res.config["excitation"] = {"lines_hz": gm.metadata["lines_hz"],
-                                    "period": gm.metadata["period"]}
-        if res.stable:
-            res.frfs = [res.frf(j, num) for j in range(st.n) for num in
-                        ((False, True) if numerical is not None else (False,))]
+    _attach_frfs(res, gm, st.n)
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _check_args(actuator: str, dt: float, aliases: dict) -> None:
+    if aliases:
+        raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
+    if actuator not in ("model", "ideal"):
+        raise SimulationError(f"actuator '{actuator}' is not 'model' or 'ideal'")
+    if not dt > 0:
+        raise SimulationError(f"dt = {dt} must be > 0")
+
+
+def _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit, warnings):
+    """The purely numerical run (ideal actuator) and the divergence limit it implies."""
+    nloop = build_loop(None, st, spec_obj, ctrl, integ, dt)
+    Zn, kn, _ = _run(nloop, ag, (None, None), NUMERICAL_LIMIT, fast)
+    numerical = _histories(nloop, Zn)
+    if kn is not None:
+        warnings.append(f"the purely numerical solution (ideal actuator) itself diverges at "
+                        f"t = {kn * dt:.4f} s: integrator '{integ.name}' is unstable for "
+                        "this structure at this dt")
+        return numerical, (NUMERICAL_LIMIT if limit is None else limit)
+    if limit is None:
+        limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical["u"]))))
+    return numerical, limit
+
+
+def _attach_frfs(res: SimulationResult, gm: GroundMotion, n_dof: int) -> None:
+    """With a multisine: FRFs ground acceleration -> every DOF, hybrid and numerical."""
+    if "lines_hz" not in gm.metadata:
+        return
+    res.config["excitation"] = {"lines_hz": gm.metadata["lines_hz"],
+                                "period": gm.metadata["period"]}
+    if res.stable:
+        res.frfs = [res.frf(j, num) for j in range(n_dof) for num in
+                    ((False, True) if res.numerical is not None else (False,))]
 
 
 def _ideal_force(spec_obj, r: np.ndarray, dt: float) -> np.ndarray:
