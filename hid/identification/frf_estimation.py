@@ -53,6 +53,9 @@ MIN_NOISE_LINES = 20
 ENBW = {"hann": 1.5, "hamming": 1.363, "blackman": 1.727, "flattop": 3.77, "boxcar": 1.0}
 #: lines this far apart are (nearly) uncorrelated for each window (whiteness test stride)
 LINE_STRIDE = {"hann": 3, "hamming": 3, "blackman": 4, "flattop": 6, "boxcar": 1}
+#: per-line noise (co)variances of a periodic estimate are averaged over this many
+#: neighbouring excited lines (1 = no smoothing)
+VAR_SMOOTH_LINES = 9
 #: the most periods whose spectra are kept for the start-transient test
 KEEP_PERIODS = 8
 
@@ -255,7 +258,7 @@ def periodic_frf(acc: _Periodic, excited: np.ndarray) -> tuple[np.ndarray, ...]:
     """
     n = acc.n
     m = acc.mean[:, excited]
-    c = acc.com[:, :, excited] / max(n - 1, 1)
+    c = _smooth_lines(acc.com[:, :, excited] / max(n - 1, 1))
     x = m[0]
     h = m[1:] / x
     cyy = np.real(np.einsum("iif->if", c[1:, 1:]))
@@ -269,6 +272,23 @@ def periodic_frf(acc: _Periodic, excited: np.ndarray) -> tuple[np.ndarray, ...]:
     if n < 2:
         var = np.full_like(var, np.nan)
     return h, coh, var
+
+
+def _smooth_lines(c: np.ndarray, width: int | None = None) -> np.ndarray:
+    """Moving average of (co)variances over neighbouring excited lines.
+
+    Sensor noise spectra are smooth, while a sample variance from a few periods scatters
+    (chi-square with 2(n-1) dof); weights from scattered variances cost efficiency (about
+    (n-2)/(n-3) in variance) and bias the normalised residuals. Averaging over
+    :data:`VAR_SMOOTH_LINES` lines removes most of that scatter.
+    """
+    width = VAR_SMOOTH_LINES if width is None else width
+    if width <= 1 or c.shape[-1] < 2 * width:
+        return c
+    from scipy.ndimage import uniform_filter1d
+
+    return uniform_filter1d(c.real, width, axis=-1, mode="nearest") + 1j * uniform_filter1d(
+        c.imag, width, axis=-1, mode="nearest")
 
 
 def distortion(acc: _Periodic, excited: np.ndarray) -> dict[str, Any] | None:

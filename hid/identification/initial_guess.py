@@ -75,9 +75,10 @@ def _impedance(v: dict, items: list[FRFItem], known: set) -> None:
     z = [it for it in items if it.path == "ui_v"]
     if not z:
         return
-    f, h = z[0].frf.freq_hz, z[0].frf.response
-    if "R" not in known:
-        v["R"] = max(float(np.min(h.real)), 1e-6)
+    f, h, sig = z[0].frf.freq_hz, z[0].frf.response, z[0].sigma
+    if "R" not in known:  # Re Z = R + a motional part >= 0; use the best-measured lines
+        best = sig <= np.quantile(sig, 0.2)
+        v["R"] = max(float(np.min(h.real[best])), 1e-3 * float(np.min(np.abs(h))))
     if "L" not in known:
         top = f >= np.quantile(f, 0.9)
         v["L"] = max(float(np.median(h[top].imag / (2 * np.pi * f[top]))), 1e-9)

@@ -33,6 +33,8 @@ STUCK_TOL = 1e-6
 #: least-squares tolerances
 FTOL = XTOL = GTOL = 1e-12
 MAX_NFEV = 400
+#: a stage-1 reduced chi-square below this means the start fits; later starts are skipped
+GOOD_FIT = 4.0
 #: lines per FRF in the multi-start stage (the shape of each FRF, cheaply)
 STAGE1_LINES = 150
 
@@ -182,6 +184,9 @@ def solve(prob: Problem, starts: list[np.ndarray], max_nfev: int = MAX_NFEV,
             costs.append(float(sol.cost))
             if sol.cost < best_cost:
                 best, best_cost = sol.x, sol.cost
+            dof = max(len(sol.fun) - len(t0), 1)
+            if 2 * best_cost / dof < GOOD_FIT:  # the analytic start fits: no more starts
+                break
     sol = _refine(prob, best, max_nfev)
     if sol.status <= 0 or not sol.success:
         raise ConvergenceError(

@@ -1,0 +1,172 @@
+"""Monte-Carlo accuracy of `hid fit` on synthetic sessions from `hid synth`.
+
+Each run synthesises a session from the thesis parameters (seed = run number) with lab
+noise at 2 kHz: one current-mode and one voltage-mode odd multisine (8 periods of 4 s),
+two CURRENT OFF decays, and impedance curves with and without an 8.017 g added mass. The
+joint fit is run on it; we collect estimates and reported standard errors.
+
+Checks (issue 3): coverage of the 95 % intervals >= 90 % for every estimated parameter;
+the spread of each estimate within 1.25x its Cramér–Rao bound, computed from the same
+model and the same noise (Fisher information J^T W J at the truth, W from the known
+sensor noise propagated to each FRF line, and the decay-fit CRB); delays within 0.1 ms.
+
+Run:  python benchmarks/bench_fit_accuracy.py [--runs 200] [--budget 170]
+Writes benchmarks/results/fit_accuracy.json and .md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hid.datasets.recording import FRF
+from hid.datasets.synth import ImpedanceRun, NoiseLevels, Run, SynthPlan, synthesize
+from hid.identification.decay import _model as decay_model
+from hid.identification.fit import fit, frf_items
+from hid.identification.joint_fit import jacobian
+from hid.identification.problem import DecayItem, Problem
+from hid.models.params import thesis_parameters
+from hid.units import INCH
+
+FS = 2000.0
+PERIOD, N_PERIODS = 4.0, 8
+COVERAGE_MIN = 0.90        # issue 3
+CRB_RATIO_MAX = 1.25       # issue 3
+DELAY_TOL = 1e-4           # s, issue 3
+OUT = Path(__file__).resolve().parent / "results"
+
+
+def plan() -> SynthPlan:
+    runs = [Run("decay_3mm", "current-off", "decay", 8.0, offset=3e-3),
+            Run("decay_-4mm", "current-off", "decay", 8.0, offset=-4e-3),
+            Run("ms_current", "current", "multisine", period=PERIOD, n_periods=N_PERIODS),
+            Run("ms_voltage", "voltage", "multisine", period=PERIOD, n_periods=N_PERIODS)]
+    imps = [ImpedanceRun("impedance"), ImpedanceRun("impedance_added_mass", 8.017e-3)]
+    return SynthPlan(FS, runs, imps, NoiseLevels())
+
+
+def crb(ps, truth_values: dict[str, float], free: list[str]) -> dict[str, float]:
+    """Cramér–Rao standard deviations from the true noise of every FRF line and decay."""
+    noise = NoiseLevels()
+    clean = synthesize(ps, SynthPlan(FS, plan().runs, plan().impedances, None), seed=0)
+    items, decays = [], []
+    q = (noise.lvdt_lsb * INCH) ** 2 / 12  # LVDT quantisation (read in inches)
+    sig = {"displacement": noise.displacement ** 2 + q, "current": noise.current ** 2}
+    for rec in clean.recordings:
+        if rec.mode == "current-off":
+            decays.append(_decay_crb(rec, sig["displacement"]))
+            continue
+        p = int(round(PERIOD * FS))
+        X = np.fft.rfft(rec["stimulus"][:p])
+        k = np.flatnonzero(np.abs(X) > 1e-6 * np.abs(X).max())
+        for role in ("displacement", "current"):
+            Y = np.fft.rfft(rec[role][:p])
+            h = Y[k] / X[k]
+            var = p * (sig[role] + np.abs(h) ** 2 * noise.stimulus ** 2) / (
+                N_PERIODS * np.abs(X[k]) ** 2)
+            items.append(FRF(k * FS / p, h, "stimulus", role, rec.mode, None, var, role))
+    for z, imp in zip(clean.frfs, plan().impedances, strict=True):  # noise-free curves
+        z.variance = (imp.rel_noise * np.abs(z.response)) ** 2       # + their true noise
+        items.append(z)
+    prob = Problem("electromagnetic", frf_items(items, None, []), decays,
+                   dict(truth_values), list(free))
+    jac = jacobian(prob, prob.theta())
+    cov = np.linalg.inv(jac.T @ jac)
+    d = np.sqrt(np.diag(cov))
+    return {n: float(d[i] * (1e-3 if n.startswith("tau_") else truth_values[n]))
+            for i, n in enumerate(free)}
+
+
+def _decay_crb(rec, var: float) -> DecayItem:
+    m = rec.metadata["parameters"]
+    a = m["c_m"] / (2 * m["m"])
+    wd = float(np.sqrt(m["k"] / m["m"] - a * a))
+    t = np.arange(rec.n_samples) / rec.fs
+    x0 = rec.metadata["offset_m"]
+    p = np.array([a, wd, x0, x0 * a / wd, 0.0, 0.0])
+    h = 1e-7
+    J = np.column_stack([(decay_model(p + h * np.eye(6)[i] * max(abs(p[i]), 1e-3), t)
+                          - decay_model(p - h * np.eye(6)[i] * max(abs(p[i]), 1e-3), t))
+                         / (2 * h * max(abs(p[i]), 1e-3)) for i in range(6)])
+    cov = np.linalg.inv(J.T @ J) * var
+    return DecayItem(a, wd, float(np.sqrt(cov[0, 0])), float(np.sqrt(cov[1, 1])))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--budget", type=float, default=170.0, help="seconds for the MC loop")
+    args = ap.parse_args()
+    ps = thesis_parameters()
+    truth = ps.values()
+    t0 = time.perf_counter()
+    est: dict[str, list[tuple[float, float]]] = {}
+    n, free = 0, None
+    times = []
+    while n < args.runs and time.perf_counter() - t0 < args.budget:
+        session = synthesize(ps, plan(), seed=1000 + n)
+        t1 = time.perf_counter()
+        r = fit(session, n_starts=1)
+        times.append(time.perf_counter() - t1)
+        free = free or [x for x in r.params.correlation_names]
+        for name, p in r.params.parameters.items():
+            if p.status == "estimated" and name in truth:
+                est.setdefault(name, []).append((p.value, p.std))
+        n += 1
+        print(f"run {n}: {times[-1]:.2f} s", file=sys.stderr)
+    bound = crb(ps, truth, free)
+    rows = {}
+    for name, vs in est.items():
+        v = np.array(vs)
+        cover = float(np.mean(np.abs(v[:, 0] - truth[name]) <= 1.96 * v[:, 1]))
+        spread = float(v[:, 0].std(ddof=1))
+        row = {"truth": truth[name], "mean": float(v[:, 0].mean()), "spread": spread,
+               "mean_reported_std": float(v[:, 1].mean()), "coverage95": cover,
+               "crb_std": bound.get(name), "spread_over_crb":
+               spread / bound[name] if name in bound else None}
+        row["ok"] = bool(cover >= COVERAGE_MIN and (row["spread_over_crb"] is None
+                                                    or row["spread_over_crb"] <= CRB_RATIO_MAX))
+        if name.startswith("tau_"):
+            row["max_abs_error_s"] = float(np.max(np.abs(v[:, 0] - truth[name])))
+            row["ok"] = row["ok"] and row["max_abs_error_s"] <= DELAY_TOL
+        rows[name] = row
+    result = {"runs": n, "runs_requested": args.runs, "fs_hz": FS,
+              "plan": "2 decays, current+voltage odd multisines (8 x 4 s), 2 impedances",
+              "mc_seconds": time.perf_counter() - t0, "fit_seconds_mean": float(np.mean(times)),
+              "load_average": os.getloadavg(), "cpus": os.cpu_count(),
+              "criteria": {"coverage95_min": COVERAGE_MIN, "spread_over_crb_max": CRB_RATIO_MAX,
+                           "delay_tol_s": DELAY_TOL},
+              "parameters": rows, "all_ok": all(r["ok"] for r in rows.values())}
+    OUT.mkdir(exist_ok=True)
+    (OUT / "fit_accuracy.json").write_text(json.dumps(result, indent=2) + "\n")
+    (OUT / "fit_accuracy.md").write_text(_md(result))
+    print(_md(result))
+
+
+def _md(r: dict) -> str:
+    lines = [f"# hid fit accuracy (Monte Carlo, {r['runs']} runs of {r['runs_requested']} "
+             f"requested; {r['mc_seconds']:.0f} s; load {r['load_average'][0]:.1f} on "
+             f"{r['cpus']} cores)", "",
+             f"Plan: {r['plan']} at {r['fs_hz']:.0f} Hz. Criteria: coverage >= "
+             f"{COVERAGE_MIN:.0%}, spread <= {CRB_RATIO_MAX}x CRB, delays within "
+             f"{DELAY_TOL * 1e3:.1f} ms.", "",
+             "| parameter | truth | mean | spread | mean reported std | CRB std | "
+             "spread/CRB | coverage95 | ok |", "|---|---|---|---|---|---|---|---|---|"]
+    for n, x in r["parameters"].items():
+        ratio = f"{x['spread_over_crb']:.2f}" if x["spread_over_crb"] else "-"
+        crb_s = f"{x['crb_std']:.3g}" if x["crb_std"] else "-"
+        lines.append(f"| {n} | {x['truth']:.6g} | {x['mean']:.6g} | {x['spread']:.3g} | "
+                     f"{x['mean_reported_std']:.3g} | {crb_s} | {ratio} | "
+                     f"{x['coverage95']:.2f} | {'yes' if x['ok'] else 'NO'} |")
+    lines += ["", f"All criteria met: {'yes' if r['all_ok'] else 'NO'}.", ""]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
