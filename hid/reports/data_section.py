@@ -10,7 +10,7 @@ from hid.datasets.recording import FRF, Recording
 from hid.reports.document import Section
 from hid.reports.fig_frf import frf_unit
 from hid.reports.params_section import fmt
-from hid.reports.plots import C_MEAS, decimate, new_figure, style_axes
+from hid.reports.plots import C_MEAS, decimate, mpl_text, new_figure, style_axes
 
 #: at most this many channels are drawn per recording overview
 MAX_CHANNELS = 4
@@ -45,8 +45,8 @@ def recording_figure(rec: Recording):
     for ax, c in zip(axes, chans, strict=True):
         ax.plot(t[sl], c.data[sl], lw=0.7, color=C_MEAS)
         style_axes(ax, ylabel=f"{c.role}\n[{c.unit}]")
-        ax.set_title(c.name, fontsize=8, loc="left")
-    axes[0].set_title(f"{rec.name}: {rec.mode} mode, {rec.stimulus}", fontsize=10)
+        ax.set_title(mpl_text(c.name), fontsize=8, loc="left")
+    axes[0].set_title(mpl_text(f"{rec.name}: {rec.mode} mode, {rec.stimulus}"), fontsize=10)
     style_axes(axes[-1], xlabel="time [s]")
     return fig
 

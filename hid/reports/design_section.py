@@ -238,6 +238,8 @@ def add_design(sec: Section, res, source: str = "") -> None:
              + (f"; controller step {fmt(res.dt)} s" if res.dt else ""))
     if res.lab:
         sec.para(str(res.lab.get("note", "")), "note")
+    for w in getattr(res, "warnings", []):
+        sec.para(str(w), "warning")
     rows, header, align = scheme_rows(res), list(SCHEME_HEADER), "lrrrrrrrrrrl"
     if lab is None:  # no sensor calibration: the lab columns would be empty
         rows = [r[:7] + r[9:] for r in rows]

@@ -9,7 +9,16 @@ from __future__ import annotations
 import numpy as np
 
 from hid.reports.params_section import fmt
-from hid.reports.plots import C_MEAS, C_MODEL, C_THIRD, decimate, legend, new_figure, style_axes
+from hid.reports.plots import (
+    C_MEAS,
+    C_MODEL,
+    C_THIRD,
+    decimate,
+    legend,
+    mpl_text,
+    new_figure,
+    style_axes,
+)
 
 
 def decay_figure(d, length_unit: str = "m", m_per_unit: float = 1.0):
@@ -34,7 +43,7 @@ def decay_figure(d, length_unit: str = "m", m_per_unit: float = 1.0):
         pb = np.interp(pt, t, base)
         ax.plot(pt, (pb + np.asarray(d.peaks_u)) * scale, "o", ms=3, mfc="none", color="#000000",
                 label="peaks (log decrement)")
-    title = (f"{d.recording or 'decay'}: f_d = {fmt(d.f_d)} Hz, ζ = {fmt(d.zeta)} "
+    title = (f"{mpl_text(d.recording or 'decay')}: f_d = {fmt(d.f_d)} Hz, ζ = {fmt(d.zeta)} "
              f"(log decrement {fmt(d.zeta_logdec)}), {d.envelope_kind} envelope")
     style_axes(ax, ylabel=f"displacement [{length_unit}]", title=title)
     legend(ax, loc="upper right")

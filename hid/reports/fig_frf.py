@@ -9,7 +9,15 @@ from __future__ import annotations
 import numpy as np
 
 from hid.datasets.recording import FRF
-from hid.reports.plots import C_MEAS, C_MODEL, C_WARN, legend, new_figure, style_axes
+from hid.reports.plots import (
+    C_MEAS,
+    C_MODEL,
+    C_WARN,
+    legend,
+    mpl_text,
+    new_figure,
+    style_axes,
+)
 
 ROLE_UNIT = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s²", "current": "A",
              "stimulus": "V", "voltage": "V", "force": "N"}
@@ -73,7 +81,8 @@ def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "mode
         if np.any(sel):
             ax["mag"].loglog(f[sel], np.abs(h[sel]), ".", ms=2.5, color=colour, label=label)
             ax["phase"].semilogx(f[sel], ph[sel], ".", ms=2.5, color=colour)
-    style_axes(ax["mag"], ylabel=f"|H| [{frf_unit(measured)}]", title=frf_title(measured))
+    style_axes(ax["mag"], ylabel=f"|H| [{frf_unit(measured)}]",
+               title=mpl_text(frf_title(measured)))
     style_axes(ax["phase"], ylabel="phase [deg]")
     legend(ax["mag"], loc="best")
     if "coh" in ax:

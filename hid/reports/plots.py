@@ -26,6 +26,12 @@ SCHEME_COLOURS = {"none": "#333333", "ff_r": "#1f5fa8", "ff_x": "#2b8a3e", "ff_i
 SCHEME_LABELS = {"none": "uncompensated", "ff_r": "FF_r", "ff_x": "FF_x", "ff_if": "FF_if"}
 
 
+def mpl_text(text: object) -> str:
+    """Text from an input file, safe for matplotlib: '$' would start mathtext (and an
+    unbalanced one fails the whole figure)."""
+    return str(text).replace("$", r"\$")
+
+
 def new_figure(height: float = 4.0, width: float = WIDTH) -> Figure:
     """An empty figure with constrained layout (no overlapping labels)."""
     return Figure(figsize=(width, height), layout="constrained")

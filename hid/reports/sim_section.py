@@ -25,6 +25,8 @@ from hid.reports.plots import (
     style_axes,
 )
 
+#: an energy error below this fraction of peak force x peak displacement is round-off
+ROUNDOFF = 1e-9
 #: length of the zoomed window of the tracking figure (s)
 ZOOM_S = 2.0
 
@@ -129,8 +131,13 @@ def loop_figure(run: RunData):
     style_axes(ax1, "applied displacement x [mm]", "interface force F [N]",
                "Force-displacement loop")
     if run.energy is not None and len(run.energy):
-        ax2.plot(run.t[sl], np.asarray(run.energy)[sl], color=C_MODEL, lw=1.0)
+        e = np.asarray(run.energy)
+        ax2.plot(run.t[sl], e[sl], color=C_MODEL, lw=1.0)
         ax2.axhline(0, color="#888888", lw=0.6)
+        work = float(np.max(np.abs(run.F)) * np.max(np.abs(run.x))) if len(run.F) else 0.0
+        if np.max(np.abs(e)) <= ROUNDOFF * max(work, 1e-300):
+            ax2.text(0.5, 0.9, "zero to round-off", transform=ax2.transAxes, ha="center",
+                     fontsize=8, color="#555555")
     else:
         empty_note(ax2, "this run has no energy-error history")
     style_axes(ax2, "time [s]", "energy [J]", "Energy added by tracking error (eq 7.2)")

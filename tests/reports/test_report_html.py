@@ -159,3 +159,14 @@ def test_pdf_has_the_same_text(fit_files, tmp_path):
     names = [r[0] for b in doc.sections[0].blocks if hasattr(b, "rows") for r in b.rows]
     assert "tau_xi_v" in names and len(doc.figures) == 5
     doc.close()
+
+
+def test_dollar_in_a_channel_name_is_not_mathtext(tmp_path):
+    """'$' starts mathtext in matplotlib; 'x$_$' is invalid mathtext that fails a figure."""
+    csv = tmp_path / "run.csv"
+    t = np.arange(200) / 100.0
+    rows = [f"{float(a)!r},{float(np.sin(6 * a))!r}" for a in t]
+    csv.write_text("# mode: voltage\n# stimulus: sine\ntime [s],displacement:x$_$ [mm]\n"
+                   + "\n".join(rows) + "\n", encoding="utf-8")
+    text = report([csv], tmp_path / "r.html").read_text(encoding="utf-8")
+    assert "x$_$" in text and text.count("<img ") == 1
