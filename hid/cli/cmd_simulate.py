@@ -39,6 +39,17 @@ def command(
                                  "friction or msd."),
     extrapolation: int = typer.Option(0, "--extrapolation", help="Lagrange extrapolation "
                                       "order of the command (0 = off)."),
+    lead: float = typer.Option(None, "--extrapolation-lead", help="Extrapolation lead (s); "
+                               "default the actuator delay."),
+    delay: float = typer.Option(None, "--delay", help="Override the parameter file's "
+                                "stimulus-to-displacement delay tau_xs_v (s)."),
+    alpha: float = typer.Option(None, "--alpha", help="Integrator alpha (hht, hughes_alpha, "
+                                "alpha_os, explicit_alpha, modified_newmark)."),
+    noise_x: float = typer.Option(0.0, "--noise-x", help="Displacement sensor noise std (m)."),
+    noise_f: float = typer.Option(0.0, "--noise-f", help="Load-cell noise std (N)."),
+    u_max: float = typer.Option(None, "--u-max", help="Amplifier limit on the coil voltage "
+                                "(V)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
     duration: float = typer.Option(None, "--duration", help="Simulate only this long (s)."),
     csv: Path = typer.Option(None, "--csv", help="Also write CSV files into this directory."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
@@ -51,7 +62,9 @@ def command(
     res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
                    scale=scale, integrator=integrator, dt=dt, actuator=actuator, scheme=scheme,
                    kp=kp, k_i=k_i, specimen=specimen, extrapolation=extrapolation,
-                   duration=duration, on_warning=lambda w: err(f"warning: {w}"))
+                   extrapolation_lead=lead, delay=delay, alpha=alpha, noise_x=noise_x,
+                   noise_F=noise_f, u_max=u_max, seed=seed, duration=duration,
+                   on_warning=lambda w: err(f"warning: {w}"))
     if res.message:
         err(f"warning: {res.message}")
     res.write(output, force=force, csv_dir=csv)
