@@ -113,3 +113,18 @@ def test_measured_period_from_zero_crossings(name):
     T_meas = (tz[-1] - tz[0]) / (len(tz) - 1) * W
     pe = properties(name, [W]).period_elongation[0]
     assert T_meas / (2 * np.pi) - 1 == pytest.approx(pe, abs=ZC_TOL)
+
+
+@pytest.mark.parametrize("W, diverges", [(1.95, False), (2.05, True)])
+def test_central_difference_in_the_hybrid_loop_diverges_past_omega_two(W, diverges):
+    from hid.models.params import thesis_parameters
+    from hid.models.structure import chain
+    from hid.simulation.simulate import simulate
+
+    h = 1e-3
+    k = (W / h) ** 2                                   # m = 1 kg, omega = W / h
+    res = simulate(thesis_parameters(), structure=chain([1.0], [k]), actuator="ideal",
+                   integrator="cd", dt=h, ground_motion="sine:f=5,a=1,T=2")
+    assert res.stable is not diverges
+    assert (res.diverged_at is not None) is diverges
+    assert any("unstable at Omega" in w for w in res.warnings) is diverges

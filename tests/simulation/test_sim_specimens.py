@@ -48,3 +48,17 @@ def test_hybrid_loop_applies_the_specimen_law_to_the_recorded_motion(kind):
     np.testing.assert_allclose(H["F"], law, atol=1e-9 * max(np.max(np.abs(law)), 1.0))
     if kind == "friction":   # a damper only takes energy out of the actuator
         assert np.sum(0.5 * (H["F"][1:] + H["F"][:-1]) * np.diff(H["x"])) > 0
+
+
+def test_mass_spring_damper_specimen_rides_on_the_actuator_exactly():
+    """An msd specimen is folded into the actuator model; the recorded force is its law."""
+    opts = {"m": 0.5, "c": 20.0}
+    res = simulate(thesis_parameters(), specimen="msd", specimen_options=opts, kp=925.0,
+                   k_i=4028.0, ground_motion="sine:f=1,a=0.5,T=3", compare_numerical=False,
+                   divergence_limit=1.0)
+    H = res.histories
+    k = thesis_structure().physical_stiffness
+    acc = np.gradient(H["v_act"], 1e-3)
+    law = k * H["x"] + 20.0 * H["v_act"] + 0.5 * acc
+    assert res.config["path"] == "lti-fft" and res.stable
+    assert np.max(np.abs(H["F"] - law)) < 1e-2 * np.max(np.abs(H["F"]))
