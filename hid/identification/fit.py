@@ -432,9 +432,11 @@ def _loo(result: FitResult, prob: Problem, max_nfev: int) -> None:
     if len(prob.items) < 2:
         return
 
-    def refit(sub: Problem) -> dict[str, float]:
+    def refit(sub: Problem) -> tuple[dict[str, float], dict[str, Any]]:
+        res = analyse(sub, sub.free, suggest=False)
+        sub.free = choose_free(res, sub)
         s = solve(sub, [sub.theta()], max_nfev, multistart=False)
-        return sub.with_theta(s.theta)
+        return sub.with_theta(s.theta), {"held": res.unidentifiable + res.unmeasured}
 
     for f, r in zip(result.frfs, leave_one_out(prob, refit, prob.values), strict=True):
         f.loo = r

@@ -98,14 +98,19 @@ class Validation:
 
 
 def leave_one_out(prob: Problem, refit, values: dict[str, float]) -> list[dict[str, Any]]:
-    """Refit without each FRF in turn (``refit(problem) -> values``) and predict it."""
+    """Refit without each FRF in turn and predict it.
+
+    ``refit(problem) -> (values, info)``; parameters the other FRFs cannot determine keep
+    their full-fit values (listed in ``info['held']``), so such a prediction is partly
+    informed by the FRF itself.
+    """
     out = []
     for i, item in enumerate(prob.items):
         rest = [it for j, it in enumerate(prob.items) if j != i]
         sub = Problem(prob.actuator, rest, prob.decays, dict(values),
                       [n for n in prob.free if n != item.delay_name], prob.extended)
         try:
-            v = refit(sub)
+            v, info = refit(sub)
         except Exception as exc:  # noqa: BLE001 - reported, not raised
             out.append({"name": item.label, "error": str(exc)})
             continue
@@ -114,6 +119,6 @@ def leave_one_out(prob: Problem, refit, values: dict[str, float]) -> list[dict[s
             v[item.delay_name] = values.get(item.delay_name, 0.0)
         hp = prob.predict(v, item)
         res = (item.frf.response - hp) / (item.sigma * item.scale)
-        out.append({"name": item.label,
+        out.append({"name": item.label, **info,
                     "normalised_rms": float(np.sqrt(np.mean(np.abs(res) ** 2) / 2))})
     return out

@@ -1,0 +1,85 @@
+"""Inputs of a fit: MCAP sessions streamed block by block, amplitude dependence between
+runs, decays and FRFs from one session, leave-one-FRF-out prediction."""
+
+import numpy as np
+import pytest
+from fit_helpers import decay_signal, multisine, noisy_frf, recording, thesis
+
+from hid.datasets.mcap_io import write_session
+from hid.datasets.recording import Channel, Recording, Session
+from hid.identification import inputs
+from hid.identification.fit import fit
+from hid.identification.frf_estimation import amplitude_dependence, estimate_frfs
+
+FS = 1000.0
+P = 4000
+NOISE = {"displacement": 2e-6, "current": 5e-4}
+DELAYS = {"displacement": 2e-3, "current": 1.5e-3}
+
+
+def _session(seed=0):
+    rng = np.random.default_rng(seed)
+    act = thesis()
+    recs = []
+    for mode, rms in (("current", 0.005), ("voltage", 0.03)):
+        u = np.tile(multisine(P, FS, 0.2, 40.0, rng, rms=rms), 6)
+        recs.append(recording(act, mode, u, FS, NOISE, rng, DELAYS, name=f"ms_{mode}"))
+    t = np.arange(0, 8, 1 / FS)
+    x = decay_signal(t, 3e-3, np.sqrt(act.k / act.m), act.c_m / (2 * np.sqrt(act.k * act.m)))
+    recs.append(Recording("decay", FS, [Channel("d", "displacement",
+                                                x + rng.normal(0, 2e-6, len(t)), "m", "in")],
+                          "current-off", "decay"))
+    fz = np.geomspace(1.0, 500.0, 100)
+    z = [noisy_frf(act, "ui_v", fz, 0.003, rng, name="imp")]
+    return Session(recs, z)
+
+
+def test_mcap_session_streamed_equals_in_memory(tmp_path, monkeypatch):
+    path = write_session(_session(), tmp_path / "s.mcap")
+    mem = fit(_session())
+    monkeypatch.setattr(inputs, "STREAM_SAMPLES", 1000)  # force block streaming
+    streamed = fit([str(path)])
+    assert streamed.inputs[0]["sha256"] and streamed.params.provenance["inputs"]
+    for name in ("m", "k", "Bl", "G_c", "G_v", "R", "L", "tau_xs_c"):
+        assert streamed.params[name] == pytest.approx(mem.params[name], rel=1e-9), name
+    assert len(streamed.decays.decays) == 1
+
+
+def test_frfs_that_change_with_amplitude_are_flagged():
+    rng = np.random.default_rng(3)
+    act = thesis()
+    ests = []
+    for rms in (0.002, 0.02):
+        u = np.tile(multisine(P, FS, 0.2, 40.0, rng, rms=rms), 6)
+        rec = recording(act, "current", u, FS, NOISE, rng, DELAYS)
+        x = rec.channel("displacement").data
+        x += 2e3 * x ** 3  # stiffening: the large run sees a different FRF
+        ests.append(estimate_frfs(rec))
+    frfs = [f for e in ests for f in e.frfs if f.path == "xs_c"]
+    msgs = amplitude_dependence(frfs)
+    assert any("changes with amplitude" in m and "xs_c" in m for m in msgs)
+    lin = []
+    for rms in (0.002, 0.02):
+        u = np.tile(multisine(P, FS, 0.2, 40.0, rng, rms=rms), 6)
+        lin += [f for f in estimate_frfs(recording(act, "current", u, FS, NOISE, rng,
+                                                   DELAYS)).frfs if f.path == "xs_c"]
+    assert amplitude_dependence(lin) == []
+
+
+def test_leave_one_out_predicts_each_frf():
+    r = fit(_session(1), loo=True)
+    for f in r.frfs:
+        assert f.loo is not None
+    # the impedance alone is predictable from the rest (R, L from is_v, Bl, m from others)
+    loo = {f.path: f.loo for f in r.frfs}
+    assert loo["ui_v"]["normalised_rms"] < 3.0
+
+
+def test_decay_and_frf_results_are_in_the_result():
+    r = fit(_session(2))
+    assert len(r.decays.decays) == 1
+    d = r.decays.decays[0]
+    assert d.fit.shape == d.data.shape == d.t.shape
+    assert set(r.params.diagnostics["decays"]) >= {"n", "decays", "zeta"}
+    for f in r.frfs:
+        assert f.model.shape == f.measured.shape == f.residual.shape
