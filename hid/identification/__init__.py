@@ -1,1 +1,12 @@
-"""hid.identification"""
+"""Identification: from decays, recordings and FRF tables to physical parameters.
+
+- :func:`hid.identification.fit.fit` -> :class:`~hid.identification.fit.FitResult`
+  (the `hid fit` command);
+- :mod:`~hid.identification.decay` (log decrement, damped-sinusoid fit, Coulomb test);
+- :mod:`~hid.identification.frf_estimation` (Welch H1/H2, period-synchronous averaging,
+  sweep DFT; streamed in blocks);
+- :mod:`~hid.identification.joint_fit`, :mod:`~hid.identification.uncertainty`,
+  :mod:`~hid.identification.identifiability`, :mod:`~hid.identification.validation`.
+
+Submodules import numpy and scipy; import them where they are used.
+"""
