@@ -28,7 +28,7 @@ from hid.models.params import ParameterSet
 from hid.models.structure import Structure, thesis_structure
 from hid.simulation import metrics
 from hid.simulation.actuator import discretize
-from hid.simulation.amplification import stability_limit
+from hid.simulation.amplification import amplification_matrix, stability_limit
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius, default_kp
 from hid.simulation.excitation import GroundMotion, ground_motion, on_grid, scaled
 from hid.simulation.hybrid import REGISTERS, HybridLoop, run_lti, spectral_radius
@@ -203,13 +203,17 @@ def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_ma
 
 
 def _omega_warning(spec, structure: Structure, dt: float) -> str | None:
+    """A warning when the integrator is unstable at Omega = omega_i h of any mode."""
     w = 2 * np.pi * structure.eigenfrequencies_hz()
-    W = float(np.max(w)) * dt
+    bad = [wi * dt for wi in w if np.max(np.abs(np.linalg.eigvals(
+        amplification_matrix(spec, wi * dt)))) > 1 + 1e-9]
+    if not bad:
+        return None
     lim = stability_limit(spec)
-    if lim is not None and W > lim:
-        return (f"integrator '{spec.name}' is unstable at Omega = omega_max h = {W:.4g} "
-                f"(its limit is {lim:.4g}); reduce dt below {lim / np.max(w):.3g} s")
-    return None
+    hint = (f" (its limit is {lim:.4g}); reduce dt below {lim / np.max(w):.3g} s"
+            if lim else "; choose another integrator or dt")
+    return (f"integrator '{spec.name}' is unstable at Omega = omega h = "
+            f"{', '.join(f'{b:.4g}' for b in bad)}{hint}")
 
 
 def build_loop(act: EMActuator | None, structure: Structure, spec_obj, ctrl: ControllerSpec,
