@@ -1,1 +1,12 @@
-"""hid.simulation"""
+"""Hybrid simulation: rehearse a hybrid test in software (thesis chapters 2, 7, appendix A).
+
+``simulate(params, ...) -> SimulationResult`` runs the whole loop; ``integrator_properties``
+gives the amplification-matrix data behind ``hid integrators``.
+"""
+
+from hid.simulation.amplification import Properties, integrator_properties, stability_limit
+from hid.simulation.integrators import METHODS, Stepper, integrator
+from hid.simulation.simulate import SimulationResult, simulate
+
+__all__ = ["simulate", "SimulationResult", "integrator_properties", "Properties",
+           "stability_limit", "integrator", "Stepper", "METHODS"]
