@@ -126,10 +126,17 @@ def _sigma(f: FRF) -> tuple[np.ndarray, str]:
 
 
 def frf_items(frfs: list[FRF], band: tuple[float, float] | None,
-              problems: list[str]) -> list[FRFItem]:
+              problems: list[str], actuator: str = "electromagnetic") -> list[FRFItem]:
     """Band-limited fit items with per-line sigma; lines without a usable sigma dropped."""
+    from hid.models.electromagnetic import PATHS
+
+    modelled = PATHS if actuator == "electromagnetic" else ("xs_v", "xs_c")
     items = []
     for f in frfs:
+        if f.path not in modelled:
+            problems.append(f"FRF '{f.name}' ({f.path}) is not a path the {actuator} model "
+                            "predicts; it is not fitted")
+            continue
         fb = f.band(*band) if band else f
         if len(fb.freq_hz) == 0:
             problems.append(f"FRF '{f.name}' ({f.freq_hz.min():.3g}-{f.freq_hz.max():.3g} "
@@ -238,7 +245,7 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     g = gather(data, added_mass, **(estimation or {}))
     problems = list(g.problems) + amplitude_dependence(g.fit_frfs)
     kn = _known(known, params_in, actuator)
-    items = frf_items(g.fit_frfs, band, problems)
+    items = frf_items(g.fit_frfs, band, problems, actuator)
     decays = decay_items(g.decays) if actuator == "electromagnetic" else []
     if not items and not decays:
         raise DataFormatError("nothing left to fit (no FRF in the band, no decay)")
@@ -412,13 +419,8 @@ def _assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, option
 
 
 def _sensors(g) -> dict[str, Any]:
-    out = {}
-    for est in g.estimates:
-        for f in est.frfs:
-            mpu = f.metadata.get("m_per_unit")
-            if mpu:
-                out["displacement"] = {"m_per_unit": float(mpu)}
-    return out
+    """How the lab read the displacement (LVDT unit), from the recordings' channels."""
+    return dict(g.sensors)
 
 
 def _options(o: dict[str, Any]) -> dict[str, Any]:

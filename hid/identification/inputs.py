@@ -32,6 +32,7 @@ class Gathered:
     estimates: list[FRFEstimate] = field(default_factory=list)
     decays: DecayAnalysis = field(default_factory=DecayAnalysis)
     problems: list[str] = field(default_factory=list)
+    sensors: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 def _is_decay(rec: Recording) -> bool:
@@ -48,7 +49,17 @@ def _added(mapping: dict[str, float], *keys: str) -> float | None:
     return None
 
 
+def _note_sensor(g: Gathered, rec: Recording) -> None:
+    if not rec.has("displacement"):
+        return
+    ch = rec.channel("displacement")
+    mpu = ch.metadata.get("m_per_unit")
+    if ch.original_unit and ch.original_unit != "m" and mpu:
+        g.sensors["displacement"] = {"unit": ch.original_unit, "m_per_unit": float(mpu)}
+
+
 def add_recording(g: Gathered, rec: Recording, added_mass: dict[str, float], **opts) -> None:
+    _note_sensor(g, rec)
     mass = _added(added_mass, rec.name, rec.source)
     if mass is not None:
         rec.metadata["added_mass"] = mass
