@@ -339,15 +339,18 @@ def _param_set(prob: Problem, std: dict[str, float], post: Identifiability,
         elif n in prob.free and n in post.identifiable:
             value = _delay_check(n, v, std[n]) if is_delay(n) else v
             ps.set(n, value, std=std[n], status="estimated")
-        elif params_in is not None and n in params_in:
-            p = params_in.parameters[n]
-            ps.parameters[n] = replace(p, note="not determined by these data; carried from "
-                                       "the input parameter file")
+        elif params_in is not None and n in params_in and n in post.unmeasured:
+            p = params_in.parameters[n]  # these data say nothing about it: keep the input's
+            ps.parameters[n] = replace(p, note="no supplied measurement depends on it; "
+                                       "carried from the input parameter file")
         else:
             why = "no supplied measurement depends on it" if n in post.unmeasured else \
                 "the data cannot separate it from other parameters"
-            ps.set(n, v, status="unidentifiable",
-                   note=f"{why}; the value is only the starting value, not an estimate")
+            start = "the input parameter file" if params_in is not None and n in params_in \
+                else "the starting value"
+            value = params_in[n] if start == "the input parameter file" else v
+            ps.set(n, value, status="unidentifiable",
+                   note=f"{why}; the value is {start}, not an estimate")
     return ps
 
 

@@ -91,3 +91,18 @@ def test_no_decay_in_noise():
     x = np.random.default_rng(5).normal(0, NOISE, 4000)
     with pytest.raises(DataFormatError):
         analyse_recording(_rec(x))
+
+
+def test_decay_model_matches_current_off_eigenvalues():
+    """a = c_m / 2m and w_d = sqrt(k/m - a^2) are the eigenvalues -a +- j w_d of A."""
+    from hid.identification.problem import DecayItem, Problem
+    from hid.models import thesis_actuator, thesis_parameters
+
+    act = thesis_actuator()
+    prob = Problem("electromagnetic", [], [], thesis_parameters().values())
+    for mass in (0.0, 0.5):
+        a, wd = prob.predict_decay(prob.values, DecayItem(0, 0, 1, 1, added_mass=mass))
+        lam = np.linalg.eigvals(act.with_specimen(M=mass).state_space("current-off")[0])
+        lam = lam[np.argmax(lam.imag)]
+        assert a == pytest.approx(-lam.real, rel=1e-12)
+        assert wd == pytest.approx(lam.imag, rel=1e-12)

@@ -183,3 +183,38 @@ def test_whiteness_flags_a_wrong_delay():
     by = {f.path: f for f in r.frfs}
     assert by["xs_c"].whiteness["white"] is False
     assert by["is_c"].whiteness["white"] is True
+
+
+def test_velocity_and_acceleration_channels_enter_the_fit():
+    rng = np.random.default_rng(13)
+    act = thesis()
+    u = np.tile(multisine(8000, FS, 0.2, 40.0, rng, rms=0.05), 5)
+    rec = recording(act, "voltage", u, FS, {"velocity": 1e-5, "acceleration": 1e-3,
+                                            "current": 5e-4}, rng,
+                    {"velocity": 1e-3, "acceleration": 1e-3, "current": 1.5e-3},
+                    roles=("velocity", "acceleration", "current"))
+    fz = np.geomspace(1.0, 500.0, 120)
+    r = fit(Session([rec], [noisy_frf(act, "ui_v", fz, 0.003, rng, name="imp")]))
+    paths = {f.path for f in r.frfs}
+    assert {"vs_v", "as_v", "is_v", "ui_v"} <= paths
+    for name in ("m", "Bl", "k", "G_v", "R", "L"):
+        assert abs(_z(r, name)) < Z_MAX, name
+    assert abs(r.params["tau_vs_v"] - 1e-3) < DELAY_TOL
+
+
+def test_params_in_known_values_are_fixed_and_others_carried(tmp_path):
+    from hid.datasets.paramfile import write_params
+
+    ps = thesis_parameters()
+    for n in ps.parameters:
+        ps.parameters[n].status = "estimated"
+    ps.parameters["R"].status = "known"
+    path = write_params(ps, tmp_path / "in.toml")
+    rng = np.random.default_rng(14)
+    s = Session(frfs=[noisy_frf(thesis(), "xs_c", F, 0.01, rng, 2e-3),
+                      noisy_frf(thesis(), "is_c", F, 0.01, rng, 1.5e-3)])
+    r = fit(s, params_in=str(path))
+    assert r.params.parameters["R"].status == "known"
+    carried = r.params.parameters["L"]   # no supplied measurement depends on L
+    assert carried.value == ps["L"] and "carried" in carried.note
+    assert r.params.parameters["m"].status == "unidentifiable"  # xs_c fixes only ratios
