@@ -140,3 +140,14 @@ def test_recording_without_response_channel_is_an_error():
                     "voltage", "random", source="run7.csv")
     with pytest.raises(MissingChannelError, match="displacement"):
         estimate_frfs(rec)
+
+
+def test_leakage_wrong_period_and_coarse_resolution_flagged():
+    rec = _ms_rec(n_periods=6)
+    rec.metadata["period_s"] = 3.9  # not the true 4 s period
+    est = estimate_frfs(rec)
+    assert est.method.startswith("welch")
+    assert any("leakage" in p and "does not repeat" in p for p in est.problems)
+    # current mode resonance: 1.53 Hz, half-power band ~0.35 Hz; 1 s segments are too short
+    coarse = estimate_frfs(_random_rec(mode="current"), nperseg=1000)
+    assert any("leakage" in p and "resonance" in p for p in coarse.problems)
