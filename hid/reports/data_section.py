@@ -44,8 +44,8 @@ def recording_figure(rec: Recording):
     sl = decimate(len(t))
     for ax, c in zip(axes, chans, strict=True):
         ax.plot(t[sl], c.data[sl], lw=0.7, color=C_MEAS)
-        style_axes(ax, ylabel=f"{c.role}\n[{c.unit}]")
-        ax.set_title(mpl_text(c.name), fontsize=8, loc="left")
+        name = c.role if c.name == c.role else f"{c.name} ({c.role})"
+        style_axes(ax, ylabel=mpl_text(f"{name}\n[{c.unit}]"))
     axes[0].set_title(mpl_text(f"{rec.name}: {rec.mode} mode, {rec.stimulus}"), fontsize=10)
     style_axes(axes[-1], xlabel="time [s]")
     return fig

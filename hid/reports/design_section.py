@@ -62,7 +62,10 @@ def gain_limits_figure(res):
     k = res.stiffness_grid
     for name, lim in res.limits_grid.items():
         c = SCHEME_COLOURS.get(name, "#000000")
-        ax.plot(k, lim["kp_max"], "-", color=c, lw=1.4, label=f"{SCHEME_LABELS[name]} Kp_max")
+        # uncompensated and FF_r share their limit (the reference feedforward is outside
+        # the loop): draw the first wide so the second stays visible on top of it
+        ax.plot(k, lim["kp_max"], "-", color=c, lw=3.0 if name == "none" else 1.4,
+                alpha=0.6 if name == "none" else 1.0, label=f"{SCHEME_LABELS[name]} Kp_max")
         kmin = np.asarray(lim["kp_min"], float)
         if np.any(np.isfinite(kmin) & (kmin > 0)):
             ax.plot(k, kmin, "--", color=c, lw=1.1, label=f"{SCHEME_LABELS[name]} Kp_min")
@@ -246,6 +249,8 @@ def add_design(sec: Section, res, source: str = "") -> None:
         header, align = header[:7] + header[9:], align[:7] + align[9:]
     else:
         header[7], header[8] = f"Kp_max [{lab[1]}]", f"Kp [{lab[1]}]"
+    if not any(r[-1] for r in rows):  # no scheme has a note
+        rows, header, align = [r[:-1] for r in rows], header[:-1], align[:-1]
     sec.table(header, rows, align=align,
               caption="Gain limits per scheme (SI: coil volts per metre, eq 3.21)"
                       + (f"; lab units {lab[1]}" if lab else ""))
