@@ -49,7 +49,8 @@ figure img { display: block; max-width: 100%; height: auto; border: 1px solid #e
   body { font-size: 11pt; } main { max-width: none; padding: 0; }
   nav.toc { display: none; }
   figure, table, p.warning { break-inside: avoid; page-break-inside: avoid; }
-  h2 { break-before: page; page-break-before: always; } h2:first-of-type { break-before: auto; }
+  main > section ~ section { break-before: page; page-break-before: always; }
+  div.tablewrap { overflow: visible; } table { font-size: 9pt; }
   h2, h3, p.caption { break-after: avoid; page-break-after: avoid; }
   figure img { max-height: 245mm; width: auto; max-width: 100%; border: none; }
 }

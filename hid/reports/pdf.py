@@ -28,6 +28,8 @@ BODY_PT, TABLE_PT = 9.0, 7.0
 #: monospaced 7 pt is 4.2 pt per character (0.6 em); keep a safety margin
 BODY_CHARS = int(TEXT_W * 72 / 5.6)
 TABLE_CHARS = int(TEXT_W * 72 / 4.25)
+#: the first section starts on the title page unless the title block fills more than this
+FIRST_SECTION_BREAK = 0.4
 #: a figure may be shrunk to this fraction of its size to fit the rest of a page
 SHRINK_TO_FIT = 0.75
 TITLE_CHARS = int(TEXT_W * 72 / 10.5)  # 16 pt bold
@@ -97,7 +99,7 @@ def render_pdf(doc: Document, path: str | os.PathLike) -> list[dict]:
                 _lines(pages, f"{number}. {sec.title}", BODY_PT)
         counter = 0
         for number, sec in enumerate(doc.sections, 1):
-            if not pages.at_top():
+            if not pages.at_top() and (number > 1 or pages.y > FIRST_SECTION_BREAK * PAGE_H):
                 pages.new()
             pages.text(f"{number}. {sec.title}", 13, "bold", "#1f3f78")
             pages.y += 0.38

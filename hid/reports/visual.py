@@ -104,6 +104,16 @@ def screenshot_html(path: str | os.PathLike, png: str | os.PathLike, width: int 
     return Path(png)
 
 
+def print_html(path: str | os.PathLike, pdf: str | os.PathLike) -> Path:
+    """Print the page to PDF as a browser would (applies the print style sheet)."""
+    res = _chromium(["--no-pdf-header-footer", f"--print-to-pdf={Path(pdf).resolve()}",
+                     "--virtual-time-budget=10000", Path(path).resolve().as_uri()])
+    if not Path(pdf).exists():
+        raise RuntimeError(f"chromium printed nothing (exit {res.returncode}): "
+                           f"{res.stderr[-400:]}")
+    return Path(pdf)
+
+
 def pdf_to_pngs(pdf: str | os.PathLike, out_dir: str | os.PathLike, dpi: int = 50) -> list[Path]:
     """Render every page of ``pdf`` to ``out_dir/page-N.png`` with pdftoppm."""
     exe = pdftoppm_binary()

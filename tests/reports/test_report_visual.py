@@ -80,3 +80,18 @@ def test_report_pdf_pages_render(fit_files, tmp_path):
         check_region(px, x0 * cols, y0 * rows, w * cols, h * rows,
                       f"figure {f['name']} on page {f['page']}")
     doc.close()
+
+
+@needs_chromium
+@needs_pdftoppm
+def test_report_html_prints(fit_files, tmp_path):
+    """The print style sheet: every section starts a page, no page comes out blank."""
+    params, files = fit_files
+    out = report([params, *files], tmp_path / "report.html")
+    n_sections = out.read_text(encoding="utf-8").count("<h2>")
+    printed = visual.print_html(out, tmp_path / "printed.pdf")
+    pages = visual.pdf_to_pngs(printed, tmp_path / "printed", dpi=30)
+    assert len(pages) >= n_sections + 1
+    for page in pages:
+        _keep(page)
+        assert visual.ink_fraction(visual.read_png(page)) > PDF_PAGE_INK, f"{page.name} blank"
