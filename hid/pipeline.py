@@ -102,6 +102,9 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     ``DemoResult.skipped``; the steps after it that need its output are skipped too.
     """
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise HidError(f"{out}: exists and is not a folder; give -o a folder name "
+                       "(for example hid-demo)")
     files = {k: out / name for k, name in FILES.items()}
     for p in files.values():
         check_writable(p, force)

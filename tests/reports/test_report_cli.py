@@ -36,3 +36,15 @@ def test_cli_bad_inputs(tmp_path):
     res = runner.invoke(app, ["report", str(wrong), "-o", str(tmp_path / "r.txt")])
     assert res.exit_code == 2 and "report.html or report.pdf" in res.output
     assert not (tmp_path / "r.html").exists()
+
+
+def test_cli_corrupt_mcap_and_demo_onto_a_file(tmp_path):
+    bad = tmp_path / "run.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 64)
+    res = runner.invoke(app, ["report", str(bad), "-o", str(tmp_path / "r.html")])
+    assert res.exit_code == 2 and "run.mcap" in res.output and "Traceback" not in res.output
+    assert not (tmp_path / "r.html").exists()
+    afile = tmp_path / "notadir"
+    afile.write_text("x", encoding="utf-8")
+    res = runner.invoke(app, ["demo", "-o", str(afile)])
+    assert res.exit_code == 2 and "not a folder" in res.output and "Traceback" not in res.output
