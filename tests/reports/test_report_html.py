@@ -2,11 +2,13 @@
 
 import base64
 import html
+import io
 import re
 from html.parser import HTMLParser
 
 import numpy as np
 import pytest
+from PIL import Image
 from report_fixtures import MARKUP
 
 from hid.datasets.paramfile import read_params
@@ -68,6 +70,9 @@ def test_report_html_is_self_contained_and_well_formed(fit_files, tmp_path):
         assert a["src"].startswith("data:image/png;base64,")
         png = base64.b64decode(a["src"].split(",", 1)[1], validate=True)
         assert png.startswith(PNG_MAGIC) and png.endswith(b"IEND\xaeB`\x82")
+        img = Image.open(io.BytesIO(png))
+        img.load()  # decodes every pixel: a truncated or corrupt PNG raises here
+        assert img.size[0] > 300 and img.size[1] > 200
         assert a["alt"]
     assert "@media print" in text
 
