@@ -51,3 +51,15 @@ def test_missing_required_parameter(tmp_path):
     p.write_text(text[:start] + text[end:])
     with pytest.raises(SchemaError, match="Bl"):
         read_params(p)
+
+
+def test_outputs_are_ordinary_files(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        p = write_params(thesis_parameters(), tmp_path / "p.toml")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o644
