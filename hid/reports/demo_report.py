@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hid.reports.document import Document
 from hid.reports.params_section import fmt
 from hid.reports.report import new_document
+
+if TYPE_CHECKING:
+    from hid.pipeline import DemoResult
 
 COMMANDS = {"ingest": "hid ingest {example} -o {session}",
             "fit": "hid fit {session} -o {params}",
@@ -29,7 +32,7 @@ def _commands(result) -> dict[str, str]:
             for step, cmd in COMMANDS.items()}
 
 
-def demo_document(result, objects: dict[str, Any]) -> Document:
+def demo_document(result: DemoResult, objects: dict[str, Any]) -> Document:
     """The document of a demo run (``objects``: each step's library result or None)."""
     doc = new_document("hid demo: from actuator recordings to a rehearsed hybrid test",
                        [result.files["session"]])

@@ -9,6 +9,7 @@ options (deterministic; the file's parameter hash is checked).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -23,6 +24,9 @@ from hid.reports.plots import (
     new_figure,
     style_axes,
 )
+
+if TYPE_CHECKING:
+    from hid.design.design import DesignResult
 
 #: the robustness curves are drawn down to this value (they fall off steeply above the loop
 #: bandwidth; only the region near 1 matters)
@@ -231,7 +235,7 @@ SCHEME_HEADER = ["scheme", "Kp_min [V/m]", "Kp_max [V/m]", "robust Kp_max", "sam
                  "delay margin [ms]", "note"]
 
 
-def add_design(sec: Section, res, source: str = "") -> None:
+def add_design(sec: Section, res: DesignResult, source: str = "") -> None:
     """Tables, figures and the recommendation of one design result."""
     lab = _lab(res)
     sec.para(f"specimen: K = {fmt(res.stiffness)} N/m, C = {fmt(res.specimen.C)} N s/m, "

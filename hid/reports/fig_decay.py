@@ -6,6 +6,8 @@ curve, baseline, envelope, the peaks the log decrement used); nothing is refitte
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from hid.reports.params_section import fmt
@@ -20,8 +22,13 @@ from hid.reports.plots import (
     style_axes,
 )
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def decay_figure(d, length_unit: str = "m", m_per_unit: float = 1.0):
+    from hid.identification.decay import DecayFit
+
+
+def decay_figure(d: DecayFit, length_unit: str = "m", m_per_unit: float = 1.0) -> Figure:
     """Measured decay, fitted damped sinusoid, baseline +- envelope, and the residual.
 
     ``length_unit``/``m_per_unit`` draw displacement in the lab's sensor unit.

@@ -6,6 +6,8 @@ Model predictions come from :mod:`hid.models` evaluated at the parameter set's v
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from hid.datasets.recording import FRF, Recording
@@ -16,6 +18,9 @@ from hid.reports.document import Section
 from hid.reports.fig_decay import DECAY_HEADER, decay_figure, decay_rows
 from hid.reports.fig_frf import frf_figure, frf_title, normalised_residual
 from hid.reports.params_section import add_parameters, fmt
+
+if TYPE_CHECKING:
+    from hid.identification.fit import FitResult
 
 
 def predict(ps: ParameterSet, frf: FRF) -> FRF | None:
@@ -165,7 +170,8 @@ def add_identifiability(sec: Section, ident: dict) -> None:
         sec.para(f"to pin it down: {s}", "note")
 
 
-def add_fit_result(sec: Section, result, recordings: list[Recording] | None = None) -> None:
+def add_fit_result(sec: Section, result: FitResult,
+                   recordings: list[Recording] | None = None) -> None:
     """The fit section of a :class:`hid.identification.fit.FitResult`."""
     ps = result.params
     conv = result.convergence

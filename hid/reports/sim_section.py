@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,6 +24,9 @@ from hid.reports.plots import (
     new_figure,
     style_axes,
 )
+
+if TYPE_CHECKING:
+    from hid.simulation.simulate import SimulationResult
 
 #: an energy error below this fraction of peak force x peak displacement is round-off
 ROUNDOFF = 1e-9
@@ -53,7 +56,7 @@ class RunData:
         return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 1.0
 
 
-def from_result(res) -> RunData:
+def from_result(res: SimulationResult) -> RunData:
     """RunData of a SimulationResult (its own FRF estimates and energy history)."""
     H = res.histories
     num = None if res.numerical is None else np.asarray(res.numerical["u"])
