@@ -293,7 +293,9 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     """
     ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
     integrator_name = aliases.pop("integrator", integrator_name)
-    _check_args(actuator, dt, aliases)
+    _check_args(actuator, dt, aliases, scale=(scale, -np.inf), extrapolation=(extrapolation, 0),
+                noise_x=(noise_x, 0.0), noise_F=(noise_F, 0.0), u_max=(u_max, 0.0),
+                duration=(duration, 0.0), delay=(delay, 0.0), kp=(kp, 0.0), k_i=(k_i, 0.0))
     t0 = time.perf_counter()
     ps, sha = _load_params(params)
     warnings = _Warnings(on_warning)
@@ -343,13 +345,16 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     return res
 
 
-def _check_args(actuator: str, dt: float, aliases: dict) -> None:
+def _check_args(actuator: str, dt: float, aliases: dict, **nums) -> None:
     if aliases:
         raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
     if actuator not in ("model", "ideal"):
         raise SimulationError(f"actuator '{actuator}' is not 'model' or 'ideal'")
-    if not dt > 0:
+    if not (np.isfinite(dt) and dt > 0):
         raise SimulationError(f"dt = {dt} must be > 0")
+    for name, (val, lo) in nums.items():
+        if val is not None and not (np.isfinite(val) and val >= lo):
+            raise SimulationError(f"{name} = {val} must be a number >= {lo:g}")
 
 
 def _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit, warnings):

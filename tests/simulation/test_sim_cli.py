@@ -121,6 +121,10 @@ def test_design_for_another_parameter_file_is_exit_2(params, tmp_path):
     (["--actuator", "perfect"], ["perfect", "ideal"]),
     (["--scheme", "pd"], ["unknown scheme"]),
     (["--ground-motion", "nofile.csv"], ["nofile.csv"]),
+    (["--ground-motion", "sine:f=x"], ["sine:f=x"]),
+    (["--dt", "-1e-3"], ["dt"]),
+    (["--noise-x", "-1"], ["noise_x", ">= 0"]),
+    (["--extrapolation", "-2"], ["extrapolation"]),
 ])
 def test_other_bad_options_are_exit_2(params, tmp_path, args, words):
     r = runner.invoke(app, ["simulate", str(params), *args, "-o", str(tmp_path / "r.mcap")])
