@@ -53,10 +53,8 @@ def _parse(text: str) -> _Collect:
     return p
 
 
-def test_report_html_is_self_contained_and_well_formed(fit_files, tmp_path):
-    params, _ = fit_files
-    out = report([params], tmp_path / "r.html")
-    text = out.read_text(encoding="utf-8")
+def test_report_html_is_self_contained_and_well_formed(fit_report):
+    text = fit_report[2].read_text(encoding="utf-8")
     p = _parse(text)
     assert p.errors == [] and p.stack == [], (p.errors, p.stack)
     tags = [t for t, _ in p.tags]
@@ -77,10 +75,8 @@ def test_report_html_is_self_contained_and_well_formed(fit_files, tmp_path):
     assert "@media print" in text
 
 
-def test_markup_from_an_input_csv_is_text_not_markup(fit_files, tmp_path):
-    params, files = fit_files
-    out = report([params, *files], tmp_path / "r.html")
-    text = out.read_text(encoding="utf-8")
+def test_markup_from_an_input_csv_is_text_not_markup(fit_report):
+    text = fit_report[2].read_text(encoding="utf-8")
     p = _parse(text)
     assert MARKUP not in text  # never raw
     assert "b" not in [t for t, _ in p.tags]  # no <b> element made from it
@@ -100,10 +96,9 @@ def test_renderer_escapes_every_text_field():
         assert html.escape(raw) in text
 
 
-def test_residuals_of_the_true_model_are_one_sigma(fit_files, tmp_path):
+def test_residuals_of_the_true_model_are_one_sigma(fit_report):
     """The data are model + noise of the stated variance: rms residual ~ 1 sigma."""
-    params, _ = fit_files
-    text = report([params], tmp_path / "r.html").read_text(encoding="utf-8")
+    text = fit_report[2].read_text(encoding="utf-8")
     rms = [float(v) for v in re.findall(r"residual \[σ\]</td><td class=\"r\">([0-9.]+)<", text)]
     assert len(rms) == 3
     # 300 lines of chi-square(2)/2: the rms is 1 within a few / sqrt(300)
@@ -139,9 +134,9 @@ def test_output_rules(fit_files, tmp_path):
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
-def test_parameter_table_lab_units(fit_files):
+def test_parameter_table_lab_units(fit_report):
     """k in N/m and N/in (x 0.0254), delays in ms, from the file's sensor calibration."""
-    params, _ = fit_files
+    params = fit_report[0]
     ps = read_params(params)
     assert lab_unit("N/m", ps.sensors) == (0.0254, "N/in")
     rows = {r[0]: r for r in parameter_rows(ps)}

@@ -14,7 +14,7 @@ from report_fixtures import check_region
 
 from hid.reports import visual
 from hid.reports.pdf import render_pdf
-from hid.reports.report import build_document, report
+from hid.reports.report import build_document
 
 #: a whole page with text, tables and figures has at least this share of ink pixels
 PAGE_INK = 0.02
@@ -39,9 +39,8 @@ def _keep(path: Path) -> None:
 
 
 @needs_chromium
-def test_report_renders_in_chromium(fit_files, tmp_path):
-    params, files = fit_files
-    out = report([params, *files], tmp_path / "report.html")
+def test_report_renders_in_chromium(fit_report, tmp_path):
+    out = fit_report[2]
     n_img = out.read_text(encoding="utf-8").count("<img ")
     probe = visual.probe_html(out)
     assert len(probe.images) == n_img >= 5
@@ -84,10 +83,9 @@ def test_report_pdf_pages_render(fit_files, tmp_path):
 
 @needs_chromium
 @needs_pdftoppm
-def test_report_html_prints(fit_files, tmp_path):
+def test_report_html_prints(fit_report, tmp_path):
     """The print style sheet: every section starts a page, no page comes out blank."""
-    params, files = fit_files
-    out = report([params, *files], tmp_path / "report.html")
+    out = fit_report[2]
     n_sections = out.read_text(encoding="utf-8").count("<h2>")
     printed = visual.print_html(out, tmp_path / "printed.pdf")
     pages = visual.pdf_to_pngs(printed, tmp_path / "printed", dpi=30)
