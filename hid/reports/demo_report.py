@@ -52,9 +52,12 @@ def demo_document(result: DemoResult, objects: dict[str, Any]) -> Document:
     if des is None:
         sec.para(result.skipped.get("design", "the design did not run"), "skipped")
     else:
-        from hid.reports.design_section import add_design
+        from hid.reports.design_section import add_design, lab_units
+        from hid.reports.params_section import sensors_from_recordings
 
-        add_design(sec, des)
+        ing = objects.get("ingest")
+        sensors = sensors_from_recordings(ing.session.recordings if ing is not None else [])
+        add_design(sec, des, lab=lab_units(sensors, fit.params.get("G_v") if fit else None))
     sec = doc.section("Hybrid simulation: El Centro 1940")
     sim = objects.get("simulate")
     if sim is None:

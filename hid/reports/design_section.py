@@ -8,6 +8,7 @@ options (deterministic; the file's parameter hash is checked).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -35,6 +36,23 @@ ROBUST_FLOOR = 1e-3
 ZOOM_FACTOR = 2.5
 MASS_LABELS = {"ff_if_at_kp": "with FF_if at the design Kp",
                "ff_if_at_kp0_eq_6_20": "with FF_if as Kp tends to 0 (eq 6.20)"}
+
+
+def lab_units(sensors: dict, g_v: float | None) -> dict | None:
+    """Lab gain units (controller V per sensor unit) from a sensor unit and G_v, as the
+    design computes them (:func:`hid.design.gain_limits.kp_to_lab`)."""
+    from hid.design.gain_limits import kp_to_lab
+
+    disp = (sensors or {}).get("displacement") or {}
+    if not g_v or not disp.get("m_per_unit") or not disp.get("unit"):
+        return None
+    unit = disp["unit"]
+    return {"unit": f"V/{unit}", "per_si": float(kp_to_lab(1.0, g_v, disp["m_per_unit"])),
+            "note": f"lab units: controller volts per {unit} of displacement error = Kp / G_v "
+                    f"x {fmt(disp['m_per_unit'])} m/{unit}; the parameter file has no "
+                    f"[sensors] table, so the sensor unit comes from "
+                    f"{disp.get('source', 'the recordings')} (the thesis labels this unit "
+                    "upside down)"}
 
 
 def _lab(res) -> tuple[float, str] | None:
@@ -235,8 +253,15 @@ SCHEME_HEADER = ["scheme", "Kp_min [V/m]", "Kp_max [V/m]", "robust Kp_max", "sam
                  "delay margin [ms]", "note"]
 
 
-def add_design(sec: Section, res: DesignResult, source: str = "") -> None:
-    """Tables, figures and the recommendation of one design result."""
+def add_design(sec: Section, res: DesignResult, source: str = "",
+               lab: dict | None = None) -> None:
+    """Tables, figures and the recommendation of one design result.
+
+    ``lab`` (see :func:`lab_units`) supplies lab gain units when the design has none.
+    """
+    if res.lab is None and lab is not None:  # a copy: the caller's result is left as it was
+        res = replace(res, lab=lab, warnings=[w for w in getattr(res, "warnings", [])
+                                              if not str(w).startswith("no lab units")])
     lab = _lab(res)
     sec.para(f"specimen: K = {fmt(res.stiffness)} N/m, C = {fmt(res.specimen.C)} N s/m, "
              f"M = {fmt(res.specimen.M)} kg; designed scheme {SCHEME_LABELS[res.primary]} "

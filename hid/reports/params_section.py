@@ -64,9 +64,9 @@ def sensors_from_recordings(recordings) -> dict[str, dict[str, Any]]:
             unit = ch.original_unit
             if ch.role == "displacement" and unit and unit != "m":
                 try:
-                    return {"displacement": {"unit": unit,
-                                             "m_per_unit": quantity_factor(unit, "length"),
-                                             "source": f"unit of channel '{ch.name}'"}}
+                    where = f"the unit of channel '{ch.name}' in recording '{rec.name}'"
+                    return {"displacement": {"unit": unit, "source": where,
+                                             "m_per_unit": quantity_factor(unit, "length")}}
                 except HidError:
                     continue
     return {}

@@ -45,6 +45,8 @@ def test_demo_runs_every_step_and_writes_one_report(demo_run):
     assert titles == SECTIONS
     assert text.count("<img ") >= MIN_FIGURES
     assert 'class="skipped"' not in text
+    # the recordings' LVDT is in inches: gains are also shown in controller V/in (eq 6.15)
+    assert "Kp_max [V/in]" in text and "N/in" in text
     assert res.pdf.read_bytes().startswith(b"%PDF")
     summ = res.summary()
     assert summ["simulate"]["stable"] is True
