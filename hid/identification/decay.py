@@ -30,6 +30,9 @@ PEAK_SNR = 10.0
 LOGDEC_SNR = 50.0
 #: at least this many peaks (of one polarity) are needed to measure a decay
 MIN_PEAKS = 3
+#: one envelope model wins only if its residual sum of squares is below this fraction of
+#: the other's; otherwise the envelope is 'undetermined'
+ENVELOPE_MARGIN = 0.5
 #: activity threshold in noise sigmas of the smoothed velocity
 ACTIVITY_SNR = 6.0
 
@@ -235,7 +238,9 @@ def _envelope_test(pt: np.ndarray, pu: np.ndarray) -> tuple[str, dict[str, float
     rss_v = float(np.sum((amp - np.exp(np.polyval(g, pt))) ** 2))
     h = np.polyfit(pt, amp, 1)
     rss_c = float(np.sum((amp - np.polyval(h, pt)) ** 2))
-    return ("viscous" if rss_v <= rss_c else "coulomb"), {"viscous": rss_v, "coulomb": rss_c}
+    kind = "viscous" if rss_v < ENVELOPE_MARGIN * rss_c else (
+        "coulomb" if rss_c < ENVELOPE_MARGIN * rss_v else "undetermined")
+    return kind, {"viscous": rss_v, "coulomb": rss_c}
 
 
 def _logdec(pt: np.ndarray, pu: np.ndarray, wd: float) -> tuple[float, float, int]:

@@ -162,10 +162,22 @@ def frf_items(frfs: list[FRF], band: tuple[float, float] | None,
     return items
 
 
-def decay_items(an: DecayAnalysis) -> list[DecayItem]:
-    """Decay rows; their std is inflated when decays scatter more than their own std."""
-    items = [DecayItem(d.decay_rate, d.omega_d, d.std["decay_rate"], d.std["omega_d"],
-                       d.added_mass, f"{d.recording}@{d.t_start:.2f}s") for d in an.decays]
+def decay_items(an: DecayAnalysis, problems: list[str] | None = None) -> list[DecayItem]:
+    """Decay rows; their std is inflated when decays scatter more than their own std.
+
+    A decay with a linear (Coulomb) envelope does not measure viscous damping: it is
+    reported and left out.
+    """
+    items = []
+    for d in an.decays:
+        if d.envelope_kind == "coulomb":
+            if problems is not None:
+                problems.append(f"decay {d.recording}@{d.t_start:.2f}s has a linear "
+                                "(Coulomb friction) envelope; it is not used for c_m and k")
+            continue
+        items.append(DecayItem(d.decay_rate, d.omega_d, d.std["decay_rate"],
+                               d.std["omega_d"], d.added_mass,
+                               f"{d.recording}@{d.t_start:.2f}s"))
     for key, skey in (("a", "std_a"), ("wd", "std_wd")):
         for mass in {d.added_mass for d in items}:
             grp = [d for d in items if d.added_mass == mass]
@@ -246,7 +258,7 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     problems = list(g.problems) + amplitude_dependence(g.fit_frfs)
     kn = _known(known, params_in, actuator)
     items = frf_items(g.fit_frfs, band, problems, actuator)
-    decays = decay_items(g.decays) if actuator == "electromagnetic" else []
+    decays = decay_items(g.decays, problems) if actuator == "electromagnetic" else []
     if not items and not decays:
         raise DataFormatError("nothing left to fit (no FRF in the band, no decay)")
     base = _base(actuator, params_in, extended_coil)

@@ -412,13 +412,14 @@ def _hold(meta: dict, stimulus: str, periodic: bool) -> str | None:
     """How the stimulus samples became a continuous signal: 'zoh', 'foh' or None.
 
     From the metadata key ``stimulus_hold``; hid's own synthetic generator drives its
-    non-periodic runs with a first-order hold (its multisines are exact steady states).
+    time-stepped runs with a first-order hold (its linear multisines are exact steady
+    states, flagged ``periodic_steady_state``).
     """
     if "stimulus_hold" in meta:
         return str(meta["stimulus_hold"]).lower()
-    if meta.get("generator") == "hid.datasets.synth" and not periodic and \
-            not meta.get("periodic_steady_state"):
-        return "foh"
+    if meta.get("generator") == "hid.datasets.synth" and not meta.get(
+            "periodic_steady_state"):
+        return "foh"  # time-stepped runs interpolate the stimulus linearly
     return None
 
 

@@ -103,3 +103,16 @@ def decay_signal(t, x0, wn, zeta, offset=0.0, drift=0.0):
 
 def thesis():
     return thesis_actuator()
+
+
+def coulomb_decay(t, x0, wn, step):
+    """Exact dry-friction decay: half cycles about +-step (= F/k) until it sticks."""
+    x = np.empty_like(t)
+    xs, t0 = x0, 0.0
+    while abs(xs) > step:
+        c = step * np.sign(xs)
+        sel = (t >= t0) & (t < t0 + np.pi / wn)
+        x[sel] = c + (xs - c) * np.cos(wn * (t[sel] - t0))
+        xs, t0 = 2 * c - xs, t0 + np.pi / wn
+    x[t >= t0] = xs
+    return x

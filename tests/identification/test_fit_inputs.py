@@ -83,3 +83,18 @@ def test_decay_and_frf_results_are_in_the_result():
     assert set(r.params.diagnostics["decays"]) >= {"n", "decays", "zeta"}
     for f in r.frfs:
         assert f.model.shape == f.measured.shape == f.residual.shape
+
+
+def test_coulomb_decay_is_reported_and_left_out():
+    from fit_helpers import coulomb_decay
+
+    s = _session(4)
+    t = np.arange(0, 6, 1 / FS)
+    x = coulomb_decay(t, 4e-3, 9.6, 0.06 / 210.0)
+    x = x + np.random.default_rng(4).normal(0, 2e-6, len(t))
+    s.recordings.append(Recording("dry", FS, [Channel("d", "displacement", x, "m", "in")],
+                                  "current-off", "decay"))
+    r = fit(s)
+    assert any("Coulomb" in p and "dry" in p for p in r.problems)
+    assert len(r.decays.decays) == 2  # both analysed and shown ...
+    assert r.params.diagnostics["decays"]["n"] == 2
