@@ -115,3 +115,23 @@ def test_added_mass_option_separates_m_and_bl(tmp_path):
 @pytest.mark.parametrize("known", ["X=3", "R=abc", "R"])
 def test_bad_known_values(tmp_path, known):
     _bad([_zma(tmp_path), "-o", tmp_path / "p.toml", "--known", known], "--known")
+
+
+def test_decays_with_known_mass_give_c_m_and_k(tmp_path):
+    """Thesis 5.2.1.1: CURRENT OFF decays with a known moving mass -> c_m and k."""
+    rng = np.random.default_rng(2)
+    t = np.arange(0, 8, 1e-3)
+    wn, zeta = np.sqrt(210 / 2.275), 5 / (2 * np.sqrt(210 * 2.275))
+    files = []
+    for i, x0 in enumerate((3e-3, -4e-3)):
+        x = (decay_signal(t, x0, wn, zeta, offset=1e-4 * i) + rng.normal(0, 2e-6, len(t)))
+        files.append(_csv(tmp_path / f"decay{i}.csv", ["time [s]", "displacement [in]"],
+                          np.c_[t, x / 0.0254], {"mode": "current-off", "stimulus": "decay"}))
+    res, text = _run(*files, "-o", tmp_path / "p.toml", "--json", "--known", "m=2275 g")
+    assert res.exit_code == 0, text
+    s = json.loads(res.stdout)
+    assert s["parameters"]["m"]["status"] == "known"
+    for name, truth in (("c_m", 5.0), ("k", 210.0)):
+        p = s["parameters"][name]
+        assert p["status"] == "estimated" and abs(p["value"] - truth) < 4 * p["std"], (name, p)
+    assert s["parameters"]["Bl"]["status"] == "unidentifiable"
