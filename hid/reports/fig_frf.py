@@ -49,8 +49,14 @@ def normalised_residual(measured: FRF, model: np.ndarray) -> tuple[np.ndarray, s
     return diff / np.maximum(np.abs(model), 1e-300), "rel. residual"
 
 
-def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "model"):
-    """Magnitude, phase, coherence (if known) and residual (if a model is given)."""
+def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "model",
+               dense: FRF | None = None):
+    """Magnitude, phase, coherence (if known) and residual (if a model is given).
+
+    ``model`` is the model at the measured lines (for the residuals); ``dense``, when
+    given, is the same model on a fine grid and is what the model line shows (sparse
+    multisine lines would otherwise cut the resonance peak).
+    """
     rows = ["mag", "phase"] + (["coh"] if measured.coherence is not None else []) + (
         ["res"] if model is not None else [])
     ratios = {"mag": 2.2, "phase": 1.6, "coh": 0.9, "res": 0.9}
@@ -60,27 +66,20 @@ def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "mode
     ax = dict(zip(rows, np.atleast_1d(axes), strict=True))
     f = measured.freq_hz
     ok = f > 0
-    good = ok if measured.coherence is None else ok & (measured.coherence >= LOW_COHERENCE)
-    poor = ok & ~good
-    h = measured.response
-    phase = np.degrees(np.unwrap(np.angle(h[ok])))
-    if model is not None:
-        fm = model.freq_hz > 0
-        mphase = np.degrees(np.unwrap(np.angle(model.response[fm])))
-        ax["mag"].loglog(model.freq_hz[fm], np.abs(model.response[fm]), "-", lw=1.3,
+    line = dense if dense is not None else model
+    phase = np.degrees(np.unwrap(np.angle(measured.response[ok])))
+    if line is not None:
+        fm = line.freq_hz > 0
+        lphase = np.degrees(np.unwrap(np.angle(line.response[fm])))
+        ax["mag"].loglog(line.freq_hz[fm], np.abs(line.response[fm]), "-", lw=1.3,
                          color=C_MODEL, label=model_label, zorder=3)
-        ax["phase"].semilogx(model.freq_hz[fm], mphase, "-", lw=1.3, color=C_MODEL, zorder=3)
-        if _same_lines(measured, model):
-            # measured phase drawn next to the model's branch: noisy lines cannot make the
-            # unwrapped phase wander off by whole turns
-            phase = mphase + np.degrees(np.angle(h[ok] / model.response[ok]))
-    ph = np.full(f.shape, np.nan)
-    ph[ok] = phase
-    for sel, colour, label in ((good, C_MEAS, "measured"),
-                               (poor, POOR_COLOUR, f"coherence < {LOW_COHERENCE}")):
-        if np.any(sel):
-            ax["mag"].loglog(f[sel], np.abs(h[sel]), ".", ms=2.5, color=colour, label=label)
-            ax["phase"].semilogx(f[sel], ph[sel], ".", ms=2.5, color=colour)
+        ax["phase"].semilogx(line.freq_hz[fm], lphase, "-", lw=1.3, color=C_MODEL, zorder=3)
+        # measured phase drawn next to the model's branch: noisy lines cannot make the
+        # unwrapped phase wander off by whole turns
+        anchor = np.interp(f[ok], line.freq_hz[fm], lphase)
+        phase = anchor + np.degrees(np.angle(measured.response[ok]
+                                             * np.exp(-1j * np.radians(anchor))))
+    _measured_points(ax, measured, ok, phase)
     style_axes(ax["mag"], ylabel=f"|H| [{frf_unit(measured)}]",
                title=mpl_text(frf_title(measured)))
     style_axes(ax["phase"], ylabel="phase [deg]")
@@ -91,6 +90,19 @@ def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "mode
         _residual(ax["res"], measured, model, ok)
     style_axes(ax[rows[-1]], xlabel="frequency [Hz]")
     return fig
+
+
+def _measured_points(ax: dict, measured: FRF, ok: np.ndarray, phase: np.ndarray) -> None:
+    """Dots: well-measured lines in blue, low-coherence lines pale."""
+    f, h = measured.freq_hz, measured.response
+    good = ok if measured.coherence is None else ok & (measured.coherence >= LOW_COHERENCE)
+    ph = np.full(f.shape, np.nan)
+    ph[ok] = phase
+    for sel, colour, label in ((good, C_MEAS, "measured"),
+                               (ok & ~good, POOR_COLOUR, f"coherence < {LOW_COHERENCE}")):
+        if np.any(sel):
+            ax["mag"].loglog(f[sel], np.abs(h[sel]), ".", ms=2.5, color=colour, label=label)
+            ax["phase"].semilogx(f[sel], ph[sel], ".", ms=2.5, color=colour)
 
 
 def _same_lines(a: FRF, b: FRF) -> bool:

@@ -23,6 +23,24 @@ if TYPE_CHECKING:
     from hid.identification.fit import FitResult
 
 
+#: points of the fine model curve drawn over each FRF
+DENSE_POINTS = 400
+#: the fine curve is drawn only if hid.models reproduces the fit's model at the measured
+#: lines this closely (median relative difference); else the fit's own points are joined
+MODEL_AGREEMENT = 1e-6
+
+
+def predict_dense(ps: ParameterSet, frf: FRF) -> FRF | None:
+    """The model on a fine log grid over the FRF's band (for the model line)."""
+    f = frf.freq_hz[frf.freq_hz > 0]
+    if f.size < 2:
+        return None
+    grid = np.geomspace(f.min(), f.max(), DENSE_POINTS)
+    shell = FRF(grid, np.zeros(grid.size), frf.input, frf.output, frf.mode,
+                metadata=dict(frf.metadata))
+    return predict(ps, shell)
+
+
 def predict(ps: ParameterSet, frf: FRF) -> FRF | None:
     """The model's FRF at the measured lines, or None if the model has no such path."""
     if ps.actuator != "electromagnetic":
@@ -86,7 +104,7 @@ def add_frfs(sec: Section, ps: ParameterSet, frfs: list[FRF], what: str = "fitte
               caption="Residuals of the model at the parameter values; white residuals of "
                       "about 1 σ mean the model explains the data to the noise level")
     for f, m in zip(frfs, models, strict=True):
-        sec.figure(frf_figure(f, m, f"model ({what} parameters)"),
+        sec.figure(frf_figure(f, m, f"model ({what} parameters)", predict_dense(ps, f)),
                    f"{frf_title(f)}: measured (dots) and model (line), coherence and "
                    "residual.", f"frf-{f.path}")
 
@@ -131,7 +149,16 @@ def fit_quality_rows(frfs) -> list[list[str]]:
     return rows
 
 
-def add_fit_frfs(sec: Section, frfs) -> None:
+def _agrees(ps: ParameterSet, meas: FRF, model: FRF) -> bool:
+    """hid.models at the fitted values reproduces the fit's own model at the lines."""
+    here = predict(ps, meas)
+    if here is None:
+        return False
+    rel = np.abs(here.response - model.response) / np.maximum(np.abs(model.response), 1e-300)
+    return bool(np.median(rel) < MODEL_AGREEMENT)
+
+
+def add_fit_frfs(sec: Section, frfs, ps: ParameterSet | None = None) -> None:
     """Every fitted FRF with the fit's own model curve and normalised residuals."""
     if not frfs:
         return
@@ -142,7 +169,9 @@ def add_fit_frfs(sec: Section, frfs) -> None:
                       "noise level; larger values mean model error or underestimated noise")
     for ff in frfs:
         meas, model = frffit_pair(ff)
-        sec.figure(frf_figure(meas, model, "fitted model"),
+        dense = predict_dense(ps, meas) if ps is not None and _agrees(ps, meas, model) \
+            else None
+        sec.figure(frf_figure(meas, model, "fitted model", dense),
                    f"{frf_title(meas)}: measured (dots), fitted model (line), coherence and "
                    "residual.", f"frf-{ff.path}")
 
@@ -185,6 +214,6 @@ def add_fit_result(sec: Section, result: FitResult,
     sensors = ps.sensors if ps.sensors.get("displacement", {}).get("unit") else \
         sensors_from_recordings(recordings)
     add_decays(sec, list(result.decays.decays), sensors)
-    add_fit_frfs(sec, result.frfs)
+    add_fit_frfs(sec, result.frfs, ps)
     add_parameters(sec, ps, "the fit", recordings=recordings)
     add_identifiability(sec, result.identifiability.summary())
