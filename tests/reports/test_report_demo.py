@@ -102,3 +102,19 @@ def test_demo_pdf_pages(demo_run, tmp_path):
         assert visual.ink_fraction(px) > PDF_PAGE_INK, f"{p.name} is blank"
         coloured += visual.distinct_colours(px) > 64
     assert coloured >= len(pages) // 2  # the figure pages carry colour plots
+
+
+def test_run_file_reads_back_as_the_simulated_run(demo_run):
+    """The arrays the simulation section plots from run.mcap are the ones the metrics used."""
+    from hid.datasets.mcap_io import read_session
+    from hid.reports.sim_section import from_session
+    from hid.simulation.metrics import tracking
+
+    res, _ = demo_run
+    run = from_session(read_session(res.files["run"]))
+    want = res.summaries["simulate"]["tracking"]
+    assert run.summary["tracking"] == pytest.approx(want, rel=1e-12)
+    assert tracking(run.r, run.x, run.h) == pytest.approx(want, rel=1e-9)
+    assert run.energy is not None and run.energy[-1] == pytest.approx(
+        res.summaries["simulate"]["energy_error"], rel=1e-9, abs=1e-12)
+    assert run.u.shape[1] == len(res.summaries["simulate"]["peak_displacement"])
