@@ -52,7 +52,7 @@ def command(
                 typer.echo(str(result.files[key]))
     for step, why in result.skipped.items():
         err(f"warning: {step} was skipped: {why}")
-    if "report" in result.skipped:
+    if result.skipped:  # the report (if written) says what is missing; not a full success
         raise typer.Exit(EXIT_INTERNAL)
     if not quiet:
         total = sum(result.timings.values())

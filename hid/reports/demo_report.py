@@ -33,40 +33,56 @@ def _commands(result) -> dict[str, str]:
 
 
 def demo_document(result: DemoResult, objects: dict[str, Any]) -> Document:
-    """The document of a demo run (``objects``: each step's library result or None)."""
+    """The document of a demo run (``objects``: each step's library result or None).
+
+    A section whose step did not run says why; a section that fails to draw says so in
+    the report (and in ``result.skipped``) instead of losing the whole report.
+    """
     doc = new_document("hid demo: from actuator recordings to a rehearsed hybrid test",
                        [result.files["session"]])
     doc.facts[0] = ("output folder", str(result.out_dir))
     _overview(doc, result)
-    sec = doc.section("Identification of the actuator")
+    ing = objects.get("ingest")
+    recs = ing.session.recordings if ing is not None else []
     fit = objects.get("fit")
-    if fit is None:
-        sec.para(result.skipped.get("fit", "the fit did not run"), "skipped")
-    else:
-        from hid.reports.fit_section import add_fit_result
-
-        ing = objects.get("ingest")
-        add_fit_result(sec, fit, ing.session.recordings if ing is not None else None)
-    sec = doc.section("Controller design for the bundled specimen")
-    des = objects.get("design")
-    if des is None:
-        sec.para(result.skipped.get("design", "the design did not run"), "skipped")
-    else:
-        from hid.reports.design_section import add_design, lab_units
-        from hid.reports.params_section import sensors_from_recordings
-
-        ing = objects.get("ingest")
-        sensors = sensors_from_recordings(ing.session.recordings if ing is not None else [])
-        add_design(sec, des, lab=lab_units(sensors, fit.params.get("G_v") if fit else None))
-    sec = doc.section("Hybrid simulation: El Centro 1940")
-    sim = objects.get("simulate")
-    if sim is None:
-        sec.para(result.skipped.get("simulate", "the simulation did not run"), "skipped")
-    else:
-        from hid.reports.sim_section import add_run, from_result
-
-        add_run(sec, from_result(sim))
+    for step, title, draw in (
+            ("fit", "Identification of the actuator", lambda sec: _fit(sec, fit, recs)),
+            ("design", "Controller design for the bundled specimen",
+             lambda sec: _design(sec, objects["design"], fit, recs)),
+            ("simulate", "Hybrid simulation: El Centro 1940",
+             lambda sec: _simulation(sec, objects["simulate"]))):
+        sec = doc.section(title)
+        if objects.get(step) is None:
+            sec.para(result.skipped.get(step, f"the {step} step did not run"), "skipped")
+            continue
+        try:
+            draw(sec)
+        except Exception as exc:  # noqa: BLE001 - keep the rest of the report
+            why = f"this section could not be drawn ({type(exc).__name__}: {exc})"
+            sec.blocks = [b for b in sec.blocks if not hasattr(b, "figure")]
+            sec.para(why + "; please report it", "skipped")
+            result.skipped[f"report {step}"] = why
     return doc
+
+
+def _fit(sec, fit, recs) -> None:
+    from hid.reports.fit_section import add_fit_result
+
+    add_fit_result(sec, fit, recs)
+
+
+def _design(sec, des, fit, recs) -> None:
+    from hid.reports.design_section import add_design, lab_units
+    from hid.reports.params_section import sensors_from_recordings
+
+    g_v = fit.params.get("G_v") if fit is not None else None
+    add_design(sec, des, lab=lab_units(sensors_from_recordings(recs), g_v))
+
+
+def _simulation(sec, sim) -> None:
+    from hid.reports.sim_section import add_run, from_result
+
+    add_run(sec, from_result(sim))
 
 
 def _overview(doc: Document, result) -> None:

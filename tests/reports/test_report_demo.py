@@ -118,3 +118,21 @@ def test_run_file_reads_back_as_the_simulated_run(demo_run):
     assert run.energy is not None and run.energy[-1] == pytest.approx(
         res.summaries["simulate"]["energy_error"], rel=1e-9, abs=1e-12)
     assert run.u.shape[1] == len(res.summaries["simulate"]["peak_displacement"])
+
+
+def test_missing_or_broken_steps_are_visible_notes(tmp_path):
+    """A step that did not run, or a section that fails to draw, is a visible note."""
+    from hid.pipeline import DemoResult
+    from hid.reports.demo_report import demo_document
+    from hid.reports.html import render_html
+
+    res = DemoResult(tmp_path, {k: tmp_path / n for k, n in FILES.items()},
+                     skipped={"fit": "hid fit is not available in this build",
+                              "simulate": "not run because the design step did not complete"})
+    doc = demo_document(res, {"ingest": None, "fit": None, "design": object(),
+                              "simulate": None})
+    text = render_html(doc)
+    assert text.count('class="skipped"') >= 4  # overview list + three sections
+    assert "hid fit is not available in this build" in text
+    assert "could not be drawn (AttributeError" in text
+    assert "report design" in res.skipped
