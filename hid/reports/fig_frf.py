@@ -50,12 +50,14 @@ def normalised_residual(measured: FRF, model: np.ndarray) -> tuple[np.ndarray, s
 
 
 def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "model",
-               dense: FRF | None = None):
+               dense: FRF | None = None, residual: np.ndarray | None = None):
     """Magnitude, phase, coherence (if known) and residual (if a model is given).
 
     ``model`` is the model at the measured lines (for the residuals); ``dense``, when
     given, is the same model on a fine grid and is what the model line shows (sparse
-    multisine lines would otherwise cut the resonance peak).
+    multisine lines would otherwise cut the resonance peak). ``residual``: normalised
+    residuals per line computed by the estimator (else |H - model| / sigma from the
+    FRF's variance, or relative).
     """
     rows = ["mag", "phase"] + (["coh"] if measured.coherence is not None else []) + (
         ["res"] if model is not None else [])
@@ -87,7 +89,7 @@ def frf_figure(measured: FRF, model: FRF | None = None, model_label: str = "mode
     if "coh" in ax:
         _coherence(ax["coh"], f[ok], measured.coherence[ok])
     if "res" in ax and model is not None:
-        _residual(ax["res"], measured, model, ok)
+        _residual(ax["res"], measured, model, ok, residual)
     style_axes(ax[rows[-1]], xlabel="frequency [Hz]")
     return fig
 
@@ -119,14 +121,18 @@ def _coherence(ax, f: np.ndarray, coh: np.ndarray) -> None:
     style_axes(ax, ylabel="coherence")
 
 
-def _residual(ax, measured: FRF, model: FRF, ok: np.ndarray) -> None:
-    if _same_lines(measured, model):
+def _residual(ax, measured: FRF, model: FRF, ok: np.ndarray,
+              given: np.ndarray | None = None) -> None:
+    if given is not None and len(given) == len(measured.freq_hz):
+        res, label = np.asarray(given, float), "residual [σ]"
+    elif _same_lines(measured, model):
         res, label = normalised_residual(measured, model.response)
-        ax.semilogx(measured.freq_hz[ok], res[ok], ".", ms=2.5, color="#444444")
-        if label.endswith("[σ]"):
-            ax.axhline(2.0, color=C_WARN, lw=0.8, ls="--")
-        style_axes(ax, ylabel=label)
     else:
         ax.text(0.5, 0.5, "model lines differ from measured lines", transform=ax.transAxes,
                 ha="center", va="center", fontsize=8)
         style_axes(ax, ylabel="residual")
+        return
+    ax.semilogx(measured.freq_hz[ok], res[ok], ".", ms=2.5, color="#444444")
+    if label.endswith("[σ]"):
+        ax.axhline(2.0, color=C_WARN, lw=0.8, ls="--")
+    style_axes(ax, ylabel=label)

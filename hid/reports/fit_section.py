@@ -171,7 +171,10 @@ def add_fit_frfs(sec: Section, frfs, ps: ParameterSet | None = None) -> None:
         meas, model = frffit_pair(ff)
         dense = predict_dense(ps, meas) if ps is not None and _agrees(ps, meas, model) \
             else None
-        sec.figure(frf_figure(meas, model, "fitted model", dense),
+        # the fit's residual per line, complex over sigma per component: |r|/sqrt(2)
+        # has the rms the table shows
+        resid = np.abs(np.asarray(ff.residual)) / np.sqrt(2)
+        sec.figure(frf_figure(meas, model, "fitted model", dense, resid),
                    f"{frf_title(meas)}: measured (dots), fitted model (line), coherence and "
                    "residual.", f"frf-{ff.path}")
 

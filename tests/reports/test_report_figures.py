@@ -81,3 +81,14 @@ def test_gain_limit_figure_plots_the_design_curves():
                                    rtol=EXACT)
     star = _line(ax, "design point")
     assert star.get_xdata()[0] == res.stiffness and star.get_ydata()[0] == res.kp
+
+
+def test_frf_figure_draws_the_estimators_residuals():
+    act = EMActuator.from_params(thesis_parameters())
+    f = np.linspace(1.0, 40.0, 50)
+    model = act.frf("xs_c", f)
+    given = np.linspace(0.0, 3.0, f.size)
+    fig = frf_figure(model, model, "model", residual=given)
+    res_ax = fig.axes[-1]
+    assert res_ax.get_ylabel() == "residual [σ]"
+    np.testing.assert_allclose(res_ax.get_lines()[0].get_ydata(), given, rtol=EXACT)
