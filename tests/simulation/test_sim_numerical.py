@@ -2,6 +2,7 @@
 solvers (a plain Newmark loop, scipy.signal.lsim, OpenSees) and reference El Centro peaks."""
 
 import numpy as np
+import opensees_oracle  # test helper beside this file: OpenSees in a subprocess
 import pytest
 from scipy import signal
 
@@ -61,45 +62,18 @@ def test_numerical_solution_agrees_with_lsim():
         assert err < LSIM_RMS
 
 
-def _opensees_chain(st, ag, h):
-    ops = pytest.importorskip("openseespy.opensees")
-    ops.wipe()
-    ops.model("basic", "-ndm", 1, "-ndf", 1)
-    n = st.n
-    ops.node(0, 0.0)
-    ops.fix(0, 1)
-    k = [-st.K[i, i - 1] if i > 0 else st.K[0, 0] + st.K[0, 1] for i in range(n)]
-    c = [-st.C[i, i - 1] if i > 0 else st.C[0, 0] + st.C[0, 1] for i in range(n)]
-    for i in range(n):
-        ops.node(i + 1, 0.0, "-mass", st.M[i, i])
-        ops.uniaxialMaterial("Elastic", 100 + i, k[i])
-        ops.uniaxialMaterial("Viscous", 200 + i, c[i], 1.0)
-        ops.element("zeroLength", 300 + i, i, i + 1, "-mat", 100 + i, 200 + i, "-dir", 1, 1)
-    # one extra value so that round-off in OpenSees' time at the last step stays inside
-    ops.timeSeries("Path", 1, "-dt", h, "-values", *ag.tolist(), float(ag[-1]))
-    ops.pattern("UniformExcitation", 1, 1, "-accel", 1)
-    for cmd in (("constraints", "Plain"), ("numberer", "Plain"), ("system", "FullGeneral"),
-                ("algorithm", "Linear"), ("integrator", "Newmark", 0.5, 0.25),
-                ("analysis", "Transient")):
-        getattr(ops, cmd[0])(*cmd[1:])
-    out = np.zeros((len(ag), n))
-    for i in range(1, len(ag)):
-        assert ops.analyze(1, h) == 0
-        out[i] = [ops.nodeDisp(j + 1, 1) for j in range(n)]
-    ops.wipe()
-    return out
-
-
-def test_numerical_solution_agrees_with_opensees():
-    try:
-        import openseespy.opensees  # noqa: F401
-    except (ImportError, RuntimeError) as exc:  # missing libblas makes it a RuntimeError
-        pytest.skip(f"openseespy not usable: {exc}")
+def test_numerical_solution_agrees_with_opensees(tmp_path):
+    reason = opensees_oracle.available()
+    if reason:
+        pytest.skip(f"openseespy not usable: {reason}")
     st = thesis_structure()
     h, T = 1e-3, 6.0
     res = simulate(thesis_parameters(), actuator="ideal", dt=h, duration=T)
     ag, _ = on_grid(ground_motion("elcentro"), h, T)
-    ref = _opensees_chain(st, ag, h)
+    n = st.n
+    k = [-st.K[i, i - 1] if i > 0 else st.K[0, 0] + st.K[0, 1] for i in range(n)]
+    c = [-st.C[i, i - 1] if i > 0 else st.C[0, 0] + st.C[0, 1] for i in range(n)]
+    ref = opensees_oracle.run_chain(np.diag(st.M), np.array(k), np.array(c), ag, h, tmp_path)
     u = res.histories["u"]
     assert np.max(np.abs(u - ref)) < 1e-8 * np.max(np.abs(ref))
 
