@@ -485,10 +485,22 @@ def _guard(path: Path) -> Iterator[None]:
                               "copy or write it again") from None
 
 
-def _open_reader(path: Path, f):
+@dataclass
+class _Source:
+    """An open session file: its path, the ``mcap`` reader and the raw stream."""
+
+    path: Path
+    reader: Any
+    stream: Any
+
+
+@contextlib.contextmanager
+def _opened(path: Path) -> Iterator[_Source]:
+    """Open ``path`` with the ``mcap`` reader inside :func:`_guard`."""
     from mcap.reader import SeekingReader
 
-    return SeekingReader(f, validate_crcs=True, record_size_limit=1 << 31)
+    with _guard(path), open(path, "rb") as f:
+        yield _Source(path, SeekingReader(f, validate_crcs=True, record_size_limit=1 << 31), f)
 
 
 def read_index(path: str | os.PathLike) -> SessionIndex:
@@ -496,8 +508,8 @@ def read_index(path: str | os.PathLike) -> SessionIndex:
     p = Path(path)
     with _guard(p):
         _check_frame(p)
-        with open(p, "rb") as f:
-            return _read_index(p, _open_reader(p, f))
+    with _opened(p) as src:
+        return _read_index(p, src.reader)
 
 
 def _read_index(p: Path, reader) -> SessionIndex:
@@ -562,7 +574,7 @@ _MESSAGE_HEAD = 2 + 4 + 8 + 8
 _CHUNK_LIMIT = 1 << 31
 
 
-def _topic_messages(p: Path, reader, topic: str) -> Iterator[memoryview]:
+def _topic_messages(src: _Source, topic: str) -> Iterator[memoryview]:
     """Payloads of one topic's messages in file order, one chunk in memory at a time.
 
     The chunks are found through the summary's chunk index (read by the ``mcap``
@@ -570,11 +582,11 @@ def _topic_messages(p: Path, reader, topic: str) -> Iterator[memoryview]:
     copies every payload and, without log-time ordering, reads every chunk before it
     yields the first message.
     """
-    summary = reader.get_summary()
+    p, stream = src.path, src.stream
+    summary = src.reader.get_summary()
     if summary is None:
         raise DataFormatError(f"{p}: MCAP file has no summary section; write it again")
     ids = {cid for cid, c in summary.channels.items() if c.topic == topic}
-    stream = reader._stream
     for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
         if ci.message_index_offsets and not ids & set(ci.message_index_offsets):
             continue
@@ -628,12 +640,12 @@ def _chunk_records(p: Path, stream, offset: int) -> memoryview:
     return data
 
 
-def _block_views(p: Path, reader, header: dict[str, Any]) -> Iterator[list[np.ndarray]]:
+def _block_views(src: _Source, header: dict[str, Any]) -> Iterator[list[np.ndarray]]:
     """Decoded blocks of one recording, checked to be contiguous, in file order."""
     n_ch = len(header["channels"])
     expect = 0
-    for k, payload in enumerate(_topic_messages(p, reader, header["topic"])):
-        where = f"{p}: recording '{header['name']}' block {k}"
+    for k, payload in enumerate(_topic_messages(src, header["topic"])):
+        where = f"{src.path}: recording '{header['name']}' block {k}"
         head, arrays = decode_arrays(payload, _BLOCK_HEAD.size, n_ch, where)
         _, _, first = _BLOCK_HEAD.unpack(head)
         if first != expect or len({len(a) for a in arrays}) > 1:
@@ -676,8 +688,8 @@ def iter_blocks(path: str | os.PathLike, recording_name: str,
 
 
 def _iter_dicts(p: Path, header: dict[str, Any], keep: list[int]) -> Iterator[dict]:
-    with _guard(p), open(p, "rb") as f:
-        for arrays in _block_views(p, _open_reader(p, f), header):
+    with _opened(p) as src:
+        for arrays in _block_views(src, header):
             yield _block_dict(header, arrays, keep)
 
 
@@ -688,11 +700,12 @@ def _header(idx: SessionIndex, name: str) -> dict[str, Any]:
     return idx.recordings[name]
 
 
-def _read_recording(p: Path, reader, header: dict[str, Any], n: int) -> Recording:
+def _read_recording(src: _Source, header: dict[str, Any], n: int) -> Recording:
+    p = src.path
     chans = header["channels"]
     data = np.empty((len(chans), n))
     pos = 0
-    for arrays in _block_views(p, reader, header):
+    for arrays in _block_views(src, header):
         m = len(arrays[0]) if arrays else 0
         if pos + m > n:
             raise DataFormatError(f"{p}: recording '{header['name']}' holds more samples "
@@ -710,15 +723,15 @@ def _read_recording(p: Path, reader, header: dict[str, Any], n: int) -> Recordin
                      header["source"] or str(p), list(header["problems"]))
 
 
-def _read_frf(p: Path, reader, header: dict[str, Any]) -> FRF:
-    msgs = list(_topic_messages(p, reader, header["topic"]))
-    where = f"{p}: FRF '{header['name']}'"
+def _read_frf(src: _Source, header: dict[str, Any]) -> FRF:
+    msgs = list(_topic_messages(src, header["topic"]))
+    where = f"{src.path}: FRF '{header['name']}'"
     if len(msgs) != 1:
         raise DataFormatError(f"{where}: expected one message, found {len(msgs)}")
     _, (f, re_, im, coh, var) = decode_arrays(msgs[0], 0, len(FRF_FIELDS), where)
     return FRF(f.copy(), re_ + 1j * im, header["input"], header["output"], header["mode"],
                coh.copy() if len(coh) else None, var.copy() if len(var) else None,
-               header["name"], header["metadata"], header["source"] or str(p))
+               header["name"], header["metadata"], header["source"] or str(src.path))
 
 
 def read_recording(path: str | os.PathLike, name: str) -> Recording:
@@ -726,19 +739,18 @@ def read_recording(path: str | os.PathLike, name: str) -> Recording:
     p = Path(path)
     idx = read_index(p)
     header = _header(idx, name)
-    with _guard(p), open(p, "rb") as f:
-        return _read_recording(p, _open_reader(p, f), header, idx.counts[name]["n_samples"])
+    with _opened(p) as src:
+        return _read_recording(src, header, idx.counts[name]["n_samples"])
 
 
 def read_session(path: str | os.PathLike) -> Session:
     """Read a whole MCAP session (recordings, FRFs, metadata)."""
     p = Path(path)
     idx = read_index(p)
-    with _guard(p), open(p, "rb") as f:
-        reader = _open_reader(p, f)
-        recs = [_read_recording(p, reader, h, idx.counts[n]["n_samples"])
+    with _opened(p) as src:
+        recs = [_read_recording(src, h, idx.counts[n]["n_samples"])
                 for n, h in idx.recordings.items()]
-        frfs = [_read_frf(p, reader, h) for h in idx.frfs.values()]
+        frfs = [_read_frf(src, h) for h in idx.frfs.values()]
     return Session(recs, frfs, idx.metadata, str(p))
 
 
@@ -747,15 +759,18 @@ def read_provenance(path: str | os.PathLike) -> dict[str, str]:
     return read_index(path).provenance
 
 
-def read_frfs(path: str | os.PathLike) -> list[FRF]:
-    """The FRFs of an MCAP session, without reading its recordings."""
+def read_frfs(path: str | os.PathLike, index: SessionIndex | None = None) -> list[FRF]:
+    """The FRFs of an MCAP session, without reading its recordings.
+
+    ``index`` is the session's :func:`read_index` when the caller already has it (the
+    file is then not indexed a second time).
+    """
     p = Path(path)
-    idx = read_index(p)
+    idx = read_index(p) if index is None else index
     if not idx.frfs:
         return []
-    with _guard(p), open(p, "rb") as f:
-        reader = _open_reader(p, f)
-        return [_read_frf(p, reader, h) for h in idx.frfs.values()]
+    with _opened(p) as src:
+        return [_read_frf(src, h) for h in idx.frfs.values()]
 
 
 def read_frf(path: str | os.PathLike, name: str) -> FRF:
@@ -765,5 +780,5 @@ def read_frf(path: str | os.PathLike, name: str) -> FRF:
     if name not in idx.frfs:
         raise DataFormatError(f"{p}: no FRF '{name}'; it holds "
                               f"{', '.join(idx.frfs) or 'no FRFs'}")
-    with _guard(p), open(p, "rb") as f:
-        return _read_frf(p, _open_reader(p, f), idx.frfs[name])
+    with _opened(p) as src:
+        return _read_frf(src, idx.frfs[name])

@@ -88,7 +88,7 @@ def add_frf(g: Gathered, frf: FRF, added_mass: dict[str, float]) -> None:
 
 def _stream_mcap(g: Gathered, path: Path, added_mass: dict[str, float], **opts) -> bool:
     """Stream the big recordings of an MCAP session; False if it holds none."""
-    from hid.datasets.mcap_io import iter_blocks, read_index, read_recording
+    from hid.datasets.mcap_io import iter_blocks, read_frfs, read_index, read_recording
 
     idx = read_index(path)
     if all(c["n_samples"] <= STREAM_SAMPLES for c in idx.counts.values()):
@@ -109,20 +109,9 @@ def _stream_mcap(g: Gathered, path: Path, added_mass: dict[str, float], **opts) 
             if mass is not None or "added_mass" in meta:
                 f.metadata["added_mass"] = mass if mass is not None else meta["added_mass"]
         _take(g, est)
-    for frf in _mcap_frfs(path, idx):
+    for frf in read_frfs(path, idx):
         add_frf(g, frf, added_mass)
     return True
-
-
-def _mcap_frfs(path: Path, idx) -> list[FRF]:
-    """The FRF tables of an MCAP session (without loading its recordings)."""
-    if not idx.frfs:
-        return []
-    from hid.datasets.mcap_io import _guard, _open_reader, _read_frf
-
-    with _guard(path), open(path, "rb") as f:
-        reader = _open_reader(path, f)
-        return [_read_frf(path, reader, h) for h in idx.frfs.values()]
 
 
 def gather(data, added_mass: dict[str, float] | None = None, progress=None,

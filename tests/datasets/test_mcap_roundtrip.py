@@ -230,6 +230,9 @@ def test_read_frfs_without_recordings(tmp_path):
     got = read_frfs(p)
     assert [f.name for f in got] == ["H1 xs_v", "Z"]
     np.testing.assert_array_equal(got[0].variance, s.frfs[0].variance)
+    again = read_frfs(p, read_index(p))  # with the caller's index: the same FRFs
+    assert [f.name for f in again] == ["H1 xs_v", "Z"]
+    np.testing.assert_array_equal(again[1].response, s.frfs[1].response)
     np.testing.assert_array_equal(read_frf(p, "Z").response, s.frfs[1].response)
     with pytest.raises(DataFormatError, match="no FRF 'Y'"):
         read_frf(p, "Y")
