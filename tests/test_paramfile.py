@@ -63,3 +63,12 @@ def test_outputs_are_ordinary_files(tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE(p.stat().st_mode) == 0o644
+
+
+def test_missing_and_broken_files_are_one_line_errors(tmp_path):
+    with pytest.raises(SchemaError, match="no such parameter file"):
+        read_params(tmp_path / "none.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('schema = "hid.params/1\n')
+    with pytest.raises(SchemaError, match=r"bad\.toml: not valid TOML .*fix the syntax"):
+        read_params(bad)

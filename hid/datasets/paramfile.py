@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hid.datasets.tomldoc import check_keys, check_schema, load_toml
 from hid.errors import SchemaError
 from hid.fileio import write_text_atomic
 from hid.models.params import (
@@ -50,24 +51,13 @@ PARAM_KEYS = {"value", "unit", "std", "status", "note"}
 def read_params(path: str | os.PathLike) -> ParameterSet:
     """Read and validate a parameter file; :class:`SchemaError` names the key at fault."""
     p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"{p}: no such parameter file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SchemaError(f"{p}: not valid TOML ({exc}); fix the syntax") from None
-    return params_from_dict(doc, str(p))
+    return params_from_dict(load_toml(p, "parameter file"), str(p))
 
 
 def params_from_dict(doc: dict[str, Any], where: str = "<params>") -> ParameterSet:
     """Validate a parsed parameter document and build the :class:`ParameterSet`."""
-    schema = doc.get("schema")
-    if schema != SCHEMA:
-        raise SchemaError(f"{where}: schema is {schema!r}; this hid reads {SCHEMA!r}")
-    unknown = set(doc) - TOP_KEYS
-    if unknown:
-        raise SchemaError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; "
-                          f"allowed: {', '.join(sorted(TOP_KEYS))}")
+    check_schema(doc, SCHEMA, where)
+    check_keys(doc, TOP_KEYS, where)
     actuator = doc.get("actuator")
     if actuator not in ("electromagnetic", "hydraulic"):
         raise SchemaError(f"{where}: actuator is {actuator!r}; use 'electromagnetic' or "

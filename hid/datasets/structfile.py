@@ -16,12 +16,12 @@ optional ``physical_damping`` and ``influence`` (ground-motion vector).
 from __future__ import annotations
 
 import os
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hid.datasets.tomldoc import check_keys, check_schema, load_toml
 from hid.errors import SchemaError
 from hid.models.structure import Structure, chain
 
@@ -34,43 +34,39 @@ MATRIX_KEYS = {"schema", "M", "C", "K", "physical_dofs", "physical_stiffness",
 def read_structure(path: str | os.PathLike) -> Structure:
     """Read and validate a structure file."""
     p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"{p}: no such structure file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SchemaError(f"{p}: not valid TOML ({exc})") from None
-    return structure_from_dict(doc, str(p))
+    return structure_from_dict(load_toml(p, "structure file"), str(p))
 
 
 def structure_from_dict(doc: dict[str, Any], where: str = "<structure>") -> Structure:
-    if doc.get("schema") != SCHEMA:
-        raise SchemaError(f"{where}: schema is {doc.get('schema')!r}; expected {SCHEMA!r}")
-    try:
-        if "masses" in doc:
-            _no_extra(doc, CHAIN_KEYS, where)
+    """Validate a parsed structure document and build the :class:`Structure`."""
+    check_schema(doc, SCHEMA, where)
+    if "masses" in doc:
+        check_keys(doc, CHAIN_KEYS, where)
+        try:
             return chain(doc["masses"], doc["stiffnesses"], doc.get("dampings"),
                          doc.get("physical_spring", 1))
-        if "M" in doc:
-            _no_extra(doc, MATRIX_KEYS, where)
+        except KeyError as exc:
+            raise SchemaError(f"{where}: missing key {exc}") from None
+        except SchemaError as exc:  # the model's message, without the file
+            raise SchemaError(f"{where}: {exc}") from None
+    if "M" in doc:
+        check_keys(doc, MATRIX_KEYS, where)
+        try:
             return _matrices(doc, where)
-    except KeyError as exc:
-        raise SchemaError(f"{where}: missing key {exc}") from None
-    except SchemaError as exc:
-        raise SchemaError(f"{where}: {exc}") from None
+        except KeyError as exc:
+            raise SchemaError(f"{where}: missing key {exc}") from None
     raise SchemaError(f"{where}: give either masses/stiffnesses/dampings or M/C/K")
 
 
-def _no_extra(doc: dict, allowed: set, where: str) -> None:
-    extra = set(doc) - allowed
-    if extra:
-        raise SchemaError(f"{where}: unknown key(s) {', '.join(sorted(extra))}; "
-                          f"allowed: {', '.join(sorted(allowed))}")
-
-
 def _matrices(doc: dict, where: str) -> Structure:
-    M, K = (np.asarray(doc[k], float) for k in ("M", "K"))
-    C = np.asarray(doc.get("C", np.zeros_like(M)), float)
+    try:
+        M, K = (np.asarray(doc[k], float) for k in ("M", "K"))
+        C = np.asarray(doc.get("C", np.zeros_like(M)), float)
+    except (TypeError, ValueError):
+        raise SchemaError(f"{where}: M, C and K must be square lists of rows of numbers "
+                          "(SI)") from None
+    if M.ndim != 2:
+        raise SchemaError(f"{where}: M is {M.shape}; give it as a list of rows")
     n = M.shape[0]
     for name, mat in (("M", M), ("C", C), ("K", K)):
         if mat.shape != (n, n):
