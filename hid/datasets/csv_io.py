@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from hid.datasets import validate as V
-from hid.datasets.recording import FRF, Recording, Session
+from hid.datasets.recording import FRF, Recording, Session, plain
 from hid.errors import DataFormatError
 from hid.fileio import atomic_output, check_writable
 from hid.units import quantity_factor
@@ -133,7 +133,7 @@ def format_meta_value(value: Any) -> str:
         return value
     if isinstance(value, float):
         return repr(value)
-    return json.dumps(_plain(value))
+    return json.dumps(plain(value))
 
 
 def _parses(text: str) -> bool:
@@ -142,18 +142,6 @@ def _parses(text: str) -> bool:
     except ValueError:
         return False
     return True
-
-
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 def read_table(head: CsvHead) -> np.ndarray:

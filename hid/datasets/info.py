@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from hid.datasets.recording import FRF, Recording, Session
+from hid.datasets.recording import FRF, Recording, Session, plain
 
 
 @dataclass
@@ -88,7 +88,7 @@ def recording_summary(r: Recording) -> dict[str, Any]:
     return {
         "name": r.name, "mode": r.mode, "stimulus": r.stimulus, "fs": float(r.fs),
         "t0": float(r.t0), "n_samples": r.n_samples, "duration_s": float(r.duration),
-        "metadata": _jsonable(r.metadata), "problems": list(r.problems),
+        "metadata": plain(r.metadata), "problems": list(r.problems),
         "channels": [{"name": c.name, "role": c.role, "unit": c.unit,
                       "original_unit": c.original_unit,
                       "min": float(c.data.min()) if len(c.data) else None,
@@ -103,23 +103,7 @@ def frf_summary(q: FRF) -> dict[str, Any]:
             "path": q.path, "f_min_hz": float(q.freq_hz.min()),
             "f_max_hz": float(q.freq_hz.max()), "n_lines": int(len(q.freq_hz)),
             "coherence": q.coherence is not None,
-            "metadata": _jsonable({k: v for k, v in q.metadata.items() if k != "problems"})}
-
-
-def _jsonable(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, str | int | float | bool) or obj is None:
-        return obj
-    return str(obj)
+            "metadata": plain({k: v for k, v in q.metadata.items() if k != "problems"})}
 
 
 def info(paths: Iterable[str | os.PathLike] | str | os.PathLike, resample: bool = False,

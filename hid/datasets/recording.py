@@ -27,6 +27,21 @@ ROLE_LETTER = {"displacement": "x", "velocity": "v", "acceleration": "a", "curre
 MODE_LETTER = {"voltage": "v", "current": "c", "current-off": "o"}
 
 
+def plain(obj: Any) -> Any:
+    """A JSON-safe copy of a metadata value: numpy to Python, keys to str, else str()."""
+    if isinstance(obj, dict):
+        return {str(k): plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, str | int | float | bool) or obj is None:
+        return obj
+    return str(obj)
+
+
 def path_name(output: str, input: str, mode: str) -> str:
     """Name of a measured path: displacement over stimulus in current mode is 'xs_c'."""
     return f"{ROLE_LETTER[output]}{ROLE_LETTER[input]}_{MODE_LETTER[mode]}"

@@ -149,3 +149,12 @@ def test_excel_style_bom_crlf_quoted_header(tmp_path):
     rec = read(p).recordings[0]
     assert rec.fs == pytest.approx(100.0, rel=1e-12) and rec.mode == "current"
     np.testing.assert_allclose(rec["current"], [1.5, 2.5, 3.0])
+
+
+def test_numpy_metadata_is_written_as_plain_json(tmp_path):
+    rec = Recording("np", 100.0, [Channel("x", "displacement", np.zeros(4), "m", "m")],
+                    metadata={"gains": np.array([1.5, 2.0]), "n": np.int64(3),
+                              "nested": {"g": np.float32(0.25)}})
+    back = read_timeseries_csv(write_recording_csv(rec, tmp_path / "n.csv"))
+    assert back.metadata == {"gains": [1.5, 2.0], "n": 3, "nested": {"g": 0.25}}
+    assert type(back.metadata["n"]) is int
