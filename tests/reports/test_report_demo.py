@@ -23,6 +23,10 @@ MIN_FIGURES = 20
 #: a PDF page with at least a heading and a few lines of text
 PDF_PAGE_INK = 0.003
 MAX_SHOT = 9000  # keeps the screenshot quick; figures below are checked by load state
+#: MCAP stores float64 samples and the summary exactly: only round-off may differ
+ROUND_TRIP = 1e-12
+#: the same metric recomputed from the stored arrays (sums in another order)
+RECOMPUTED = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -113,10 +117,10 @@ def test_run_file_reads_back_as_the_simulated_run(demo_run):
     res, _ = demo_run
     run = from_session(read_session(res.files["run"]))
     want = res.summaries["simulate"]["tracking"]
-    assert run.summary["tracking"] == pytest.approx(want, rel=1e-12)
-    assert tracking(run.r, run.x, run.h) == pytest.approx(want, rel=1e-9)
+    assert run.summary["tracking"] == pytest.approx(want, rel=ROUND_TRIP)
+    assert tracking(run.r, run.x, run.h) == pytest.approx(want, rel=RECOMPUTED)
     assert run.energy is not None and run.energy[-1] == pytest.approx(
-        res.summaries["simulate"]["energy_error"], rel=1e-9, abs=1e-12)
+        res.summaries["simulate"]["energy_error"], rel=ROUND_TRIP, abs=ROUND_TRIP)
     assert run.u.shape[1] == len(res.summaries["simulate"]["peak_displacement"])
 
 
