@@ -32,7 +32,7 @@ from hid.datasets import validate as V
 from hid.datasets.csv_io import CsvHead, format_meta_value, parse_meta_value, read_table, scan_head
 from hid.datasets.recording import FRF, ROLES
 from hid.errors import DataFormatError, UnitError
-from hid.fileio import atomic_output
+from hid.fileio import write_text_atomic
 from hid.units import quantity_factor, unit_factor
 
 FRF_ROLES = ROLES + ("voltage",)
@@ -191,9 +191,7 @@ def write_frf_csv(frf: FRF, path: str | os.PathLike, force: bool = False) -> Pat
             cols.append(getattr(frf, name))
     lines.append(",".join(names))
     lines += [",".join(repr(float(v)) for v in row) for row in zip(*cols, strict=True)]
-    with atomic_output(path, force) as tmp:
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return Path(path)
+    return write_text_atomic(path, "\n".join(lines) + "\n", force)
 
 
 # ---------------------------------------------------------------- ZMA
@@ -254,9 +252,7 @@ def write_zma(frf: FRF, path: str | os.PathLike, force: bool = False) -> Path:
     lines = [f"* hid impedance export: {frf.name}", "* Freq(Hz)  Mag(ohm)  Phase(deg)"]
     lines += [f"{f!r} {abs(z)!r} {float(np.degrees(np.angle(z)))!r}"
               for f, z in zip(frf.freq_hz.tolist(), frf.response.tolist(), strict=True)]
-    with atomic_output(path, force) as tmp:
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return Path(path)
+    return write_text_atomic(path, "\n".join(lines) + "\n", force)
 
 
 def looks_like_zma(path: str | os.PathLike) -> bool:

@@ -25,7 +25,7 @@ import numpy as np
 from hid.datasets import validate as V
 from hid.datasets.recording import Recording, Session
 from hid.errors import DataFormatError
-from hid.fileio import atomic_output
+from hid.fileio import write_text_atomic
 
 MAGIC = "LabVIEW Measurement"
 END = "***End_of_Header***"
@@ -234,6 +234,4 @@ def write_lvm(rec: Recording, path: str | os.PathLike, force: bool = False,
     if x_column:
         cols = [rec.time] + cols
     body = [tab.join(repr(float(v)) for v in row) for row in zip(*cols, strict=True)]
-    with atomic_output(path, force) as tmp:
-        tmp.write_text("\n".join(head + body) + "\n", encoding="utf-8")
-    return Path(path)
+    return write_text_atomic(path, "\n".join(head + body) + "\n", force)
