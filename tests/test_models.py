@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from hid.errors import DesignError
 from hid.models import EMActuator, HydraulicActuator, closed_loop, spring, thesis_actuator
 from hid.models.control import SCHEMES, coil_voltage, feedforward_stiffness
 
@@ -84,3 +85,24 @@ def test_hydraulic_closed_loop_matches_eq_3_15():
     expect = [1, p + 2 * z * w, k + 2 * p * z * w + w**2, k * (p + 2 * z * w) + p * w**2,
               kp * h.K_act + 2 * z * w * p * k]
     np.testing.assert_allclose(den, expect, rtol=REL)
+
+
+#: trapezoid integration of the hold kernels on 20001 points: error ~ (h/20000)^2 f^2
+HOLD_QUAD_TOL = 1e-7
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_hold_response_is_the_fourier_transform_of_its_kernel(hold):
+    from hid.models.hold import hold_response
+
+    fs = 500.0
+    h = 1 / fs
+    f = np.array([0.0, 1.0, 37.5, 125.0, 249.0, 400.0])
+    # ZOH: the held value of the sample at t = 0 is seen on [0, h) (box of height 1/h);
+    # FOH: linear interpolation spreads it over the triangle 1 - |t|/h on [-h, h]
+    t = np.linspace(0.0, h, 20001) if hold == "zoh" else np.linspace(-h, h, 20001)
+    kernel = np.full_like(t, 1 / h) if hold == "zoh" else (1 - np.abs(t) / h) / h
+    ft = np.trapezoid(kernel * np.exp(-2j * np.pi * f[:, None] * t), t, axis=1)
+    np.testing.assert_allclose(hold_response(f, fs, hold), ft, atol=HOLD_QUAD_TOL)
+    with pytest.raises(DesignError, match="unknown hold"):
+        hold_response(f, fs, "soh")

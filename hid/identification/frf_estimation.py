@@ -24,6 +24,7 @@ from scipy import signal
 
 from hid.datasets.recording import FRF, Recording, path_name
 from hid.errors import DataFormatError, MissingChannelError
+from hid.models.hold import HOLDS, hold_response
 
 WINDOWS = ("hann", "hamming", "blackman", "flattop", "boxcar")
 #: lines whose stimulus power is within this factor of the strongest are "excited"
@@ -426,15 +427,15 @@ def _hold(meta: dict, stimulus: str, periodic: bool) -> str | None:
 def _correct_hold(est: FRFEstimate, fs: float, hold: str | None) -> None:
     """Remove the hold's response from stimulus-referenced FRFs.
 
-    FOH (linear interpolation): sinc^2(f/fs), zero phase; ZOH: sinc(f/fs) e^{-j pi f/fs}.
+    The hold's response is :func:`hid.models.hold.hold_response` (FOH: sinc^2(f/fs),
+    zero phase; ZOH: sinc(f/fs) e^{-j pi f/fs}).
     """
-    if hold not in ("foh", "zoh"):
+    if hold not in HOLDS:
         return
     for f in est.frfs:
         if f.input != "stimulus":
             continue
-        r = f.freq_hz / fs
-        g = np.sinc(r) ** 2 if hold == "foh" else np.sinc(r) * np.exp(-1j * np.pi * r)
+        g = hold_response(f.freq_hz, fs, hold)
         f.response = f.response / g
         if f.variance is not None:
             f.variance = f.variance / np.abs(g) ** 2
