@@ -51,9 +51,30 @@ def recording_figure(rec: Recording):
     return fig
 
 
+def overview_figure(recs: list[Recording]):
+    """One small panel per recording: its response channel (displacement if any)."""
+    fig = new_figure(0.7 + 0.9 * len(recs))
+    axes = np.atleast_1d(fig.subplots(len(recs), 1))
+    for ax, r in zip(axes, recs, strict=True):
+        c = next((ch for ch in r.channels if ch.role == "displacement"), r.channels[0])
+        sl = decimate(r.n_samples, 3000)
+        scale, unit = (1e3, "mm") if c.unit == "m" else (1.0, c.unit)
+        ax.plot(r.time[sl], c.data[sl] * scale, lw=0.6, color=C_MEAS)
+        ax.set_ylabel(unit, fontsize=7)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, color="#dddddd", linewidth=0.5)
+        ax.set_title(mpl_text(f"{r.name} ({r.mode}, {r.stimulus}): {c.role}"), loc="left",
+                     fontsize=7.5, pad=2)
+    axes[-1].set_xlabel("time [s]", fontsize=8)
+    return fig
+
+
 def add_data(sec: Section, recs: list[Recording], frfs: list[FRF],
              problems: list[str] | None = None, overview: bool = True) -> None:
-    """Tables of recordings and FRFs, the problems found in them, and time histories."""
+    """Tables of recordings and FRFs, the problems found in them, and time histories.
+
+    ``overview``: one figure per recording; otherwise one compact figure of them all.
+    """
     sec.heading("Data")
     if recs:
         sec.table(["recording", "file", "mode", "stimulus", "fs [Hz]", "duration [s]",
@@ -71,6 +92,10 @@ def add_data(sec: Section, recs: list[Recording], frfs: list[FRF],
             sec.para(p, "warning")
     else:
         sec.para("no problems were detected in the data", "ok")
+    drawable = [r for r in recs if r.channels and r.n_samples > 1]
+    if drawable and not overview:
+        sec.figure(overview_figure(drawable), "The recordings at a glance (displacement, or "
+                   "the first channel, of each).", "recordings")
     if overview:
         for r in recs:
             if r.channels:

@@ -62,8 +62,8 @@ def test_report_html_is_self_contained_and_well_formed(fit_report):
     assert not re.search(r"(src|href)\s*=\s*\"(https?:|//)", text)
     assert "@import" not in text and "url(" not in text
     imgs = [a for t, a in p.tags if t == "img"]
-    # 3 FRFs + 1 decay + 1 correlation heat map
-    assert len(imgs) == 5
+    # recordings overview + 1 decay + 3 FRFs + 1 correlation heat map
+    assert len(imgs) == 6
     for a in imgs:
         assert a["src"].startswith("data:image/png;base64,")
         png = base64.b64decode(a["src"].split(",", 1)[1], validate=True)
@@ -157,7 +157,7 @@ def test_pdf_has_the_same_text(fit_files, tmp_path):
 
     doc = build_document([params])
     names = [r[0] for b in doc.sections[0].blocks if hasattr(b, "rows") for r in b.rows]
-    assert "tau_xi_v" in names and len(doc.figures) == 5
+    assert "tau_xi_v" in names and len(doc.figures) == 6
     doc.close()
 
 
