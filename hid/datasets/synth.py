@@ -28,7 +28,6 @@ read in the parameter set's displacement sensor unit (inches by default,
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -41,6 +40,7 @@ from hid.datasets.recording import FRF, Channel, Recording, Session
 from hid.datasets.synth_sim import freq_response, simulate_foh, simulate_nonlinear
 from hid.errors import SchemaError
 from hid.models.electromagnetic import EMActuator
+from hid.models.nonlinear import CoulombFriction
 from hid.models.params import ParameterSet
 from hid.units import INCH
 
@@ -216,10 +216,11 @@ def _transient(act, ps, run: Run, plan: SynthPlan, rng) -> tuple[dict, dict]:
 
 def _nonlinear(act, mode, s, plan: SynthPlan, roles, delays, x0=None) -> np.ndarray:
     A, B, C, D = _ss(act, mode, roles)
-    k3, fc = plan.cubic_stiffness, plan.coulomb_friction
+    k3 = plan.cubic_stiffness
+    friction = CoulombFriction(plan.coulomb_friction, COULOMB_VS)
 
     def force(x: float, v: float) -> float:  # interface force the actuator pushes against
-        return k3 * x ** 3 + fc * math.tanh(v / COULOMB_VS)
+        return k3 * x ** 3 + friction.force(x, v)
 
     return simulate_nonlinear(A, B, C, D, s, 1 / plan.fs, force, x0,
                               [delays[r] for r in roles])
