@@ -4,7 +4,8 @@
   (the `hid fit` command);
 - :mod:`~hid.identification.decay` (log decrement, damped-sinusoid fit, Coulomb test);
 - :mod:`~hid.identification.frf_estimation` (Welch H1/H2, period-synchronous averaging,
-  sweep DFT; streamed in blocks);
+  sweep DFT; streamed in blocks) on the spectral accumulators of
+  :mod:`~hid.identification.spectra`;
 - :mod:`~hid.identification.joint_fit`, :mod:`~hid.identification.uncertainty`,
   :mod:`~hid.identification.identifiability`, :mod:`~hid.identification.validation`.
 
