@@ -6,13 +6,15 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, parse_range, print_json
+from hid.cli.common import check_output, err, handle_errors, parse_range, print_json
 
 NAME = "design"
 HELP = ("Design the displacement loop for an identified actuator and a specimen: safe Kp "
         "range per feedforward scheme, feedforward gains, delay margin, hybrid-loop bounds "
         "and a recommendation; writes a hid.design/1 file.")
-EPILOG = "Example: hid design params.toml --stiffness 1e4 --dt 1e-3 -o design.toml"
+EPILOG = ("Example: hid design params.toml --stiffness 4028 --stiffness-error 10 "
+          "--structure hid/datasets/examples/structure.toml --dt 1e-3 -o design.toml  (from "
+          "the repository root; params.toml from the hid fit example)")
 
 
 @handle_errors
@@ -42,12 +44,11 @@ def command(
     from hid.design.design import design
     from hid.design.designfile import write_design
     from hid.errors import DesignError
-    from hid.fileio import check_writable
 
     if kp is not None and kp_fraction is not None:
         raise DesignError("give either --kp or --kp-fraction, not both")
     if output is not None:
-        check_writable(output, force)
+        check_output(output, force, example="-o design.toml")
     rng = parse_range(stiffness_range, "--stiffness-range") if stiffness_range else None
     res = design(params, stiffness, rng, scheme, kp, 0.8 if kp_fraction is None else kp_fraction,
                  dt, delay, stiffness_error, structure, specimen_mass, specimen_damping)

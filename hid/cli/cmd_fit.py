@@ -6,13 +6,21 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, parse_assignments, parse_range, print_json
+from hid.cli.common import (
+    check_output,
+    err,
+    handle_errors,
+    parse_assignments,
+    parse_range,
+    print_json,
+)
 
 NAME = "fit"
 HELP = ("Fit m, c_m, K_d, k, Bl, L, R, G_c, G_v and per-path delays to decays, recordings "
         "and FRF tables at once, with standard errors, correlations and identifiability.")
-EPILOG = ("Example: hid fit session.mcap -o params.toml --known R=3.58 --band 0.2:40  "
-          "(known values and masses in SI, or with a unit: --added-mass imp.zma='8.017 g')")
+EPILOG = ("Example: hid fit session.mcap -o params.toml --band 0.2:40  (session.mcap from the "
+          "hid ingest or hid synth example; known values and masses in SI or with a unit: "
+          "--known R=3.58 --added-mass imp.zma='8.017 g')")
 
 
 @handle_errors
@@ -34,11 +42,10 @@ def command(
     force: bool = typer.Option(False, "--force", help="Overwrite the output file."),
 ) -> None:
     from hid.cli.common import progress_bar
-    from hid.fileio import check_writable
     from hid.identification.fit import fit
     from hid.units import parse_quantity
 
-    check_writable(output, force)
+    check_output(output, force, example="-o params.toml")
     kn = {k: _known_value(k, v) for k, v in parse_assignments(known, "--known").items()}
     masses = {Path(k).name: parse_quantity(v, "mass", f"--added-mass {k}")
               for k, v in parse_assignments(added_mass, "--added-mass").items()}

@@ -13,7 +13,8 @@ HELP = ("Show what recording files hold: recordings (mode, stimulus, sample rate
         "channels with role, unit, original unit, min/max), FRFs (roles, path, frequency "
         "range) and any problems found (clipping, assumed mode...). Reads CSV, ZMA, TDMS, "
         "LVM, UFF 58 and MCAP.")
-EPILOG = "Example: hid info run1.csv session.mcap --json"
+EPILOG = ("Example: hid info hid/datasets/examples/example_session.mcap --json  (from the "
+          "repository root: the bundled example session)")
 
 
 @handle_errors

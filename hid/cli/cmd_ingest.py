@@ -6,13 +6,14 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, print_json, progress_bar
+from hid.cli.common import check_output, err, handle_errors, print_json, progress_bar
 
 NAME = "ingest"
 HELP = ("Read and validate recording files (CSV, ZMA, TDMS, LVM, UFF 58, MCAP) and write "
         "them into one session MCAP with provenance (input files with sha256, hid version, "
         "date). Non-uniform sampling is an error unless --resample is given.")
-EPILOG = "Example: hid ingest decay.csv sweep.tdms impedance.zma -o session.mcap"
+EPILOG = ("Example: hid ingest csv/*.csv -o session.mcap  (csv/ as written by the "
+          "hid synth example; any mix of CSV, ZMA, TDMS, LVM, UFF and MCAP files works)")
 
 
 @handle_errors
@@ -29,6 +30,7 @@ def command(
     """Convert recordings into a session MCAP."""
     from hid.datasets.ingest import ingest
 
+    check_output(output, force, (".mcap",), "-o session.mcap")
     with progress_bar("ingesting") as update:
         result = ingest(files, output, force=force, resample=resample, progress=update)
     if json_out:

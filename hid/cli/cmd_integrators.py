@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, parse_range, print_json
+from hid.cli.common import check_output, err, handle_errors, parse_range, print_json
 
 NAME = "integrators"
 HELP = ("Amplification-matrix properties of every integrator (spectral radius, numerical "
@@ -33,7 +33,14 @@ def command(
     lo, hi = parse_range(omega_h, "--omega-h")
     if lo <= 0:
         raise HidError(f"--omega-h '{omega_h}' must be positive (for example 0.01:3)")
-    W = np.geomspace(lo, hi, max(points, 2))
+    if points < 2:
+        raise HidError(f"--points {points}: give at least 2 Omega values (for example 40)")
+    if not 0.0 <= zeta < 1.0:
+        raise HidError(f"--zeta {zeta:g}: the damping ratio must be in [0, 1) (for example "
+                       "0.02)")
+    if output is not None:
+        check_output(output, force, (".png", ".pdf"), "-o integrators.png")
+    W = np.geomspace(lo, hi, points)
     sel = [n.strip() for n in names.split(",")] if names else None
     props = integrator_properties(sel, W, zeta)
     if output is not None:

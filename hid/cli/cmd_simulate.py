@@ -6,13 +6,22 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, print_json
+from hid.cli.common import (
+    check_output,
+    check_output_dir,
+    err,
+    handle_errors,
+    print_json,
+    progress_bar,
+)
 
 NAME = "simulate"
 HELP = ("Simulate the hybrid test (integrator, identified actuator, controller, I-modification, "
         "specimen, earthquake) and write the time histories to MCAP.")
-EPILOG = ("Example: hid simulate params.toml --design design.toml --ground-motion elcentro "
-          "--k-i 4900 -o run.mcap --json")
+EPILOG = ("Example: hid simulate params.toml --design design.toml --structure "
+          "hid/datasets/examples/structure.toml --ground-motion elcentro -o run.mcap --json  "
+          "(from the repository root; params.toml and design.toml from the hid fit and hid "
+          "design examples)")
 
 
 @handle_errors
@@ -55,16 +64,18 @@ def command(
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     force: bool = typer.Option(False, "--force", help="Overwrite existing outputs."),
 ) -> None:
-    from hid.fileio import check_writable
     from hid.simulation.simulate import simulate
 
-    check_writable(output, force)
-    res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
-                   scale=scale, integrator=integrator, dt=dt, actuator=actuator, scheme=scheme,
-                   kp=kp, k_i=k_i, specimen=specimen, extrapolation=extrapolation,
-                   extrapolation_lead=lead, delay=delay, alpha=alpha, noise_x=noise_x,
-                   noise_F=noise_f, u_max=u_max, seed=seed, duration=duration,
-                   on_warning=lambda w: err(f"warning: {w}"))
+    check_output(output, force, (".mcap",), "-o run.mcap")
+    check_output_dir(csv, "--csv")
+    with progress_bar("simulating") as update:
+        res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
+                       scale=scale, integrator=integrator, dt=dt, actuator=actuator,
+                       scheme=scheme, kp=kp, k_i=k_i, specimen=specimen,
+                       extrapolation=extrapolation, extrapolation_lead=lead, delay=delay,
+                       alpha=alpha, noise_x=noise_x, noise_F=noise_f, u_max=u_max, seed=seed,
+                       duration=duration, on_warning=lambda w: err(f"warning: {w}"),
+                       progress=update)
     if res.message:
         err(f"warning: {res.message}")
     res.write(output, force=force, csv_dir=csv)

@@ -6,14 +6,22 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import err, handle_errors, print_json, progress_bar
+from hid.cli.common import (
+    check_output,
+    check_output_dir,
+    err,
+    handle_errors,
+    print_json,
+    progress_bar,
+)
 
 NAME = "synth"
 HELP = ("Generate a realistic synthetic lab session from a parameter file: current-off "
         "decays, multisine, random and sweep runs in current and voltage mode (sensor noise, "
         "channel delays, LVDT in inches, exact continuous-time physics) and electrical "
         "impedance FRFs with and without an added mass. Writes MCAP (and CSV with --csv).")
-EPILOG = "Example: hid synth params.toml -o session.mcap --csv csv/ --seed 1"
+EPILOG = ("Example: hid synth hid/datasets/examples/example_params.toml -o synth.mcap "
+          "--csv csv/ --seed 1  (from the repository root: the bundled parameter file)")
 
 
 @handle_errors
@@ -37,6 +45,8 @@ def command(
     """Synthesise a lab session."""
     from hid.datasets.synth import synth
 
+    check_output(output, force, (".mcap",), "-o synth.mcap")
+    check_output_dir(csv_dir, "--csv")
     with progress_bar("synthesising") as update:
         result = synth(params, output, csv_dir, seed, force, progress=update, fs=fs,
                        cubic_stiffness=k3, coulomb_friction=friction, noise=not no_noise,

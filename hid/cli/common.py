@@ -12,11 +12,12 @@ import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import typer
 
-from hid.errors import HidError
+from hid.errors import HidError, OutputExistsError
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1
@@ -42,7 +43,11 @@ def handle_errors(func: Callable) -> Callable:
         except HidError as exc:
             err(f"error: {_one_line(exc)}")
             raise typer.Exit(EXIT_BAD_INPUT) from None
-        except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+        except BrokenPipeError:
+            _quiet_stdout()
+            raise typer.Exit(0) from None
+        except (FileNotFoundError, IsADirectoryError, NotADirectoryError, FileExistsError,
+                PermissionError) as exc:
             name = getattr(exc, "filename", "") or ""
             err(f"error: {name}: {exc.strerror or exc}; check the path")
             raise typer.Exit(EXIT_BAD_INPUT) from None
@@ -57,6 +62,42 @@ def handle_errors(func: Callable) -> Callable:
             raise typer.Exit(EXIT_INTERNAL) from None
 
     return wrapper
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe (``hid ... | head``): send what is left of stdout nowhere."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # pragma: no cover - stdout without a file descriptor
+        pass
+
+
+def check_output(path: Path, force: bool, suffixes: tuple[str, ...] = (),
+                 example: str = "") -> Path:
+    """Refuse an output path before any work: a directory, a missing folder, a wrong suffix
+    or an existing file without ``--force`` is a HidError naming the path and the fix."""
+    from hid.fileio import check_writable
+
+    path = Path(path)
+    hint = f" (for example {example})" if example else ""
+    if path.is_dir():
+        raise OutputExistsError(f"{path}: is a directory; give a file name{hint}")
+    if not path.parent.is_dir():
+        raise HidError(f"{path}: folder {path.parent} does not exist; create it or give "
+                       f"another path{hint}")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise HidError(f"{path}: the output must end in {' or '.join(suffixes)}{hint}")
+    if path.exists() and not force:
+        raise OutputExistsError(f"{path}: exists; pass --force to overwrite it")
+    return check_writable(path, force)
+
+
+def check_output_dir(path: Path | None, option: str) -> None:
+    """An output folder (``--csv DIR``) must not be an existing file."""
+    if path is not None and Path(path).exists() and not Path(path).is_dir():
+        raise HidError(f"{option} {path}: is a file, not a folder; give a folder for the "
+                       "CSV files")
 
 
 def _one_line(exc: BaseException) -> str:
