@@ -156,8 +156,11 @@ class HybridLoop:
             W[:, 2] = noise_F[1:]
         return W
 
-    def run_loop(self, ag, W, limit: float, check: np.ndarray):
-        """Per-step run; returns (Z (steps+1, size), index of divergence or None)."""
+    def run_loop(self, ag, W, limit: float, check: np.ndarray, progress=None):
+        """Per-step run; returns (Z (steps+1, size), index of divergence or None).
+
+        ``progress(fraction)`` is called every 1024 steps when given.
+        """
         N = len(ag)
         Z = np.empty((N, self.lay.size))
         Z[0] = z = self.initial(ag[0])
@@ -168,6 +171,8 @@ class HybridLoop:
                 k = _first_exceed(Z[max(0, n - 64):n + 1, check], limit)
                 if k is not None:
                     return Z[:max(0, n - 64) + k + 1], max(0, n - 64) + k
+            if progress is not None and (n % 1024 == 0 or n == N - 1):
+                progress((n + 1) / N)
         return Z, None
 
     def lti(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -199,7 +204,7 @@ def spectral_radius(A: np.ndarray) -> float:
 
 def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: float,
             check: np.ndarray, keep: np.ndarray | None = None, block: int = 32,
-            group: int = 256):
+            group: int = 256, progress=None):
     """Run z' = A z + B w from z0 over the rows of W with a blocked matrix kernel.
 
     States whose column of A is zero (pure output registers) depend only on the other
@@ -211,6 +216,7 @@ def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: 
     with the stacked free maps and one with the block-Toeplitz matrix of Markov
     parameters (BLAS level 3; no Python work per step). Returns (Z[:, keep], index of
     divergence or None) like ``run_loop``; ``check`` indexes the full state.
+    ``progress(fraction)`` is called after each group when given.
     """
     n = A.shape[0]
     keep = np.arange(n) if keep is None else np.asarray(keep)
@@ -237,6 +243,8 @@ def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: 
         if k is not None:
             return Z[:s + k + 2], s + k + 1
         s += n_g
+        if progress is not None:
+            progress(s / N)
     return Z, None
 
 

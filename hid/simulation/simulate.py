@@ -202,6 +202,23 @@ def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_ma
                           float(kd or design.get("kd", 0.0)), k_ff, float(k_i or 0.0), u_max)
 
 
+STIFFNESS_MATCH_RTOL = 0.01   # a design within 1 % of the specimen's stiffness is "for it"
+
+
+def _stiffness_warning(design: dict, K: float) -> str | None:
+    """A warning when the design was made for another specimen stiffness than this run's."""
+    if "stiffness" not in design:
+        return None
+    lo, hi = design.get("stiffness_range") or (design["stiffness"], design["stiffness"])
+    tol = STIFFNESS_MATCH_RTOL * max(abs(lo), abs(hi), abs(K), 1e-300)
+    if lo - tol <= K <= hi + tol:
+        return None
+    return (f"the design was made for a specimen stiffness of {design['stiffness']:.6g} N/m"
+            + (f" (range {lo:.6g}..{hi:.6g} N/m)" if lo != hi else "")
+            + f", but this run's physical spring is {K:.6g} N/m; its gain limits do not hold "
+            f"here (redesign with hid design --stiffness {K:.6g} or --structure)")
+
+
 def _omega_warning(spec, structure: Structure, dt: float) -> str | None:
     """A warning when the integrator is unstable at Omega = omega_i h of any mode."""
     w = 2 * np.pi * structure.eigenfrequencies_hz()
@@ -235,7 +252,8 @@ def build_loop(act: EMActuator | None, structure: Structure, spec_obj, ctrl: Con
                       linear_specimen=lin is not None)
 
 
-def _run(loop: HybridLoop, ag: np.ndarray, noise, limit: float, fast: bool | None):
+def _run(loop: HybridLoop, ag: np.ndarray, noise, limit: float, fast: bool | None,
+         progress=None):
     W = loop.inputs(ag, *noise)
     L = loop.lay
     check = np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")]
@@ -245,9 +263,9 @@ def _run(loop: HybridLoop, ag: np.ndarray, noise, limit: float, fast: bool | Non
         A, B, z0 = loop.lti()
         radius = spectral_radius(A)
         if fast is not False:
-            Z, k = run_lti(A, B, z0 * ag[0], W, limit, check, keep)
+            Z, k = run_lti(A, B, z0 * ag[0], W, limit, check, keep, progress=progress)
             return Z, k, radius
-    Z, k = loop.run_loop(ag, W, limit, check)
+    Z, k = loop.run_loop(ag, W, limit, check, progress=progress)
     return Z[:, keep], k, radius
 
 
@@ -269,7 +287,7 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
              noise_F: float = 0.0, u_max: float | None = None, duration: float | None = None,
              alpha: float | None = None, rho: float | None = None,
              divergence_limit: float | None = None, fast: bool | None = None, seed: int = 0,
-             delay: float | None = None, on_warning=None,
+             delay: float | None = None, on_warning=None, progress=None,
              compare_numerical: bool = True, **aliases) -> SimulationResult:
     """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``.
 
@@ -290,6 +308,8 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     ``on_warning(msg)`` is called with each warning as soon as it arises, so problems found
     while setting up (an integrator unstable at the chosen Omega, resampling) are reported
     before the run starts; all warnings are also in ``result.warnings``.
+    ``progress(fraction)``, when given, is called as the runs advance (fraction 0..1: the
+    purely numerical reference run first, then the hybrid run).
     """
     ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
     integrator_name = aliases.pop("integrator", integrator_name)
@@ -307,6 +327,9 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
         raise SchemaError("the structure has no physical spring; mark one (physical_spring = 1)")
     act = EMActuator.from_params(ps)
     spec_obj = _specimen(specimen, st, specimen_options)
+    msg = _stiffness_warning(des, spec_obj.initial_stiffness)
+    if msg:
+        warnings.append(msg)
     integ = integrator(integrator_name, alpha=alpha, rho=rho)
     msg = _omega_warning(integ, st, dt)
     if msg:
@@ -327,10 +350,11 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     numerical, limit = None, divergence_limit
     if compare_numerical or limit is None:
         numerical, limit = _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit,
-                                                warnings)
+                                                warnings, _part(progress, 0.0, 0.5))
     loop = build_loop(act if actuator == "model" else None, st, spec_obj, ctrl, integ, dt,
                       extrapolation, lead, delay)
-    Z, k, radius = _run(loop, ag, noise, limit, fast)
+    Z, k, radius = _run(loop, ag, noise, limit, fast,
+                        _part(progress, 0.5 if numerical is not None else 0.0, 1.0))
     H = _histories(loop, Z)
     H["ag"] = ag[:len(Z)]
     H["F_ideal"] = _ideal_force(spec_obj, H["r"], dt)
@@ -357,10 +381,18 @@ def _check_args(actuator: str, dt: float, aliases: dict, **nums) -> None:
             raise SimulationError(f"{name} = {val} must be a number >= {lo:g}")
 
 
-def _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit, warnings):
+def _part(progress, lo: float, hi: float):
+    """``progress`` mapped onto [lo, hi] of the whole (None stays None)."""
+    if progress is None:
+        return None
+    return lambda fraction: progress(lo + (hi - lo) * fraction)
+
+
+def _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit, warnings,
+                         progress=None):
     """The purely numerical run (ideal actuator) and the divergence limit it implies."""
     nloop = build_loop(None, st, spec_obj, ctrl, integ, dt)
-    Zn, kn, _ = _run(nloop, ag, (None, None), NUMERICAL_LIMIT, fast)
+    Zn, kn, _ = _run(nloop, ag, (None, None), NUMERICAL_LIMIT, fast, progress)
     numerical = _histories(nloop, Zn)
     if kn is not None:
         warnings.append(f"the purely numerical solution (ideal actuator) itself diverges at "

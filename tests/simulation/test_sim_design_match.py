@@ -1,0 +1,66 @@
+"""simulate with a design made for another specimen warns; progress is reported in order."""
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hid.cli.main import app
+from hid.datasets.paramfile import write_params
+from hid.models.params import thesis_parameters
+from hid.models.structure import thesis_structure
+from hid.simulation.simulate import simulate
+
+runner = CliRunner()
+
+
+@pytest.fixture()
+def params(tmp_path):
+    p = tmp_path / "params.toml"
+    write_params(thesis_parameters(), p)
+    return p
+
+
+def _design(params, tmp_path, name, *args):
+    out = tmp_path / name
+    res = runner.invoke(app, ["design", str(params), *args, "-o", str(out)])
+    assert res.exit_code == 0, res.stderr
+    return out
+
+
+def test_design_for_another_stiffness_warns(params, tmp_path):
+    K = thesis_structure().physical_stiffness              # the default structure's spring
+    other = _design(params, tmp_path, "d1e4.toml", "--stiffness", "1e4")
+    res = simulate(params, design=other, duration=0.5)
+    hits = [w for w in res.warnings if "design was made for" in w]
+    assert len(hits) == 1 and "10000 N/m" in hits[0] and f"{K:.6g} N/m" in hits[0]
+
+
+@pytest.mark.parametrize("args", [
+    ["--stiffness", "4028"],                                # within 1 % of 4027.9 N/m
+    ["--stiffness", "1e4", "--stiffness-range", "1000:2e4"],  # the range covers it
+])
+def test_design_for_this_stiffness_does_not_warn(params, tmp_path, args):
+    d = _design(params, tmp_path, "d.toml", *args)
+    res = simulate(params, design=d, duration=0.5)
+    assert not [w for w in res.warnings if "design was made for" in w], res.warnings
+
+
+def test_cli_prints_the_mismatch_before_the_summary(params, tmp_path):
+    other = _design(params, tmp_path, "d1e4.toml", "--stiffness", "1e4")
+    res = runner.invoke(app, ["simulate", str(params), "--design", str(other), "--duration",
+                              "0.5", "-o", str(tmp_path / "r.mcap")])
+    assert res.exit_code == 0, res.stderr
+    lines = res.stderr.splitlines()
+    first = next(i for i, ln in enumerate(lines) if "design was made for" in ln)
+    assert lines[first].startswith("warning:") and first < len(lines) - 1
+
+
+@pytest.mark.parametrize("specimen", ["spring", "stiffening"])   # LTI kernel / per-step loop
+def test_progress_is_monotone_and_covers_both_runs(params, specimen):
+    calls: list[float] = []
+    simulate(params, kp=925.0, k_i=4900.0, specimen=specimen, duration=3.0,
+             progress=calls.append)
+    f = np.asarray(calls)
+    assert f.size >= 2 and np.all(np.diff(f) >= 0) and f[0] >= 0 and f[-1] <= 1.0
+    # the numerical reference fills the first half, the hybrid run the second
+    assert np.any(f <= 0.5) and np.any(f > 0.5) and f[-1] == pytest.approx(1.0)
