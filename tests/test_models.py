@@ -10,6 +10,10 @@ from hid.models.control import SCHEMES, coil_voltage, feedforward_stiffness
 
 REL = 1e-9  # polynomial algebra vs linear algebra: round-off only
 FREQS = np.array([0.2, 1.53, 6.0, 25.0, 90.0])
+#: L2 = 1 pH, R2 = 1 MOhm add ~1e-10 relative to the coil impedance at 90 Hz
+EXT_VANISH_REL = 1e-6
+#: polynomial roots (np.roots of a 3rd/4th-order polynomial) vs eigvals: root conditioning
+CL_POLE_REL = 1e-7
 
 
 @pytest.mark.parametrize("mode", ["voltage", "current"])
@@ -53,7 +57,19 @@ def test_impedance_is_coil_plus_motional():
 def test_extended_coil_reduces_to_plain_when_parallel_branch_vanishes():
     a = thesis_actuator()
     b = EMActuator(**{**a.__dict__, "L2": 1e-12, "R2": 1e6})
-    np.testing.assert_allclose(b.response("xs_v", FREQS), a.response("xs_v", FREQS), rtol=1e-6)
+    np.testing.assert_allclose(b.response("xs_v", FREQS), a.response("xs_v", FREQS),
+                               rtol=EXT_VANISH_REL)
+
+
+def test_extended_coil_impedance_is_r2_parallel_l2_in_series():
+    """Z = R + L s + (R2 || L2 s) + Bl^2 s / (m s^2 + c s + k), the parallel branch by
+    admittances (an independent form of the model's (R2 L2 s) / (R2 + L2 s))."""
+    a = thesis_actuator()
+    b = EMActuator(**{**a.__dict__, "L2": 0.02, "R2": 15.0})
+    s = 2j * np.pi * np.array([1.0, 40.0, 300.0, 2000.0])
+    z = (a.R + a.L * s + 1 / (1 / 15.0 + 1 / (0.02 * s))
+         + a.Bl ** 2 * s / (a.m * s ** 2 + a.c * s + a.k))
+    np.testing.assert_allclose(b.response("ui_v", s.imag / (2 * np.pi)), z, rtol=REL)
 
 
 def _closed_loop_state_matrix(act, kp, scheme, K, E_F=1.0):
@@ -74,7 +90,7 @@ def test_closed_loop_poles_equal_state_space_eigenvalues(scheme, K):
     kp, E_F = 900.0, 1.7
     cl = closed_loop(act, kp, scheme, spring(K), error_factor=E_F)
     ev = np.sort_complex(np.linalg.eigvals(_closed_loop_state_matrix(act, kp, scheme, K, E_F)))
-    np.testing.assert_allclose(np.sort_complex(cl.poles()), ev, rtol=1e-7)
+    np.testing.assert_allclose(np.sort_complex(cl.poles()), ev, rtol=CL_POLE_REL)
 
 
 def test_hydraulic_closed_loop_matches_eq_3_15():
@@ -85,6 +101,16 @@ def test_hydraulic_closed_loop_matches_eq_3_15():
     expect = [1, p + 2 * z * w, k + 2 * p * z * w + w**2, k * (p + 2 * z * w) + p * w**2,
               kp * h.K_act + 2 * z * w * p * k]
     np.testing.assert_allclose(den, expect, rtol=REL)
+    # independent algebra (python-control): x = H_ux u - H_fx F, F = k x, u = Kp (r - x)
+    control = pytest.importorskip("control")
+    s = control.tf("s")
+    oil = s ** 2 + 2 * z * w * s + w ** 2
+    h_ux, h_fx = h.K_act / (s * (s + p) * oil), (s + 2 * z * w) / (s * oil)
+    x_u = h_ux * control.feedback(1, k * h_fx)
+    x_r = control.feedback(kp * x_u, 1)
+    jw = 2j * np.pi * FREQS
+    np.testing.assert_allclose(np.polyval(num, jw) / np.polyval(den, jw),
+                               control.evalfr(x_r, jw), rtol=REL)
 
 
 #: trapezoid integration of the hold kernels on 20001 points: error ~ (h/20000)^2 f^2

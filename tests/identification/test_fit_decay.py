@@ -15,6 +15,11 @@ NOISE = 2e-6                      # m, LVDT noise
 SIGMAS = 4.0
 #: the exact log decrement on 50-sigma peaks is within this of the true zeta
 LOGDEC_REL = 0.01
+#: the thesis moving mass, stiffness and mechanical damping that WN and ZETA come from
+THESIS_M, THESIS_K, THESIS_CM = 2.275, 210.0, 5.0
+#: k = m w_n^2 from two 6 s decays: WN is rounded to 4 digits (6e-5) and w_n is measured
+#: to ~1e-4; c_m = 2 m a: ZETA is rounded to 4 digits (3e-4) and a is measured to ~1e-3
+MECH_K_REL, MECH_CM_REL = 1e-3, 5e-3
 
 
 def _rec(x, mode="current-off", name="decay"):
@@ -72,12 +77,15 @@ def test_segments_mean_spread_and_mechanics():
     # the analysis starts where the motion leaves the held value: within 20 ms of release
     assert 1.0 <= starts[0] < 1.02
     assert 8.0 <= starts[1] < 8.02
-    m = 2.275
-    mech = an.mechanical(m)
-    assert mech["k"] == pytest.approx(m * WN ** 2, rel=1e-3)
-    assert mech["c_m"] == pytest.approx(2 * m * ZETA * WN, rel=5e-3)
+    mech = an.mechanical(THESIS_M)
+    assert mech["k"] == pytest.approx(THESIS_K, rel=MECH_K_REL)
+    assert mech["c_m"] == pytest.approx(THESIS_CM, rel=MECH_CM_REL)
     s = an.summary()
-    assert s["n"] == 2 and s["zeta"]["spread"] >= 0
+    assert s["n"] == 2
+    # two unbiased estimates of one zeta: their spread is of the order of their errors
+    err = max(d.std["zeta"] for d in an.decays)
+    assert 0 < s["zeta"]["spread"] < SIGMAS * np.sqrt(2) * err
+    assert abs(s["zeta"]["mean"] - ZETA) < SIGMAS * err
 
 
 def test_too_short_decay_is_an_error():

@@ -20,6 +20,9 @@ DELAYS = {"displacement": 2e-3, "current": 1.5e-3}
 #: mean over 80 lines of |H - H_true|^2 / var_hat, divided by its expectation 9/8 (var
 #: estimated from 10 periods): an F(2, 18) mean, std 0.14 -> +-4 sigma band
 CHI_BAND = (0.55, 1.45)
+#: mean of 80 per-line variance estimates over theory, each from 40 periods (39 dof):
+#: 1 sigma is about 2 %, so 5 % is 2.5 sigma
+VAR_RATIO_TOL = 0.05
 
 
 def _ms_rec(mode="current", n_periods=10, seed=0, **kw):
@@ -59,7 +62,7 @@ def test_periodic_variance_equals_theory():
     k = np.round(f.freq_hz * P / FS).astype(int)
     theory = P * sigma ** 2 / (40 * np.abs(X[k]) ** 2)
     ratio = np.mean(f.variance / theory)
-    assert ratio == pytest.approx(1.0, abs=0.05)  # 80 lines x 39 dof: +-2 % (1 sigma)
+    assert ratio == pytest.approx(1.0, abs=VAR_RATIO_TOL)
 
 
 def test_start_transient_periods_dropped():

@@ -16,6 +16,9 @@ F = np.geomspace(0.3, 60.0, 150)
 DELAY_TOL = 1e-4
 #: |estimate - truth| / std beyond this fails (a 4-sigma event has p = 6e-5 per parameter)
 Z_MAX = 4.0
+#: reduced chi^2 of ~1700 real residuals at the stated noise: 1 sigma = sqrt(2/1700) =
+#: 0.034, so 0.1 is 3 sigma
+CHI2_TOL = 0.1
 
 
 def _frf_session(seed=0, rel=0.01, paths=("xs_c", "is_c", "xs_v", "is_v"), imp=True):
@@ -42,7 +45,7 @@ def test_joint_fit_recovers_every_parameter_within_its_interval():
         assert abs(_z(r, name)) < Z_MAX, (name, p.value, p.std)
     for path in ("xs_c", "is_c", "xs_v", "is_v"):
         assert abs(r.params[f"tau_{path}"] - TRUTH[f"tau_{path}"]) < DELAY_TOL
-    assert r.convergence["reduced_chi2"] == pytest.approx(1.0, abs=0.1)
+    assert r.convergence["reduced_chi2"] == pytest.approx(1.0, abs=CHI2_TOL)
     corr = r.params.correlation
     assert np.allclose(np.diag(corr), 1.0) and np.allclose(corr, corr.T)
     s = r.summary()
