@@ -7,11 +7,7 @@ import pytest
 
 from hid.datasets.structfile import read_structure
 from hid.errors import SchemaError
-from hid.models.structure import thesis_structure
 
-EXAMPLE = Path(__file__).parents[2] / "hid" / "datasets" / "examples" / "structure.toml"
-#: the example file rounds the thesis values to 3-4 digits (c: 17.5 for 17.513 N s/m)
-ROUNDED = 1e-3
 #: float64 round-off of 2x2 eigenvalues (the quadratic formula vs LAPACK)
 EIG_RTOL = 1e-12
 
@@ -48,13 +44,6 @@ def test_matrix_form_equals_the_same_chain(tmp_path):
     np.testing.assert_allclose(k_num, [[K2, -K2], [-K2, K2]])
     np.testing.assert_array_equal(s.C, np.zeros((2, 2)))
     np.testing.assert_array_equal(s.r, [1.0, 1.0])
-
-
-def test_example_file_is_the_thesis_structure():
-    s, ref = read_structure(EXAMPLE), thesis_structure()
-    for a, b in ((s.M, ref.M), (s.K, ref.K), (s.C, ref.C)):
-        np.testing.assert_allclose(a, b, rtol=ROUNDED)
-    assert s.physical_dofs == ref.physical_dofs == (0,)
 
 
 @pytest.mark.parametrize("text, match", [

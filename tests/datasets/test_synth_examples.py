@@ -20,6 +20,13 @@ STRUCT_REL = 2e-3
 REBUILD_ABS = 1e-15
 #: impedance lines carry 0.3 % complex noise; 5 sigma
 IMPEDANCE_REL = 0.015
+#: a decay's first sample is its held offset plus LVDT noise (2 um) and quantisation: 10 sigma
+OFFSET_ABS = 2e-5
+#: the default plan (synth.Run.level) asks for 1.5 mm rms displacement in these runs
+LEVEL_M = 1.5e-3
+#: the runs are scaled to LEVEL_M before 2 um noise is added; the sweep/noise rms of a
+#: finite record and the delayed channel move it by well under 1 %
+LEVEL_REL = 0.01
 
 
 def test_example_session_contents():
@@ -47,9 +54,9 @@ def test_example_decay_offsets_and_levels():
     s = {r.name: r for r in ds.example_session().recordings}
     for name, offset in (("decay_2mm", 2e-3), ("decay_4mm", 4e-3), ("decay_-3mm", -3e-3)):
         x = s[name]["displacement"]
-        assert np.median(x[:1]) == pytest.approx(offset, abs=2e-5)  # noise 2 um
+        assert x[0] == pytest.approx(offset, abs=OFFSET_ABS)
     for name in ("multisine_current", "multisine_voltage", "random_voltage"):
-        assert np.std(s[name]["displacement"]) == pytest.approx(1.5e-3, rel=0.01)
+        assert np.std(s[name]["displacement"]) == pytest.approx(LEVEL_M, rel=LEVEL_REL)
 
 
 def test_example_impedance_matches_the_coil_at_high_frequency():
