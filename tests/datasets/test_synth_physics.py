@@ -179,6 +179,13 @@ def test_seeds_are_reproducible_and_distinct():
         assert not np.array_equal(a[role], c[role])
 
 
+#: sample std of 10 000 noise samples: relative std 1/sqrt(2 n) = 0.7 %, so 5 % is 7 sigma
+#: (the LVDT's 0.25 um quantisation adds ~1e-4 relative to the 5 um noise)
+NOISE_STD_REL = 0.05
+#: displacement / (0.0254 m/in * 1e-5 in) is an integer up to float64 round-off
+LSB_COUNT_ABS = 1e-6
+
+
 def test_noise_levels_and_lvdt_resolution():
     noise = NoiseLevels(stimulus=1e-4, current=2e-3, displacement=5e-6, lvdt_lsb=1e-5)
     ps = thesis_parameters()
@@ -186,9 +193,9 @@ def test_noise_levels_and_lvdt_resolution():
     quiet = synthesize(ps, _quiet(run)).recordings[0]
     noisy = synthesize(ps, SynthPlan(1000.0, run, [], noise)).recordings[0]
     for role, std in (("stimulus", 1e-4), ("current", 2e-3), ("displacement", 5e-6)):
-        assert np.std(noisy[role] - quiet[role]) == pytest.approx(std, rel=0.05)
+        assert np.std(noisy[role] - quiet[role]) == pytest.approx(std, rel=NOISE_STD_REL)
     counts = noisy["displacement"] / 0.0254 / 1e-5
-    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+    np.testing.assert_allclose(counts, np.round(counts), atol=LSB_COUNT_ABS)
 
 
 def test_bad_run_is_a_schema_error():
