@@ -13,6 +13,11 @@ from hid.datasets.frf_io import write_zma
 
 #: a delay is recovered within this at the example's 1 kHz (issue: 0.1 ms at 2 kHz)
 DELAY_TOL = 1e-4
+#: the bundled example (fixed seed) lies inside every parameter's 95 % interval; kept this
+#: tight on purpose, so a fit that drifts by a fraction of its error shows here
+Z_EXAMPLE = 1.96
+#: fresh synthetic data: |estimate - truth| beyond 4 standard errors fails (p = 6e-5)
+Z_MAX = 4.0
 runner = CliRunner()
 
 
@@ -40,7 +45,7 @@ def test_example_session_recovers_generating_parameters(tmp_path):
     for name in ("m", "c_m", "K_d", "k", "Bl", "L", "R", "G_c", "G_v"):
         p = s["parameters"][name]
         assert p["status"] == "estimated"
-        assert abs(p["value"] - truth[name]) < 1.96 * p["std"], (name, p)
+        assert abs(p["value"] - truth[name]) < Z_EXAMPLE * p["std"], (name, p)
     for name in ("tau_xs_c", "tau_is_c", "tau_xs_v", "tau_is_v", "tau_xi_v"):
         assert abs(s["parameters"][name]["value"] - truth[name]) < DELAY_TOL
     assert out.exists()
@@ -109,7 +114,7 @@ def test_added_mass_option_separates_m_and_bl(tmp_path):
     s = json.loads(res.stdout)
     for name, truth in (("m", 2.275), ("Bl", 26.31), ("k", 210.0)):
         p = s["parameters"][name]
-        assert p["status"] == "estimated" and abs(p["value"] - truth) < 4 * p["std"], name
+        assert p["status"] == "estimated" and abs(p["value"] - truth) < Z_MAX * p["std"], name
 
 
 @pytest.mark.parametrize("known", ["X=3", "R=abc", "R"])
@@ -133,5 +138,5 @@ def test_decays_with_known_mass_give_c_m_and_k(tmp_path):
     assert s["parameters"]["m"]["status"] == "known"
     for name, truth in (("c_m", 5.0), ("k", 210.0)):
         p = s["parameters"][name]
-        assert p["status"] == "estimated" and abs(p["value"] - truth) < 4 * p["std"], (name, p)
+        assert p["status"] == "estimated" and abs(p["value"] - truth) < Z_MAX * p["std"], (name, p)
     assert s["parameters"]["Bl"]["status"] == "unidentifiable"
