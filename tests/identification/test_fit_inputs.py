@@ -34,6 +34,10 @@ def _session(seed=0):
     return Session(recs, z)
 
 
+#: the same data summed in another block order: the fit agrees to solver round-off
+SAME_FIT_REL = 1e-9
+
+
 def test_mcap_session_streamed_equals_in_memory(tmp_path, monkeypatch):
     path = write_session(_session(), tmp_path / "s.mcap")
     mem = fit(_session())
@@ -41,7 +45,7 @@ def test_mcap_session_streamed_equals_in_memory(tmp_path, monkeypatch):
     streamed = fit([str(path)])
     assert streamed.inputs[0]["sha256"] and streamed.params.provenance["inputs"]
     for name in ("m", "k", "Bl", "G_c", "G_v", "R", "L", "tau_xs_c"):
-        assert streamed.params[name] == pytest.approx(mem.params[name], rel=1e-9), name
+        assert streamed.params[name] == pytest.approx(mem.params[name], rel=SAME_FIT_REL), name
     assert len(streamed.decays.decays) == 1
 
 
@@ -66,13 +70,19 @@ def test_frfs_that_change_with_amplitude_are_flagged():
     assert amplitude_dependence(lin) == []
 
 
+#: normalised rms of a held-out FRF: 1 is pure noise; the refit's own parameter errors
+#: (fitted on 4 of the 5 FRFs) add to it, up to about 1.5 in this session
+LOO_RMS_MAX = 2.0
+
+
 def test_leave_one_out_predicts_each_frf():
     r = fit(_session(1), loo=True)
+    assert len(r.frfs) == 5
     for f in r.frfs:
-        assert f.loo is not None
-    # the impedance alone is predictable from the rest (R, L from is_v, Bl, m from others)
-    loo = {f.path: f.loo for f in r.frfs}
-    assert loo["ui_v"]["normalised_rms"] < 3.0
+        assert f.loo["name"] == f.name
+        # every FRF (the impedance too: R, L from is_v, Bl, m from the others) is predicted
+        # by the model fitted without it
+        assert f.loo["normalised_rms"] < LOO_RMS_MAX, (f.path, f.loo)
 
 
 def test_decay_and_frf_results_are_in_the_result():
