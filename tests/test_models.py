@@ -132,3 +132,15 @@ def test_hold_response_is_the_fourier_transform_of_its_kernel(hold):
     np.testing.assert_allclose(hold_response(f, fs, hold), ft, atol=HOLD_QUAD_TOL)
     with pytest.raises(DesignError, match="unknown hold"):
         hold_response(f, fs, "soh")
+
+
+@pytest.mark.parametrize("mode, mass", [("current-off", 0.0), ("current-off", 0.5),
+                                        ("current", 0.0)])
+def test_mechanics_from_poles_inverts_the_state_space_eigenvalues(mode, mass):
+    from hid.models.electromagnetic import mechanics_from_poles
+
+    act = thesis_actuator().with_specimen(M=mass)
+    lam = np.linalg.eigvals(act.state_space(mode)[0])
+    lam = lam[np.argmax(lam.imag)]
+    c, k = mechanics_from_poles(act.m, -lam.real, abs(lam))
+    assert c == pytest.approx(act.c_m, rel=REL) and k == pytest.approx(act.k, rel=REL)

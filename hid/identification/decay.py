@@ -22,6 +22,7 @@ from scipy import optimize, signal
 
 from hid.datasets.recording import Recording
 from hid.errors import ConvergenceError, DataFormatError
+from hid.models.electromagnetic import mechanics_from_poles
 
 #: a peak counts for the log decrement only if it stands this many noise sigmas clear
 PEAK_SNR = 10.0
@@ -102,7 +103,8 @@ class DecayAnalysis:
         """c_m = 2 m a and k = m w_n^2 from the mean decay, for a known moving mass m."""
         a, _ = self._stat("decay_rate")
         wn, _ = self._stat("omega_n")
-        return {"c_m": 2 * m * a, "k": m * wn ** 2}
+        c_m, k = mechanics_from_poles(m, a, wn)
+        return {"c_m": c_m, "k": k}
 
     def summary(self) -> dict[str, Any]:
         out: dict[str, Any] = {"n": len(self.decays), "decays": [d.summary() for d in

@@ -23,11 +23,11 @@ from hid.errors import ConvergenceError, DataFormatError, IdentifiabilityError, 
 from hid.identification.decay import DecayAnalysis
 from hid.identification.frf_estimation import FRFEstimate, amplitude_dependence
 from hid.identification.identifiability import (
-    COMBINATIONS,
     Identifiability,
     analyse,
     choose_free,
     combination_gradient,
+    combination_value,
 )
 from hid.identification.initial_guess import initial_guess
 from hid.identification.inputs import gather
@@ -387,11 +387,7 @@ def _combination_values(prob: Problem, post: Identifiability,
     out = []
     for c in post.combinations:
         grad = combination_gradient(c["name"], v, prob.free)
-        if c["name"] == "(c_m+K_d)/m":
-            value = (v["c_m"] + v["K_d"]) / v["m"]
-        else:
-            exps = COMBINATIONS[c["name"]](v)
-            value = float(np.prod([v[n] ** e for n, e in exps.items()]))
+        value = combination_value(c["name"], v)
         sd = float(np.sqrt(max(grad @ cov @ grad, 0.0))) * abs(value)
         out.append({**c, "value": value, "std": sd})
     post.combinations = out

@@ -151,6 +151,14 @@ def combination_gradient(name: str, values: dict[str, float], names: list[str]) 
     return np.array([g.get(n, 0.0) for n in names])
 
 
+def combination_value(name: str, values: dict[str, float]) -> float:
+    """The value of the combination ``name`` (a key of :data:`COMBINATIONS`)."""
+    if name == "(c_m+K_d)/m":
+        return (values["c_m"] + values["K_d"]) / values["m"]
+    exps = COMBINATIONS[name](values)  # a monomial: its log-gradient is its exponents
+    return float(np.prod([values[n] ** e for n, e in exps.items()]))
+
+
 def determined_combinations(values: dict[str, float], measured: list[str], null: np.ndarray,
                             unident: list[str]) -> list[dict[str, Any]]:
     """Catalogue combinations that involve an unidentifiable parameter yet are determined."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from hid.identification.problem import DecayItem, FRFItem, predict_path
+from hid.models.electromagnetic import mechanics_from_poles
 
 _POWER = {"x": 0, "v": 1, "a": 2}
 
@@ -58,15 +59,16 @@ def _mechanics(v: dict, items: list[FRFItem], decays: list[DecayItem], known: se
         wc, zc = p
         m = v["m"] + cur[0].added_mass
     if wc is not None:
+        c_m, k = mechanics_from_poles(m, zc * wc, wc)
         if "k" not in known:
-            v["k"] = m * wc ** 2
+            v["k"] = k
         if "c_m" not in known:
-            v["c_m"] = 2 * zc * wc * m
+            v["c_m"] = c_m
     if volt and (p := _peak(volt[0])):
         wv, zv = p
-        c = 2 * zv * wv * (v["m"] + volt[0].added_mass)
+        c, k = mechanics_from_poles(v["m"] + volt[0].added_mass, zv * wv, wv)
         if wc is None and "k" not in known:
-            v["k"] = (v["m"] + volt[0].added_mass) * wv ** 2
+            v["k"] = k
         if "K_d" not in known:
             v["K_d"] = max(c - v["c_m"], 0.05 * c)
 

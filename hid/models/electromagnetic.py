@@ -177,6 +177,15 @@ class EMActuator:
         return np.linalg.eigvals(self.state_space(mode)[0])
 
 
+def mechanics_from_poles(m: float, decay_rate: float, omega_n: float) -> tuple[float, float]:
+    """(c, k) of ``m s^2 + c s + k`` whose roots are ``-decay_rate +- j w_d``.
+
+    With ``|s| = omega_n``: ``c = 2 m decay_rate`` and ``k = m omega_n^2``; a current-off
+    decay gives (c_m, k), a current-mode resonance the same, a voltage-mode one (c, k).
+    """
+    return 2.0 * m * decay_rate, m * omega_n ** 2
+
+
 def thesis_actuator() -> EMActuator:
     """The actuator of thesis chapter 5 (c_m 5, c 11 N s/m) with its ~2 ms delays."""
     from hid.models.params import thesis_parameters

@@ -113,3 +113,26 @@ def test_reported_std_agrees_with_monte_carlo_spread(name, mc_runs=[]):  # noqa:
     assert MC_RATIO[0] < ratio < MC_RATIO[1], ratio
     inside = np.abs(vals - VALUES[name]) < 1.96 * stds
     assert inside.mean() >= 0.8  # 95 % intervals: >= 80 % of 30 (binomial 3-sigma)
+
+
+#: central differences of log(value) in log-parameters with step 1e-6: error ~ 1e-12
+LOG_GRAD_ABS = 1e-8
+#: a product of a few floats: round-off only
+VALUE_REL = 1e-12
+
+
+def test_combination_gradients_are_the_derivatives_of_their_values():
+    """Each catalogued gradient is d log(value) / d log(parameter), by central differences,
+    and the values are the named ratios (e.g. (c_m + K_d)/m = 11/2.275 for the thesis)."""
+    from hid.identification.identifiability import COMBINATIONS, combination_value
+
+    v = dict(VALUES, K_act=2e9, omega_a=180.0)
+    assert combination_value("(c_m+K_d)/m", v) == pytest.approx(11.0 / 2.275, rel=VALUE_REL)
+    assert combination_value("Bl^2/R", v) == pytest.approx(26.31 ** 2 / 3.58, rel=VALUE_REL)
+    for name, grad in COMBINATIONS.items():
+        g = grad(v)
+        for p in g:
+            up, dn = dict(v), dict(v)
+            up[p], dn[p] = v[p] * np.exp(1e-6), v[p] * np.exp(-1e-6)
+            num = (np.log(combination_value(name, up)) - np.log(combination_value(name, dn)))
+            assert num / 2e-6 == pytest.approx(g[p], abs=LOG_GRAD_ABS), (name, p)
