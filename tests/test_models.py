@@ -144,3 +144,19 @@ def test_mechanics_from_poles_inverts_the_state_space_eigenvalues(mode, mass):
     lam = lam[np.argmax(lam.imag)]
     c, k = mechanics_from_poles(act.m, -lam.real, abs(lam))
     assert c == pytest.approx(act.c_m, rel=REL) and k == pytest.approx(act.k, rel=REL)
+
+
+@pytest.mark.parametrize("c", [5.0, 11.0, 60.0, 200.0])  # under- and overdamped (c_crit 43.7)
+def test_decay_of_mechanics_gives_the_state_space_poles(c):
+    from hid.models.electromagnetic import decay_of_mechanics, mechanics_from_poles
+
+    act = thesis_actuator()
+    A = np.array([[0.0, 1.0], [-act.k / act.m, -c / act.m]])
+    lam = np.linalg.eigvals(A)
+    a, wd = decay_of_mechanics(act.m, c, act.k)
+    if wd >= 0:  # -a +- j w_d
+        np.testing.assert_allclose(np.sort_complex(lam), [-a - 1j * wd, -a + 1j * wd],
+                                   rtol=REL)
+        assert mechanics_from_poles(act.m, a, np.hypot(a, wd)) == pytest.approx((c, act.k))
+    else:  # overdamped: real roots -a -+ |w_d|
+        np.testing.assert_allclose(np.sort(lam.real), [-a + wd, -a - wd], rtol=REL)

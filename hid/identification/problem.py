@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hid.datasets.recording import FRF
-from hid.models.electromagnetic import EMActuator
+from hid.models.electromagnetic import EMActuator, decay_of_mechanics
 from hid.models.hydraulic import HydraulicActuator
 
 EM_NAMES = ("m", "c_m", "K_d", "k", "Bl", "L", "R", "G_c", "G_v")
@@ -107,10 +107,8 @@ class Problem:
                             item.added_mass, tau)
 
     def predict_decay(self, values: dict[str, float], item: DecayItem) -> tuple[float, float]:
-        m = values["m"] + item.added_mass
-        a = values["c_m"] / (2 * m)
-        w2 = values["k"] / m - a * a
-        return a, float(np.sqrt(w2)) if w2 > 0 else -float(np.sqrt(-w2))
+        """(a, w_d) of the current-off decay: the poles of m s^2 + c_m s + k."""
+        return decay_of_mechanics(values["m"] + item.added_mass, values["c_m"], values["k"])
 
 
 def is_delay(name: str) -> bool:

@@ -177,6 +177,18 @@ class EMActuator:
         return np.linalg.eigvals(self.state_space(mode)[0])
 
 
+def decay_of_mechanics(m: float, c: float, k: float) -> tuple[float, float]:
+    """(decay rate a, damped frequency w_d) of the roots ``-a +- j w_d`` of m s^2 + c s + k.
+
+    ``a = c / 2m`` and ``w_d = sqrt(k/m - a^2)``. Overdamped (real roots ``-a +- b``), the
+    second value is ``-b``: negative, so a fit can pass continuously through critical
+    damping. :func:`mechanics_from_poles` is the inverse.
+    """
+    a = c / (2.0 * m)
+    w2 = k / m - a * a
+    return a, float(np.sqrt(w2)) if w2 > 0 else -float(np.sqrt(-w2))
+
+
 def mechanics_from_poles(m: float, decay_rate: float, omega_n: float) -> tuple[float, float]:
     """(c, k) of ``m s^2 + c s + k`` whose roots are ``-decay_rate +- j w_d``.
 
