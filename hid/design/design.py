@@ -228,19 +228,23 @@ def _lst(v):
 
 def _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
               scheme) -> None:
-    if not np.isfinite(stiffness) or stiffness < 0:
+    if not np.isfinite(stiffness):
+        raise DesignError(f"stiffness = {stiffness} N/m is not a finite number; give K >= 0 "
+                          "(0 is free motion)")
+    if stiffness < 0:
         raise DesignError(f"stiffness = {stiffness} N/m is negative; give K >= 0 "
                           "(0 is free motion)")
-    if stiffness_range is not None and (stiffness_range[0] < 0 or
-                                        stiffness_range[1] <= stiffness_range[0]):
-        raise DesignError(f"stiffness range {stiffness_range} must be LO:HI with 0 <= LO < HI")
-    if delay is not None and not delay > 0:
+    if stiffness_range is not None and not (0 <= stiffness_range[0] < stiffness_range[1]
+                                            < np.inf):
+        raise DesignError(f"stiffness range {stiffness_range} must be LO:HI with "
+                          "0 <= LO < HI < inf")
+    if delay is not None and not 0 < delay < np.inf:
         raise DesignError(f"delay = {delay} s is not positive; give a delay > 0 s "
                           "(or leave it out)")
-    if dt is not None and not dt > 0:
+    if dt is not None and not 0 < dt < np.inf:
         raise DesignError(f"dt = {dt} s is not positive; give the controller step > 0 s")
-    if kp is not None and not kp > 0:
-        raise DesignError(f"kp = {kp} V/m must be > 0")
+    if kp is not None and not 0 < kp < np.inf:
+        raise DesignError(f"kp = {kp} V/m must be > 0 and finite")
     if not 0 < kp_fraction < 1:
         raise DesignError(f"kp_fraction = {kp_fraction} must be between 0 and 1 (e.g. 0.8)")
     if stiffness_error is not None and not 0 <= stiffness_error < 100:
@@ -375,8 +379,11 @@ def design(params, stiffness: float, stiffness_range: tuple[float, float] | None
     """
     stiffness = float(stiffness)
     _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error, scheme)
-    if specimen_mass < 0 or specimen_damping < 0:
-        raise DesignError("specimen mass and damping must be >= 0")
+    for name, value, unit in (("specimen mass", specimen_mass, "kg"),
+                              ("specimen damping", specimen_damping, "N s/m")):
+        if not 0 <= value < np.inf:
+            raise DesignError(f"{name} = {value} {unit} must be >= 0 and finite "
+                              "(0: none)")
     ps, structure, inputs = _load(params, structure)
     if ps.actuator == "hydraulic":
         return _design_hydraulic(ps, stiffness, stiffness_range, scheme, kp, kp_fraction,

@@ -44,14 +44,47 @@ def read_record(path: str | Path) -> GroundMotion:
     return read_accel_csv(p)
 
 
-def _kv(text: str, where: str) -> dict[str, str]:
+#: the keys each synthetic ground motion takes
+SYNTHETIC_KEYS = {"sine": ("f", "a", "T", "dt"), "square": ("f", "a", "T", "dt"),
+                  "multisine": ("f", "a", "T", "dt", "seed", "periods")}
+
+
+def _kv(text: str, where: str, kind: str) -> dict[str, str]:
     out = {}
+    allowed = SYNTHETIC_KEYS[kind]
     for item in filter(None, text.split(",")):
         k, sep, v = item.partition("=")
         if not sep:
             raise SimulationError(f"ground motion '{where}': '{item}' is not key=value")
+        if k.strip() not in allowed:
+            raise SimulationError(f"ground motion '{where}': unknown key '{k.strip()}'; "
+                                  f"{kind} takes {', '.join(allowed)}")
         out[k.strip()] = v.strip()
     return out
+
+
+def _number(kv: dict[str, str], key: str, default, where: str, kind=float):
+    try:
+        return kind(kv.get(key, default))
+    except ValueError:
+        raise SimulationError(f"ground motion '{where}': {key}={kv[key]} is not "
+                              f"{'a whole number' if kind is int else 'a number'}") from None
+
+
+def _band(f: str, kind: str) -> tuple[float, float]:
+    """The frequency (sine, square: one value) or band LO-HI (multisine) in Hz, checked."""
+    lo, _, hi = f.partition("-") if kind == "multisine" else (f, "", "")
+    try:
+        lo_f, hi_f = float(lo), float(hi or lo)
+    except ValueError:
+        raise SimulationError(f"{kind}: f = '{f}' is not "
+                              + ("LO-HI in Hz (for example f=0.5-20)" if kind == "multisine"
+                                 else "a frequency in Hz (for example f=1)")) from None
+    if not (np.isfinite(lo_f) and np.isfinite(hi_f) and 0 < lo_f <= hi_f):
+        raise SimulationError(f"{kind}: f = '{f}' needs 0 < "
+                              + ("LO <= HI (for example f=0.5-20)" if kind == "multisine"
+                                 else "f (for example f=1)"))
+    return lo_f, hi_f
 
 
 def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: float = 1e-3,
@@ -60,26 +93,29 @@ def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: floa
     period T, repeated ``periods`` times so the FRF can skip the first one)."""
     if not (T > 0 and dt > 0 and periods >= 1):
         raise SimulationError(f"{kind}: T = {T}, dt = {dt} and periods = {periods} must be > 0")
+    if kind not in SYNTHETIC_KEYS:
+        raise SimulationError(f"unknown synthetic ground motion '{kind}'")
+    if not np.isfinite(a):
+        raise SimulationError(f"{kind}: a = {a} must be a finite acceleration in m/s^2")
+    lo_f, hi_f = _band(str(f), kind)
     n = int(round(T * (periods if kind == "multisine" else 1) / dt)) + 1
     t = np.arange(n) * dt
     if kind in ("sine", "square"):
-        w = 2 * np.pi * float(f)
-        x = np.sin(w * t)
+        x = np.sin(2 * np.pi * lo_f * t)
         acc = a * (x if kind == "sine" else np.sign(x))
-    elif kind == "multisine":
-        lo, _, hi = f.partition("-")
-        lo_f, hi_f = float(lo), float(hi or lo)
+    else:
         period = T
         df = 1.0 / period
         k = np.arange(max(1, int(np.ceil(lo_f / df))), int(np.floor(hi_f / df)) + 1)
+        if k.size == 0:
+            raise SimulationError(f"multisine: no line of the period T = {T:g} s (spacing "
+                                  f"{df:g} Hz) lies in f = {f} Hz; widen the band or raise T")
         ph = np.random.default_rng(seed).uniform(0, 2 * np.pi, k.size)
         acc = np.cos(2 * np.pi * np.outer(t, k * df) + ph).sum(axis=1)
         acc *= a / np.sqrt(np.mean(acc[:-1] ** 2))
         return GroundMotion(dt, acc, f"multisine {lo_f:g}-{hi_f:g} Hz", "synthetic",
                             metadata={"lines_hz": (k * df).tolist(), "period": period,
                                       "periods": periods})
-    else:
-        raise SimulationError(f"unknown synthetic ground motion '{kind}'")
     return GroundMotion(dt, acc, f"{kind} {f} Hz", "synthetic")
 
 
@@ -92,12 +128,13 @@ def ground_motion(spec, dt: float = 1e-3) -> GroundMotion:
         return el_centro()
     kind, sep, rest = s.partition(":")
     if sep and kind in ("sine", "square", "multisine"):
-        kv = _kv(rest, s)
+        kv = _kv(rest, s, kind)
+        args = (kv.get("f", "1"), _number(kv, "a", 0.5, s), _number(kv, "T", 10.0, s),
+                _number(kv, "dt", dt, s), _number(kv, "seed", 0, s, int),
+                _number(kv, "periods", 3, s, int))
         try:
-            return synthetic(kind, kv.get("f", "1"), float(kv.get("a", 0.5)),
-                             float(kv.get("T", 10.0)), float(kv.get("dt", dt)),
-                             int(kv.get("seed", 0)), int(kv.get("periods", 3)))
-        except ValueError as exc:
+            return synthetic(kind, *args)
+        except SimulationError as exc:
             raise SimulationError(f"ground motion '{s}': {exc}") from None
     return read_record(s)
 

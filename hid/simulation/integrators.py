@@ -58,6 +58,10 @@ METHODS: dict[str, tuple[float, float, float, float, str]] = {
 }
 
 
+#: the methods whose alpha can be chosen (``integrator(name, alpha=...)``)
+ALPHA_METHODS = ("hht", "hughes_alpha", "alpha_os", "explicit_alpha", "modified_newmark")
+
+
 @dataclass(frozen=True)
 class IntegratorSpec:
     """A named method with its parameters."""
@@ -87,6 +91,11 @@ def integrator(name: str, alpha: float | None = None, beta: float | None = None,
     if name not in METHODS:
         raise SimulationError(f"unknown integrator '{name}'; use one of {', '.join(METHODS)}")
     a0, b0, g0, r0, _ = METHODS[name]
+    if alpha is not None and name not in ALPHA_METHODS:
+        raise SimulationError(f"{name} takes no alpha; alpha applies to "
+                              f"{', '.join(ALPHA_METHODS)}")
+    if rho is not None and name != "modified_newmark":
+        raise SimulationError(f"{name} takes no rho; rho applies to modified_newmark")
     a = a0 if alpha is None else float(alpha)
     if name in ("hht", "hughes_alpha", "alpha_os"):
         if not -1 / 3 - 1e-12 <= a <= 0.0:

@@ -369,6 +369,10 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     return res
 
 
+#: options that must be > 0 when given, and what leaving them out means
+POSITIVE_ARGS = {"duration": "the whole record", "u_max": "no amplifier limit"}
+
+
 def _check_args(actuator: str, dt: float, aliases: dict, **nums) -> None:
     if aliases:
         raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
@@ -379,6 +383,11 @@ def _check_args(actuator: str, dt: float, aliases: dict, **nums) -> None:
     for name, (val, lo) in nums.items():
         if val is not None and not (np.isfinite(val) and val >= lo):
             raise SimulationError(f"{name} = {val} must be a number >= {lo:g}")
+    for name in POSITIVE_ARGS:
+        val = nums.get(name, (None,))[0]
+        if val is not None and not val > 0:
+            raise SimulationError(f"{name} = {val} must be > 0 (leave it out for "
+                                  f"{POSITIVE_ARGS[name]})")
 
 
 def _part(progress, lo: float, hi: float):

@@ -132,3 +132,19 @@ def test_kp_and_fraction_together(params):
 
 def test_kp_above_the_limit(params):
     bad([params, "--stiffness", "1e3", "--scheme", "none", "--kp", "1e5"], "outside")
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--stiffness", "nan"], ["stiffness", "not a finite number"]),
+    (["--stiffness", "inf"], ["stiffness", "not a finite number"]),
+    (["--stiffness", "1e4", "--kp", "inf"], ["kp", "finite"]),
+    (["--stiffness", "1e4", "--dt", "inf"], ["dt", "not positive"]),
+    (["--stiffness", "1e4", "--stiffness-range", "0:inf"], ["stiffness range", "HI < inf"]),
+    (["--stiffness", "1e4", "--specimen-mass", "-1"], ["specimen mass", "kg", ">= 0"]),
+    (["--stiffness", "1e4", "--specimen-damping", "-2"], ["specimen damping", "N s/m"]),
+])
+def test_non_finite_and_negative_numbers_name_the_option(params, args, words):
+    for w in words:
+        bad([params, *args], w)
+    _, msg = run(params, *args)
+    assert "negative; give K" not in msg or args[1] == "-1"   # nan/inf are not "negative"

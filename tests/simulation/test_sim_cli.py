@@ -168,3 +168,37 @@ def test_k_i_outside_the_design_hybrid_bounds_warns(params, tmp_path):
     simulate(params, design=design, structure=structure, k_i=4900.0, duration=0.5,
              on_warning=seen.append)
     assert not any("outside the design" in w for w in seen)
+
+
+@pytest.mark.parametrize("spec,words", [
+    ("sine:f=-1", ["f = '-1'", "0 < f"]),
+    ("sine:g=1", ["unknown key 'g'", "f, a, T, dt"]),
+    ("sine:f=abc", ["'abc'", "frequency in Hz"]),
+    ("sine:a=x", ["a=x", "not a number"]),
+    ("multisine:f=20-0.5", ["20-0.5", "LO <= HI"]),
+    ("multisine:f=0.01-0.02,T=5", ["no line", "raise T"]),
+    ("multisine:seed=1.5", ["seed=1.5", "whole number"]),
+])
+def test_bad_synthetic_ground_motions_are_exit_2(params, tmp_path, spec, words):
+    r = runner.invoke(app, ["simulate", str(params), "--ground-motion", spec, "-o",
+                            str(tmp_path / "r.mcap")])
+    _bad(r, *words)
+    assert "RuntimeWarning" not in r.stderr and not (tmp_path / "r.mcap").exists()
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--integrator", "caa", "--alpha", "0.1"], ["caa takes no alpha", "hht"]),
+    (["--duration", "0"], ["duration", "> 0", "whole record"]),
+    (["--u-max", "0"], ["u_max", "> 0", "no amplifier limit"]),
+])
+def test_options_that_would_be_silently_wrong_are_exit_2(params, tmp_path, args, words):
+    r = runner.invoke(app, ["simulate", str(params), *args, "-o", str(tmp_path / "r.mcap")])
+    _bad(r, *words)
+
+
+def test_synthetic_sine_is_the_sine_asked_for():
+    from hid.simulation.excitation import ground_motion
+
+    gm = ground_motion("sine:f=2,a=0.3,T=1", dt=1e-3)
+    t = np.arange(len(gm.accel)) * gm.dt
+    np.testing.assert_allclose(gm.accel, 0.3 * np.sin(2 * np.pi * 2 * t), atol=1e-12)

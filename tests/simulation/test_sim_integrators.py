@@ -128,3 +128,14 @@ def test_central_difference_in_the_hybrid_loop_diverges_past_omega_two(W, diverg
     assert res.stable is not diverges
     assert (res.diverged_at is not None) is diverges
     assert any("unstable at Omega" in w for w in res.warnings) is diverges
+
+
+def test_alpha_and_rho_only_where_the_method_has_them():
+    from hid.errors import SimulationError
+
+    for name in ("caa", "la", "cd", "os", "chang"):
+        with pytest.raises(SimulationError, match=f"{name} takes no alpha"):
+            integrator(name, alpha=-0.1)
+    with pytest.raises(SimulationError, match="hht takes no rho"):
+        integrator("hht", rho=0.5)
+    assert integrator("hht", alpha=-0.2).alpha == -0.2
