@@ -306,18 +306,29 @@ def column_name(role: str, name: str, unit: str) -> str:
     return f"{role} [{unit}]" if name == role else f"{role}:{name} [{unit}]"
 
 
+def metadata_lines(meta: dict[str, Any], comment_lines: bool = False) -> list[str]:
+    """``# key: value`` lines for free metadata (read back by :func:`scan_head`).
+
+    ``added_mass`` is written in kg with its unit; with ``comment_lines`` a ``comments``
+    list becomes plain comment lines (as :func:`read_timeseries_csv` collects them).
+    """
+    meta = dict(meta)
+    lines = []
+    if "added_mass" in meta:
+        lines.append(f"# added_mass: {float(meta.pop('added_mass'))!r} kg")
+    for key, value in meta.items():
+        if comment_lines and key == "comments" and isinstance(value, list):
+            lines.extend(f"# {c}" for c in value)
+        else:
+            lines.append(f"# {key}: {format_meta_value(value)}")
+    return lines
+
+
 def recording_header_lines(rec: Recording) -> list[str]:
     """The ``# key: value`` lines that describe a recording."""
     lines = [f"# name: {format_meta_value(rec.name)}", f"# mode: {rec.mode}",
              f"# stimulus: {rec.stimulus}", f"# fs: {float(rec.fs)!r}"]
-    meta = dict(rec.metadata)
-    if "added_mass" in meta:
-        lines.append(f"# added_mass: {float(meta.pop('added_mass'))!r} kg")
-    for key, value in meta.items():
-        if key == "comments" and isinstance(value, list):
-            lines.extend(f"# {c}" for c in value)
-            continue
-        lines.append(f"# {key}: {format_meta_value(value)}")
+    lines += metadata_lines(rec.metadata, comment_lines=True)
     for ch in rec.channels:
         lines.append(f"# channel.{ch.name}.original_unit: {format_meta_value(ch.original_unit)}")
         for key, value in ch.metadata.items():

@@ -29,7 +29,14 @@ from typing import Any
 import numpy as np
 
 from hid.datasets import validate as V
-from hid.datasets.csv_io import CsvHead, format_meta_value, parse_meta_value, read_table, scan_head
+from hid.datasets.csv_io import (
+    CsvHead,
+    format_meta_value,
+    metadata_lines,
+    parse_meta_value,
+    read_table,
+    scan_head,
+)
 from hid.datasets.recording import FRF, ROLES
 from hid.errors import DataFormatError, UnitError
 from hid.fileio import write_text_atomic
@@ -178,11 +185,7 @@ def write_frf_csv(frf: FRF, path: str | os.PathLike, force: bool = False) -> Pat
     """Write an FRF table (real/imag in SI, exact floats, roles as metadata); atomic."""
     lines = [f"# name: {format_meta_value(frf.name)}", f"# input: {frf.input}",
              f"# output: {frf.output}", f"# mode: {frf.mode}"]
-    meta = dict(frf.metadata)
-    if "added_mass" in meta:
-        lines.append(f"# added_mass: {float(meta.pop('added_mass'))!r} kg")
-    meta.pop("problems", None)
-    lines += [f"# {k}: {format_meta_value(v)}" for k, v in meta.items()]
+    lines += metadata_lines({k: v for k, v in frf.metadata.items() if k != "problems"})
     names = ["frequency [Hz]", "real", "imag"]
     cols = [frf.freq_hz, frf.response.real, frf.response.imag]
     for name in ("coherence", "variance"):
