@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from fit_helpers import decay_signal
+from fit_helpers import coulomb_decay, decay_signal
 
 from hid.datasets.recording import Channel, Recording
 from hid.errors import DataFormatError
@@ -15,6 +15,12 @@ NOISE = 2e-6                      # m, LVDT noise
 SIGMAS = 4.0
 #: the exact log decrement on 50-sigma peaks is within this of the true zeta
 LOGDEC_REL = 0.01
+#: offset (m) and drift (m/s) of an 8 s record with 2 um noise: standard errors ~1e-8,
+#: so 1e-6 only allows for the decay model's imperfect start
+OFFSET_DRIFT_ABS = 1e-6
+#: zeta_eq51 = delta / 2 pi and zeta_logdec = delta / sqrt(4 pi^2 + delta^2) come from the
+#: same peaks up to their averaging: equal to 0.1 %
+EQ51_REL = 1e-3
 #: the thesis moving mass, stiffness and mechanical damping that WN and ZETA come from
 THESIS_M, THESIS_K, THESIS_CM = 2.275, 210.0, 5.0
 #: k = m w_n^2 from two 6 s decays: WN is rounded to 4 digits (6e-5) and w_n is measured
@@ -36,12 +42,12 @@ def test_damped_sinusoid_with_offset_and_drift():
     assert abs(d.decay_rate - a) < SIGMAS * d.std["decay_rate"]
     assert abs(d.omega_d - wd) < SIGMAS * d.std["omega_d"]
     assert abs(d.zeta - ZETA) < SIGMAS * d.std["zeta"]
-    assert abs(d.offset - 1.3e-3) < 1e-6
-    assert abs(d.drift - 2e-5) < 1e-6
+    assert abs(d.offset - 1.3e-3) < OFFSET_DRIFT_ABS
+    assert abs(d.drift - 2e-5) < OFFSET_DRIFT_ABS
     assert abs(d.zeta_logdec - ZETA) < LOGDEC_REL * ZETA
     # eq 5.1 is the small-damping form: it overestimates by 1/sqrt(1 - zeta^2)
     assert d.zeta_eq51 == pytest.approx(d.zeta_logdec / np.sqrt(1 - d.zeta_logdec ** 2),
-                                        rel=1e-3)
+                                        rel=EQ51_REL)
     assert d.envelope_kind == "viscous"
 
 
@@ -49,14 +55,7 @@ def test_coulomb_decay_has_linear_envelope():
     """Dry friction F: each half cycle the amplitude drops by 2F/k (exact piecewise solution)."""
     wn, k, fc = 9.6, 210.0, 0.06
     t = np.arange(0, 6, 1 / FS)
-    x = np.empty_like(t)
-    xs, t0, step = 4e-3, 0.0, fc / k
-    while abs(xs) > step:  # half cycle about the friction-shifted centre
-        c = step * np.sign(xs)
-        sel = (t >= t0) & (t < t0 + np.pi / wn)
-        x[sel] = c + (xs - c) * np.cos(wn * (t[sel] - t0))
-        xs, t0 = 2 * c - xs, t0 + np.pi / wn
-    x[t >= t0] = xs
+    x = coulomb_decay(t, 4e-3, wn, fc / k)
     x += np.random.default_rng(2).normal(0, NOISE, len(t))
     d = analyse_segment(t, x, FS)
     assert d.envelope_kind == "coulomb"
