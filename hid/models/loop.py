@@ -18,7 +18,7 @@ with a delay tau on ``u`` it is ``P_S + e^{-s tau} Bl (Kp - g_x - g_F S)``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -86,10 +86,10 @@ class PlantSS:
 def plant_state_space(act: EMActuator, spec: Specimen | None = None) -> PlantSS:
     """States [x, x', i] of actuator + rigid specimen; input coil voltage; outputs [x, F]."""
     spec = spec or Specimen()
-    mt, ct, kt = act.m + spec.M, act.c + spec.C, act.k + spec.K
-    Bl, L, R = act.Bl, act.L, act.R
-    A = np.array([[0.0, 1.0, 0.0], [-kt / mt, -ct / mt, Bl / mt], [0.0, -Bl / L, -R / L]])
-    B = np.array([[0.0], [0.0], [1.0 / L]])
+    # the actuator's voltage-mode state space with the specimen attached (plain coil)
+    loaded = replace(act, L2=None, R2=None).with_specimen(spec.K, spec.C, spec.M)
+    A = loaded.state_space("voltage")[0]
+    B = np.array([[0.0], [0.0], [1.0 / act.L]])  # coil voltage drives L di/dt
     # F = M a + C v + K x, with a from the second row of A
     force = spec.M * A[1] + np.array([spec.K, spec.C, 0.0])
     C = np.vstack([[1.0, 0.0, 0.0], force])
