@@ -26,8 +26,8 @@ from scipy.signal import cont2discrete
 from hid.design.gain_limits import kp_limits, largest_mass
 from hid.models.digital import discrete_plant
 from hid.models.electromagnetic import EMActuator
-from hid.models.loop import feedforward_gains, plant_state_space
-from hid.models.specimens import Specimen, spring
+from hid.models.loop import feedforward_gains
+from hid.models.specimens import spring
 
 __all__ = ["ff_gains", "ff_ratios", "discrete_dc_gains", "GainSchedule", "gain_schedule",
            "largest_mass"]
@@ -57,11 +57,11 @@ def discrete_dc_gains(act: EMActuator, K: float, h: float, method: str = "zoh") 
     n = dp.Phi.shape[0]
     x_per_u = float((dp.Cd[0] @ np.linalg.solve(np.eye(n) - dp.Phi, dp.Gamma)).item()
                     + dp.Dd[0, 0])
-    ss = plant_state_space(act, Specimen())
-    b = np.hstack([ss.B, [[0.0], [-1.0 / act.m], [0.0]]])
+    A, B, C, _ = act.state_space("voltage")          # inputs [stimulus, F], states [x, x', i]
+    b = np.column_stack([B[:, 0] / act.G_v, B[:, 1]])  # coil voltage = G_v x stimulus
     if act.k > 0:
         meth = "bilinear" if method == "tustin" else method
-        phi, gam, cd, dd, _ = cont2discrete((ss.A, b, ss.C[:1], np.zeros((1, 2))), h, method=meth)
+        phi, gam, cd, dd, _ = cont2discrete((A, b, C[:1], np.zeros((1, 2))), h, method=meth)
         st = cd @ np.linalg.solve(np.eye(n) - phi, gam) + dd
         g_f = float(-st[0, 1] / st[0, 0])
     else:  # no static equilibrium without a centring spring: use the s-domain ratio

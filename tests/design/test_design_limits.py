@@ -168,3 +168,25 @@ def test_eq_6_18_infinite_mass_limit():
     a = ACT
     big = float(kp_limits(a, "none", 0.0, M=1e9).kp_max)
     assert big == pytest.approx(a.Bl * a.R / a.L + a.c * a.R**2 / (a.Bl * a.L), rel=1e-6)
+
+
+COEF_REL = 1e-12   # same polynomial, computed two ways: round-off only
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("spec,E_F", [(Specimen(K=0.0), 1.0), (Specimen(K=5670.0), 0.6),
+                                      (Specimen(K=3000.0, C=40.0, M=1.5), 1.8)])
+def test_cubic_coefficients_are_hid_models_closed_loop(scheme, spec, E_F):
+    """The vectorised closed form is the characteristic polynomial of hid.models'
+    closed loop (state space of section 3.4), not a separate derivation: at Kp = 0 and its
+    slope in Kp (Bl on the constant term only)."""
+    from hid.design.gain_limits import cubic_coefficients
+
+    co = cubic_coefficients(ACT, scheme, spec.K, spec.C, spec.M, E_F)
+    mine = np.array([co.a3, co.a2, co.a1, co.a00], dtype=float)
+    den0 = np.asarray(closed_loop(ACT, 0.0, scheme, spec, E_F).den, float)
+    den1 = np.asarray(closed_loop(ACT, 1.0, scheme, spec, E_F).den, float)
+    scale = den0[0] / mine[0]
+    np.testing.assert_allclose(den0, scale * mine, rtol=COEF_REL)
+    np.testing.assert_allclose(den1 - den0, scale * np.array([0, 0, 0, ACT.Bl]),
+                               rtol=COEF_REL, atol=COEF_REL * abs(scale * ACT.Bl))
