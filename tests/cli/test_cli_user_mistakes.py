@@ -9,17 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.paramfile import write_params
-from hid.models.params import thesis_parameters
 
 runner = CliRunner()
-
-
-@pytest.fixture()
-def params(tmp_path):
-    p = tmp_path / "params.toml"
-    write_params(thesis_parameters(), p)
-    return p
 
 
 def _bad(result, *words):

@@ -18,13 +18,6 @@ runner = CliRunner()
 
 
 @pytest.fixture()
-def params(tmp_path):
-    p = tmp_path / "params.toml"
-    write_params(thesis_parameters(), p)
-    return p
-
-
-@pytest.fixture()
 def structure(tmp_path):
     p = tmp_path / "structure.toml"
     p.write_text('schema = "hid.structure/1"\nmasses = [3.502, 3.502, 3.502]\n'

@@ -17,13 +17,6 @@ from hid.simulation.simulate import simulate
 runner = CliRunner()
 
 
-@pytest.fixture()
-def params(tmp_path):
-    p = tmp_path / "params.toml"
-    write_params(thesis_parameters(), p)
-    return p
-
-
 def _bad(result, *words):
     out = result.stdout + (result.stderr or "")
     assert result.exit_code == 2, out

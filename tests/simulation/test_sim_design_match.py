@@ -5,19 +5,10 @@ import pytest
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.paramfile import write_params
-from hid.models.params import thesis_parameters
 from hid.models.structure import thesis_structure
 from hid.simulation.simulate import simulate
 
 runner = CliRunner()
-
-
-@pytest.fixture()
-def params(tmp_path):
-    p = tmp_path / "params.toml"
-    write_params(thesis_parameters(), p)
-    return p
 
 
 def _design(params, tmp_path, name, *args):
