@@ -379,11 +379,7 @@ def design(params, stiffness: float, stiffness_range: tuple[float, float] | None
     """
     stiffness = float(stiffness)
     _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error, scheme)
-    for name, value, unit in (("specimen mass", specimen_mass, "kg"),
-                              ("specimen damping", specimen_damping, "N s/m")):
-        if not 0 <= value < np.inf:
-            raise DesignError(f"{name} = {value} {unit} must be >= 0 and finite "
-                              "(0: none)")
+    _validate_specimen(specimen_mass, specimen_damping)
     ps, structure, inputs = _load(params, structure)
     if ps.actuator == "hydraulic":
         return _design_hydraulic(ps, stiffness, stiffness_range, scheme, kp, kp_fraction,
@@ -400,26 +396,13 @@ def design(params, stiffness: float, stiffness_range: tuple[float, float] | None
     schemes = {s: _scheme_design(act, s, spec, robust_grid, opts) for s in names}
     primary = "ff_if" if scheme == "all" else scheme
     pd = schemes[primary]
-    if not pd.feasible:
-        raise DesignError(f"scheme {primary} is unstable for every Kp with this specimen "
-                          f"(K = {stiffness:g} N/m, M = {specimen_mass:g} kg): {pd.note}; "
-                          "use another scheme or a lighter/stiffer specimen")
-    if pd.note:
-        raise DesignError(f"scheme {primary}: {pd.note}; choose --kp inside it or use "
-                          "--kp-fraction")
+    _check_primary(pd, primary, spec)
     top = max(hi, 2 * stiffness, 1e4) if stiffness_range is None else hi
     grid = np.linspace(0.0 if stiffness_range is None else lo, top, N_STIFF)
     res = DesignResult("electromagnetic", stiffness, stiffness_range, spec, schemes, primary,
                        pd.kp, kp_fraction, dt, delay, source, stiffness_error, grid, {},
                        inputs=inputs)
-    res.lab = _lab(ps)
-    if act.L2 is not None:
-        res.warnings.append("the parameter file's extended coil model (L2, R2) is not used: "
-                            "the loop models use the plain coil R + L s")
-    if res.lab is None:
-        res.warnings.append("no lab units: the parameter file lacks "
-                            "sensors.displacement.m_per_unit or G_v")
-    res.stiffness_ff = act.k + stiffness
+    _annotate(res, ps, act)
     res.options = {"stiffness": stiffness, "stiffness_range": _lst(stiffness_range),
                    "scheme": scheme, "kp": kp, "kp_fraction": kp_fraction, "dt": dt,
                    "delay": delay, "stiffness_error": stiffness_error,
@@ -427,6 +410,36 @@ def design(params, stiffness: float, stiffness_range: tuple[float, float] | None
     _curves(res, act, spec)
     _hybrid(res, act, structure, stiffness_error, design_k, kp)
     return res
+
+
+def _validate_specimen(specimen_mass: float, specimen_damping: float) -> None:
+    for name, value, unit in (("specimen mass", specimen_mass, "kg"),
+                              ("specimen damping", specimen_damping, "N s/m")):
+        if not 0 <= value < np.inf:
+            raise DesignError(f"{name} = {value} {unit} must be >= 0 and finite (0: none)")
+
+
+def _check_primary(pd: SchemeDesign, primary: str, spec: Specimen) -> None:
+    """The scheme the design is for must have a stable Kp (and the given Kp inside it)."""
+    if not pd.feasible:
+        raise DesignError(f"scheme {primary} is unstable for every Kp with this specimen "
+                          f"(K = {spec.K:g} N/m, M = {spec.M:g} kg): {pd.note}; "
+                          "use another scheme or a lighter/stiffer specimen")
+    if pd.note:
+        raise DesignError(f"scheme {primary}: {pd.note}; choose --kp inside it or use "
+                          "--kp-fraction")
+
+
+def _annotate(res: DesignResult, ps: ParameterSet, act: EMActuator) -> None:
+    """Lab units, the feedforward stiffness and the warnings about the parameter file."""
+    res.lab = _lab(ps)
+    if act.L2 is not None:
+        res.warnings.append("the parameter file's extended coil model (L2, R2) is not used: "
+                            "the loop models use the plain coil R + L s")
+    if res.lab is None:
+        res.warnings.append("no lab units: the parameter file lacks "
+                            "sensors.displacement.m_per_unit or G_v")
+    res.stiffness_ff = act.k + res.stiffness
 
 
 def _delay(ps: ParameterSet, delay: float | None) -> tuple[float | None, str]:

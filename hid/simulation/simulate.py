@@ -319,34 +319,22 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     t0 = time.perf_counter()
     ps, sha = _load_params(params)
     warnings = _Warnings(on_warning)
-    des = load_design(design, _params_path(params), warnings)
-    if "dt" in des and abs(des["dt"] - dt) > 1e-12:
-        warnings.append(f"the design was made for dt = {des['dt']:g} s; simulating at {dt:g} s")
-    st = _load_structure(structure)
-    if st.physical is None and not st.physical_dofs:
-        raise SchemaError("the structure has no physical spring; mark one (physical_spring = 1)")
+    des, st, spec_obj = _design_and_specimen(design, _params_path(params), structure,
+                                             specimen, specimen_options, dt, warnings)
     act = EMActuator.from_params(ps)
-    spec_obj = _specimen(specimen, st, specimen_options)
-    msg = _stiffness_warning(des, spec_obj.initial_stiffness)
-    if msg:
-        warnings.append(msg)
     integ = integrator(integrator_name, alpha=alpha, rho=rho)
     msg = _omega_warning(integ, st, dt)
     if msg:
         warnings.append(msg)
-    gm = ground_motion(ground_motion_spec, dt)
-    if scale != 1.0:
-        gm = scaled(gm, scale)
-    ag, w = on_grid(gm, dt, duration)
-    warnings += w
+    gm, ag = _excitation(ground_motion_spec, scale, dt, duration, warnings)
     dact_probe = (discretize(act, dt, delay, K=spec_obj.initial_stiffness)
                   if actuator == "model" else None)
     ctrl = _controller(act, dact_probe, spec_obj, des, scheme, kp, ki, kd, k_i, u_max, warnings)
     lead = ((act.delay("xs_v") if delay is None else delay) if extrapolation_lead is None
             else extrapolation_lead)
     rng = np.random.default_rng(seed)
-    noise = (rng.normal(0, noise_x, len(ag)) if noise_x else None,
-             rng.normal(0, noise_F, len(ag)) if noise_F else None)
+    noise = (rng.normal(0, noise_x, len(ag)) if noise_x else None,   # displacement sensor
+             rng.normal(0, noise_F, len(ag)) if noise_F else None)   # load cell
     numerical, limit = None, divergence_limit
     if compare_numerical or limit is None:
         numerical, limit = _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit,
@@ -367,6 +355,34 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
     _attach_frfs(res, gm, st.n)
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _design_and_specimen(design, params_path, structure, specimen, specimen_options,
+                         dt: float, warnings: list[str]):
+    """The design's gains, the structure and the specimen, with the warnings when the
+    design was made for another dt or specimen stiffness."""
+    des = load_design(design, params_path, warnings)
+    if "dt" in des and abs(des["dt"] - dt) > 1e-12:
+        warnings.append(f"the design was made for dt = {des['dt']:g} s; simulating at {dt:g} s")
+    st = _load_structure(structure)
+    if st.physical is None and not st.physical_dofs:
+        raise SchemaError("the structure has no physical spring; mark one (physical_spring = 1)")
+    spec_obj = _specimen(specimen, st, specimen_options)
+    msg = _stiffness_warning(des, spec_obj.initial_stiffness)
+    if msg:
+        warnings.append(msg)
+    return des, st, spec_obj
+
+
+def _excitation(spec, scale: float, dt: float, duration: float | None,
+                warnings: list[str]) -> tuple[GroundMotion, np.ndarray]:
+    """The ground motion (scaled) and its acceleration on the integration grid."""
+    gm = ground_motion(spec, dt)
+    if scale != 1.0:
+        gm = scaled(gm, scale)
+    ag, w = on_grid(gm, dt, duration)
+    warnings += w
+    return gm, ag
 
 
 #: options that must be > 0 when given, and what leaving them out means
