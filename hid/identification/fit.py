@@ -33,13 +33,14 @@ from hid.identification.initial_guess import initial_guess
 from hid.identification.inputs import gather
 from hid.identification.joint_fit import Solution, residuals, solve
 from hid.identification.problem import (
+    DELAY_SCALE,
     EXTENDED_NAMES,
     DecayItem,
     FRFItem,
     Problem,
     is_delay,
 )
-from hid.identification.uncertainty import correlation, covariance, si_std
+from hid.identification.uncertainty import combination_std, correlation, covariance, si_std
 from hid.identification.validation import FRFFit, frf_fit, leave_one_out
 from hid.models.params import (
     ParameterSet,
@@ -376,7 +377,7 @@ def _derived_delays(ps: ParameterSet, prob: Problem, cov: np.ndarray) -> None:
         i, j = prob.free.index(a), prob.free.index(b)
         g = np.zeros(len(prob.free))
         g[i], g[j] = 1.0, -1.0
-        sd = float(np.sqrt(max(g @ cov @ g, 0.0))) * 1e-3
+        sd = combination_std(g, cov) * DELAY_SCALE  # theta holds delays in ms
         val = _delay_check(out, ps[a] - ps[b], sd)
         ps.set(out, val, std=sd, status="estimated", note=f"derived: {a} - {b}")
 
@@ -388,7 +389,7 @@ def _combination_values(prob: Problem, post: Identifiability,
     for c in post.combinations:
         grad = combination_gradient(c["name"], v, prob.free)
         value = combination_value(c["name"], v)
-        sd = float(np.sqrt(max(grad @ cov @ grad, 0.0))) * abs(value)
+        sd = combination_std(grad, cov) * abs(value)  # grad is of log(value)
         out.append({**c, "value": value, "std": sd})
     post.combinations = out
     return out
