@@ -12,16 +12,18 @@ NAME = "design"
 HELP = ("Design the displacement loop for an identified actuator and a specimen: safe Kp "
         "range per feedforward scheme, feedforward gains, delay margin, hybrid-loop bounds "
         "and a recommendation; writes a hid.design/1 file.")
-EPILOG = ("Example: hid design params.toml --stiffness 4028 --stiffness-error 10 "
-          "--structure hid/datasets/examples/structure.toml --dt 1e-3 -o design.toml  (from "
-          "the repository root; params.toml from the hid fit example)")
+EPILOG = ("Example: hid design params.toml --structure hid/datasets/examples/structure.toml "
+          "--stiffness-error 10 --dt 1e-3 -o design.toml  (from the repository root; "
+          "params.toml from the hid fit example; the specimen is the structure's physical "
+          "spring unless --stiffness is given)")
 
 
 @handle_errors
 def command(
     params: Path = typer.Argument(..., help="Parameter file (hid.params/1)."),
-    stiffness: float = typer.Option(..., "--stiffness", help="Specimen stiffness K, N/m "
-                                    "(0 = free motion; the actuator's own k is added)."),
+    stiffness: float = typer.Option(None, "--stiffness", help="Specimen stiffness K, N/m "
+                                    "(0 = free motion; the actuator's own k is added); "
+                                    "default with --structure: its physical spring."),
     stiffness_range: str = typer.Option(None, "--stiffness-range",
                                         help="LO:HI range the stiffness may take, N/m."),
     scheme: str = typer.Option("all", "--scheme", help="none | ff_r | ff_x | ff_if | all."),

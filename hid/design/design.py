@@ -363,24 +363,35 @@ def _curves(res: DesignResult, act: EMActuator, spec: Specimen) -> None:
         res.schedule = gain_schedule(act, spec.K, res.schemes["ff_r"].kp, x)
 
 
-def design(params, stiffness: float, stiffness_range: tuple[float, float] | None = None,
+def design(params, stiffness: float | None, stiffness_range: tuple[float, float] | None = None,
            scheme: str = "all", kp: float | None = None, kp_fraction: float = 0.8,
            dt: float | None = None, delay: float | None = None,
            stiffness_error: float | None = None, structure=None,
            specimen_mass: float = 0.0, specimen_damping: float = 0.0) -> DesignResult:
     """Design the displacement loop for ``params`` (ParameterSet or parameter-file path).
 
-    ``stiffness`` is the specimen's K (N/m); ``stiffness_range`` (lo, hi) the range it
+    ``stiffness`` is the specimen's K (N/m); None takes the physical spring of
+    ``structure`` (one of the two is needed); ``stiffness_range`` (lo, hi) the range it
     may take (Kp is designed for lo); ``kp`` overrides ``kp_fraction`` x Kp_max;
     ``dt`` the controller step (s) for the sampled-loop limits; ``delay`` the loop delay
     (s) for the delay-robustness checks (default: the parameter file's tau_xs_v);
     ``stiffness_error`` (percent) the feedforward stiffness uncertainty; ``structure``
     (Structure or structure-file path) adds the hybrid-loop bounds.
     """
-    stiffness = float(stiffness)
-    _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error, scheme)
+    if stiffness is None and structure is None:
+        raise DesignError("no specimen stiffness: give --stiffness K in N/m, or --structure "
+                          "FILE whose physical spring is the specimen")
+    from_structure = stiffness is None
+    if not from_structure:
+        stiffness = float(stiffness)
+        _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
+                  scheme)
     _validate_specimen(specimen_mass, specimen_damping)
     ps, structure, inputs = _load(params, structure)
+    if from_structure:
+        stiffness = _physical_spring(structure, inputs.get("structure", "the structure"))
+        _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
+                  scheme)
     if ps.actuator == "hydraulic":
         return _design_hydraulic(ps, stiffness, stiffness_range, scheme, kp, kp_fraction,
                                  delay, inputs)
@@ -410,6 +421,14 @@ def design(params, stiffness: float, stiffness_range: tuple[float, float] | None
     _curves(res, act, spec)
     _hybrid(res, act, structure, stiffness_error, design_k, kp)
     return res
+
+
+def _physical_spring(structure: Structure, where: str) -> float:
+    """The specimen stiffness a structure file implies: its physical spring."""
+    if structure.physical is None and not structure.physical_dofs:
+        raise DesignError(f"{where}: the structure has no physical spring; mark one "
+                          "(physical_spring = 1) or give --stiffness")
+    return float(structure.physical_stiffness)
 
 
 def _validate_specimen(specimen_mass: float, specimen_damping: float) -> None:

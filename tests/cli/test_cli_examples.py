@@ -86,9 +86,9 @@ def test_fit_example_json_has_issue_3_keys(chain, tmp_path):
 def test_design_example_gives_a_stable_i_modification(chain):
     # the design example with --json instead of -o
     root, _ = chain
-    res = runner.invoke(app, ["design", str(root / "params.toml"), "--stiffness", "4028",
-                              "--stiffness-error", "10", "--structure",
-                              str(EXAMPLES / "structure.toml"), "--dt", "1e-3", "--json"])
+    res = runner.invoke(app, ["design", str(root / "params.toml"), "--structure",
+                              str(EXAMPLES / "structure.toml"), "--stiffness-error", "10",
+                              "--dt", "1e-3", "--json"])
     assert res.exit_code == 0, res.stderr
     s = json.loads(res.stdout)
     assert {"stiffness", "schemes", "kp", "delay_margin", "robust_stability", "hybrid",
@@ -98,6 +98,7 @@ def test_design_example_gives_a_stable_i_modification(chain):
         assert {"kp_max", "kp_min", "kp_max_discrete", "ff_gain"} <= set(d)
     hyb = s["hybrid"]
     assert hyb["k_i_min"] < s["recommendation"]["k_i"] < hyb["k_i_max"]
+    assert s["stiffness"] == 4028.0          # the bundled structure's physical spring
 
 
 def test_simulate_example_json_has_issue_5_keys_and_is_stable(chain):

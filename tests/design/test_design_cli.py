@@ -141,3 +141,21 @@ def test_non_finite_and_negative_numbers_name_the_option(params, args, words):
         bad([params, *args], w)
     _, msg = run(params, *args)
     assert "negative; give K" not in msg or args[1] == "-1"   # nan/inf are not "negative"
+
+
+def test_stiffness_defaults_to_the_structures_physical_spring(params, structure):
+    res, _ = run(params, "--structure", structure, "--stiffness-error", "10", "--json")
+    assert res.exit_code == 0, res.stderr
+    implied = json.loads(res.stdout)
+    res, _ = run(params, "--structure", structure, "--stiffness-error", "10",
+                 "--stiffness", "4028", "--json")
+    given = json.loads(res.stdout)
+    assert implied["stiffness"] == 4028.0
+    for key in ("kp", "recommendation", "hybrid", "schemes"):
+        assert implied[key] == given[key], key
+
+
+def test_no_stiffness_and_no_structure(params):
+    bad([params], "--stiffness")
+    with pytest.raises(DesignError, match="--structure"):
+        design(thesis_parameters(), None)
