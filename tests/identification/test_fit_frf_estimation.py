@@ -23,6 +23,11 @@ CHI_BAND = (0.55, 1.45)
 #: mean of 80 per-line variance estimates over theory, each from 40 periods (39 dof):
 #: 1 sigma is about 2 %, so 5 % is 2.5 sigma
 VAR_RATIO_TOL = 0.05
+#: mean |H1 - H|^2 / var over ~480 lines: the Bendat-Piersol variance is first order and
+#: counts 50 %-overlapping Hann segments as independent, so it is only good to tens of %
+WELCH_CHI_BAND = (0.6, 1.6)
+#: the same spectra summed in other block sizes: float64 round-off only
+SAME_SUMS_REL, SAME_SUMS_ABS = 1e-10, 1e-12
 
 
 def _ms_rec(mode="current", n_periods=10, seed=0, **kw):
@@ -108,7 +113,7 @@ def test_welch_h1_matches_truth_and_h2_is_biased_by_output_noise():
     band = (f1.freq_hz > 1) & (f1.freq_hz < 60)
     h = true_path(thesis(), "xs_v", f1.freq_hz[band], DELAYS["displacement"])
     chi = np.mean(np.abs(f1.response[band] - h) ** 2 / f1.variance[band])
-    assert 0.6 < chi < 1.6   # Bendat-Piersol variance with overlapping Hann segments
+    assert WELCH_CHI_BAND[0] < chi < WELCH_CHI_BAND[1]
     # H2 = Syy/Syx overestimates |H| by 1/coherence where output noise matters
     bias2 = np.median(np.abs(f2.response[band] / h)) - 1
     bias1 = np.median(np.abs(f1.response[band] / h)) - 1
@@ -122,9 +127,9 @@ def test_streaming_is_independent_of_block_size():
     b = estimate_from_blocks(lambda r: blocks_of(rec, r, 1 << 20), FS, rec.mode, rec.roles,
                              stimulus="random", nperseg=4096)
     for fa, fb in zip(a.frfs, b.frfs, strict=True):
-        np.testing.assert_allclose(fa.response, fb.response, rtol=1e-10)
+        np.testing.assert_allclose(fa.response, fb.response, rtol=SAME_SUMS_REL)
         if fa.coherence is not None:
-            np.testing.assert_allclose(fa.coherence, fb.coherence, atol=1e-12)
+            np.testing.assert_allclose(fa.coherence, fb.coherence, atol=SAME_SUMS_ABS)
 
 
 def test_energy_near_nyquist_and_low_coherence_flagged():
