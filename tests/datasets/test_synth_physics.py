@@ -75,7 +75,7 @@ def test_multisine_line_ratios_equal_the_model(mode, paths):
     for out, path in paths.items():
         f, ratio = _line_ratio(rec, out)
         np.testing.assert_allclose(ratio, act.response(path, f), rtol=EXACT_REL)
-    assert np.sqrt(np.mean(rec["displacement"] ** 2)) == pytest.approx(1.5e-3, rel=1e-9)
+    assert np.sqrt(np.mean(rec["displacement"] ** 2)) == pytest.approx(1.5e-3, rel=EXACT_REL)
 
 
 def _delay_fit(f, ratio, model_no_delay):
