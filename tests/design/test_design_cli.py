@@ -159,3 +159,17 @@ def test_no_stiffness_and_no_structure(params):
     bad([params], "--stiffness")
     with pytest.raises(DesignError, match="--structure"):
         design(thesis_parameters(), None)
+
+
+def test_text_output_shows_the_sampled_limits_when_dt_is_given(params):
+    res, _ = run(params, "--stiffness", "1e4", "--dt", "1e-3", "--json")
+    s = json.loads(res.stdout)
+    text, _ = run(params, "--stiffness", "1e4", "--dt", "1e-3")
+    assert text.exit_code == 0
+    for name, d in s["schemes"].items():
+        line = next(ln for ln in text.stdout.splitlines() if ln.split()[:1] == [name])
+        assert f"sampled {d['kp_max_discrete']:.4g}" in line, line
+        assert f"({d['kp_max_discrete_all']['zoh_delay']:.4g} with a 1-step delay)" in line
+        assert d["kp_max_discrete"] < d["kp_max"]   # sampling with ZOH lowers the limit
+    plain, _ = run(params, "--stiffness", "1e4")
+    assert "sampled" not in plain.stdout
