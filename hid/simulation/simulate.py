@@ -351,7 +351,7 @@ def simulate(params, design=None, structure=None, ground_motion_spec="elcentro",
                      lead, noise_x, noise_F, limit, loop, fast)
     res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=list(warnings),
                            loop_spectral_radius=radius, numerical=numerical)
-    _verdict(res, k, radius, limit)
+    _verdict(res, k, radius, limit, _unstable_hint(ctrl, actuator, numerical, k))
     _attach_frfs(res, gm, st.n)
     res.elapsed_s = time.perf_counter() - t0
     return res
@@ -452,17 +452,26 @@ def _ideal_force(spec_obj, r: np.ndarray, dt: float) -> np.ndarray:
     return np.array([spec_obj.force(x, vi, ai) for x, vi, ai in zip(r, v, a, strict=True)])
 
 
-def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: float) -> None:
+def _unstable_hint(ctrl: ControllerSpec, actuator: str, numerical, k: int | None) -> str:
+    """What to try when the hybrid loop (but not the numerical solution) is unstable."""
+    if actuator != "model" or ctrl.k_i != 0.0 or numerical is None:
+        return ""
+    return ("; without I-modification the actuator's lag feeds energy into the structure: "
+            "give --k-i (hid design --structure gives its stable range) or use --design")
+
+
+def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: float,
+             hint: str = "") -> None:
     if k is not None:
         res.stable, res.diverged_at = False, float(k * res.h)
         res.message = (f"the hybrid loop diverged at t = {k * res.h:.4f} s (a displacement "
-                       f"exceeded {limit:.3g} m); the run was stopped there")
+                       f"exceeded {limit:.3g} m); the run was stopped there{hint}")
         if res.numerical is not None:
             res.numerical = {n: v[:k + 1] for n, v in res.numerical.items()}
     elif radius is not None and radius > 1 + RADIUS_TOL:
         res.stable = False
         res.message = (f"the hybrid loop is unstable (spectral radius {radius:.8f} > 1) although "
-                       "the response stayed below the divergence limit within the record")
+                       f"the response stayed below the divergence limit within the record{hint}")
     if res.message:
         res.warnings.append(res.message)
 

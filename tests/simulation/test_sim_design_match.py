@@ -55,3 +55,15 @@ def test_progress_is_monotone_and_covers_both_runs(params, specimen):
     assert f.size >= 2 and np.all(np.diff(f) >= 0) and f[0] >= 0 and f[-1] <= 1.0
     # the numerical reference fills the first half, the hybrid run the second
     assert np.any(f <= 0.5) and np.any(f > 0.5) and f[-1] == pytest.approx(1.0)
+
+
+def test_unstable_without_i_modification_says_what_to_try(params):
+    """The default 3-DOF chain diverges without K_I (the actuator lag adds energy, so the
+    energy error is positive); the hint names --k-i, and with K_I the same run is stable."""
+    bare = simulate(params, kp=925.0, duration=10.0)
+    assert bare.stable is False and bare.energy_error() > 0
+    assert "--k-i" in bare.message and "hid design --structure" in bare.message
+    fixed = simulate(params, kp=925.0, k_i=4900.0, duration=10.0)
+    assert fixed.stable is True and fixed.message in ("", None)
+    ideal = simulate(params, kp=925.0, actuator="ideal", duration=10.0)
+    assert "--k-i" not in (ideal.message or "")       # no actuator lag: no such hint
