@@ -58,7 +58,7 @@ def command(
     noise_f: float = typer.Option(0.0, "--noise-f", help="Load-cell noise std (N)."),
     u_max: float = typer.Option(None, "--u-max", help="Amplifier limit on the coil voltage "
                                 "(V)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sensor noise."),
     duration: float = typer.Option(None, "--duration", help="Simulate only this long (s)."),
     csv: Path = typer.Option(None, "--csv", help="Also write CSV files into this directory."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),

@@ -32,7 +32,8 @@ def command(
                                 show_default=False),
     csv_dir: Path = typer.Option(None, "--csv", metavar="DIR",
                                  help="Also write every recording and FRF as CSV into DIR."),
-    seed: int = typer.Option(0, "--seed", help="Random seed (noise, phases); reproducible."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Random seed (noise, phases); "
+                             "reproducible."),
     fs: float = typer.Option(1000.0, "--fs", help="Sample rate in Hz."),
     k3: float = typer.Option(0.0, "--k3", help="Rubber-band stiffening k3 x^3, in N/m^3."),
     friction: float = typer.Option(0.0, "--friction", help="Coulomb friction force, in N."),

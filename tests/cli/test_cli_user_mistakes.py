@@ -104,3 +104,16 @@ def test_closed_stdout_pipe_is_not_an_error():
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 0, err
     assert "internal error" not in err and "Traceback" not in err and "Broken" not in err
+
+
+@pytest.mark.parametrize("cmd", [
+    ["synth", "{params}", "-o", "{tmp}/s.mcap"],
+    ["simulate", "{params}", "-o", "{tmp}/r.mcap", "--duration", "1"],
+])
+def test_negative_seed_is_a_usage_error(params, tmp_path, cmd):
+    argv = [a.format(params=params, tmp=tmp_path) for a in cmd]
+    res = runner.invoke(app, [*argv, "--seed", "-1"])
+    out = res.stdout + res.stderr
+    assert res.exit_code == 2 and "Traceback" not in out and "internal error" not in out
+    assert "--seed" in res.stderr and "greater than or equal to 0" in res.stderr
+    assert not list(tmp_path.glob("*.mcap"))
