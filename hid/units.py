@@ -7,9 +7,16 @@ original unit is kept in the channel's metadata. An unknown unit raises
 
 from __future__ import annotations
 
+import math
+import re
 from typing import Any
 
 from hid.errors import UnitError
+
+#: a number (optionally with exponent, or inf/nan to reject them clearly) and a unit
+_QUANTITY = re.compile(
+    r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:inf|nan))\s*(.*?)\s*$",
+    re.IGNORECASE)
 
 G0 = 9.80665  # m/s^2, standard gravity
 INCH = 0.0254  # m
@@ -83,16 +90,17 @@ def quantity_factor(unit: str, quantity: str, where: str = "") -> float:
 
 
 def parse_quantity(text: str, quantity: str, where: str = "") -> float:
-    """Parse ``"8.017 g"`` into SI (kg for mass). A bare number is taken as SI."""
-    parts = str(text).strip().split(None, 1)
-    try:
-        value = float(parts[0])
-    except (ValueError, IndexError):
+    """Parse ``"8.017 g"`` or ``"8.017g"`` into SI (kg for mass). A bare number is SI."""
+    match = _QUANTITY.match(str(text))
+    if match is None:
         loc = f"{where}: " if where else ""
-        raise UnitError(f"{loc}cannot read a number from '{text}'") from None
-    if len(parts) == 1:
-        return value
-    return value * quantity_factor(parts[1], quantity, where)
+        raise UnitError(f"{loc}cannot read a number from '{text}' (write e.g. '8.017 g')")
+    value = float(match.group(1))
+    if not math.isfinite(value):
+        loc = f"{where}: " if where else ""
+        raise UnitError(f"{loc}'{text}' is not a finite number")
+    unit = match.group(2).strip()
+    return value * quantity_factor(unit, quantity, where) if unit else value
 
 
 def to_si(values: Any, unit: str, role: str, where: str = "") -> tuple[Any, str]:

@@ -72,3 +72,10 @@ def test_missing_and_broken_files_are_one_line_errors(tmp_path):
     bad.write_text('schema = "hid.params/1\n')
     with pytest.raises(SchemaError, match=r"bad\.toml: not valid TOML .*fix the syntax"):
         read_params(bad)
+
+
+def test_binary_file_is_not_a_parameter_file(tmp_path):
+    p = tmp_path / "session.mcap"
+    p.write_bytes(b"\x89MCAP0\r\n" + bytes(range(256)))
+    with pytest.raises(SchemaError, match="binary file, not a parameter file"):
+        read_params(p)

@@ -23,7 +23,9 @@ def load_toml(path: str | os.PathLike, kind: str) -> dict[str, Any]:
         return tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise SchemaError(f"{p}: no such {kind}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except UnicodeDecodeError:
+        raise SchemaError(f"{p}: is a binary file, not a {kind} (a TOML text file)") from None
+    except tomllib.TOMLDecodeError as exc:
         raise SchemaError(f"{p}: not valid TOML ({exc}); fix the syntax") from None
 
 

@@ -39,6 +39,18 @@ def _is_decay(rec: Recording) -> bool:
     return rec.mode == "current-off" or rec.stimulus == "decay"
 
 
+class _MassTable(dict):
+    """Added masses by input name; remembers which names matched an input."""
+
+    def __init__(self, masses: dict[str, float]) -> None:
+        super().__init__(masses)
+        self.used: set[str] = set()
+
+    def __getitem__(self, key: str) -> float:
+        self.used.add(key)
+        return super().__getitem__(key)
+
+
 def _added(mapping: dict[str, float], *keys: str) -> float | None:
     for k in keys:
         if not k:
@@ -120,12 +132,17 @@ def gather(data, added_mass: dict[str, float] | None = None, progress=None,
     items = data if isinstance(data, list | tuple) else [data]
     if not items:
         raise DataFormatError("no data given; pass recordings, FRF files or a session MCAP")
-    added = dict(added_mass or {})
+    added = _MassTable(added_mass or {})
     g = Gathered()
     for i, item in enumerate(items):
         _gather_one(g, item, added, **opts)
         if progress:
             progress((i + 1) / len(items))
+    unused = sorted(set(added) - added.used)
+    if unused:
+        raise DataFormatError(
+            f"--added-mass {unused[0]}=...: '{unused[0]}' matches no input file, recording or "
+            "FRF; use a file name given to hid fit or a name shown by 'hid info'")
     if not g.fit_frfs and not g.decays.decays:
         raise DataFormatError("the inputs hold no FRF and no decay to fit; give recordings "
                               "with a stimulus and a response, FRF tables or CURRENT OFF decays")
