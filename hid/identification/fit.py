@@ -305,9 +305,12 @@ def _solve(prob: Problem, n_starts: int, max_nfev: int) -> Solution:
 def _check_identifiable(res: Identifiability, prob: Problem, names: list[str],
                         strict: bool) -> None:
     if not res.identifiable:
+        combos = [c["name"] for c in res.combinations]
+        only = f" (only the combinations {', '.join(combos)})" if combos else ""
         raise IdentifiabilityError(
-            "singular Jacobian: the supplied data determine none of the parameters "
-            f"({', '.join(names)}); add FRFs with a stimulus and a response or a decay")
+            f"singular Jacobian: the supplied data determine none of {', '.join(names)} on "
+            f"its own{only}; fix one with --known (a decay needs the moving mass, e.g. "
+            "--known m=2.275) or add FRFs with a stimulus and a response")
     if strict and (res.unidentifiable or res.unmeasured):
         full = analyse(prob, names, suggest=True)
         hint = "; ".join(full.explanations)

@@ -117,6 +117,16 @@ def test_added_mass_option_separates_m_and_bl(tmp_path):
         assert p["status"] == "estimated" and abs(p["value"] - truth) < Z_MAX * p["std"], name
 
 
+def test_single_decay_without_mass_says_to_give_it(tmp_path):
+    """A decay fixes c_m/m and k/m only: the message names them and the --known m fix."""
+    t = np.arange(0, 8, 1e-3)
+    wn, zeta = np.sqrt(210 / 2.275), 5 / (2 * np.sqrt(210 * 2.275))
+    x = decay_signal(t, 3e-3, wn, zeta) + np.random.default_rng(3).normal(0, 2e-6, len(t))
+    f = _csv(tmp_path / "decay.csv", ["time [s]", "displacement [in]"], np.c_[t, x / 0.0254],
+             {"mode": "current-off", "stimulus": "decay"})
+    _bad([f, "-o", tmp_path / "p.toml"], "c_m/m", "k/m", "--known m=")
+
+
 def test_added_mass_naming_no_input_is_an_error(tmp_path):
     """A misspelt --added-mass target must not be ignored: m and Bl would stay unseparated."""
     a = _zma(tmp_path)
