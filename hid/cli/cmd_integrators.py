@@ -20,8 +20,8 @@ def command(
     points: int = typer.Option(40, "--points", help="Number of (log-spaced) Omega values."),
     names: str = typer.Option(None, "--names", help="Comma-separated integrators (default all)."),
     zeta: float = typer.Option(0.0, "--zeta", help="Structural damping ratio of the SDOF."),
-    output: Path = typer.Option(None, "-o", "--output", help="Write a plot (PNG/PDF) if "
-                                "hid.reports can draw it."),
+    output: Path = typer.Option(None, "-o", "--output", help="Also write the plot "
+                                "(.png, .svg or .pdf)."),
     json_out: bool = typer.Option(False, "--json", help="Print the data as JSON."),
     force: bool = typer.Option(False, "--force", help="Overwrite an existing plot."),
 ) -> None:
@@ -66,9 +66,7 @@ def _f(v: float) -> str:
 
 
 def _plot(props, output: Path, force: bool) -> None:
-    try:
-        from hid.reports import plot_integrators  # type: ignore[attr-defined]
-    except ImportError:
-        err("warning: hid.reports has no integrator plot yet; data only, no plot written")
-        return
+    from hid.reports.integrators import plot_integrators
+
     plot_integrators(props, output, force=force)
+    err(f"wrote {output}")
