@@ -154,8 +154,10 @@ def find_segments(x: np.ndarray, fs: float) -> list[tuple[int, int]]:
     segs = []
     for i, (a, _b) in enumerate(bursts):
         lo = max(a - int(period), 0)
-        hi = min(a + int(period), len(x))
         base = np.median(x[min(_b, len(x) - 1):]) if _b < len(x) else np.median(x)
+        hi = _first_swing(x[:_b] - base, a)
+        if hi >= _b:  # motion that never swings through the rest position: a push
+            continue
         peak = lo + int(np.argmax(np.abs(x[lo:hi] - base)))
         # a hold before the release is not part of the free response: start where the
         # motion departs from the held value (any start after the release fits exactly)
@@ -168,6 +170,23 @@ def find_segments(x: np.ndarray, fs: float) -> list[tuple[int, int]]:
         stop = bursts[i + 1][0] - int(period) if i + 1 < len(bursts) else len(x)
         segs.append((start, max(stop, start + 1)))
     return segs
+
+
+def _first_swing(dev: np.ndarray, a: int) -> int:
+    """Index where the first swing after the release crosses the rest position.
+
+    The release is the largest excursion before that crossing, even when the actuator
+    was pushed there slowly (a ramp) and held: the burst of motion then starts with the
+    push, more than a period before the release. The crossing is taken once |dev| has
+    reached half its burst maximum, so noise around the rest position does not count.
+    """
+    seg = dev[a:]
+    if len(seg) < 2:
+        return len(dev)
+    big = np.flatnonzero(np.abs(seg) >= 0.5 * np.max(np.abs(seg)))
+    j = int(big[0])
+    flips = np.flatnonzero(np.sign(seg[j:]) != np.sign(seg[j]))
+    return a + j + int(flips[0]) if len(flips) else len(dev)
 
 
 def _peaks(t: np.ndarray, u: np.ndarray, period_n: float, floor: float):

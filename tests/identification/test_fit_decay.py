@@ -113,3 +113,17 @@ def test_decay_model_matches_current_off_eigenvalues():
         lam = lam[np.argmax(lam.imag)]
         assert a == pytest.approx(-lam.real, rel=1e-12)
         assert wd == pytest.approx(lam.imag, rel=1e-12)
+
+
+@pytest.mark.parametrize("ramp, hold", [(1.0, 0.5), (2.0, 0.0), (3.0, 2.0), (5.0, 0.2)])
+def test_push_then_release_starts_at_the_release(ramp, hold):
+    """An engineer pushes the actuator slowly to the offset (a ramp), may hold, releases:
+    the push is not part of the free decay, which is the analytic one from the release."""
+    rng = np.random.default_rng(4)
+    t = np.arange(0, 8 + ramp + hold, 1 / FS)
+    x = decay_signal(np.clip(t - ramp - hold, 0, None), 3e-3, WN, ZETA)
+    x = np.where(t < ramp, 3e-3 * t / ramp, x) + rng.normal(0, NOISE, len(t))
+    (d,) = analyse_recording(_rec(x)).decays
+    assert ramp + hold <= d.t_start < ramp + hold + 0.1  # after the release, within 0.1 s
+    assert abs(d.zeta - ZETA) < SIGMAS * d.std["zeta"]
+    assert abs(d.omega_d - WN * np.sqrt(1 - ZETA ** 2)) < SIGMAS * d.std["omega_d"]
