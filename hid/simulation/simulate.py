@@ -136,12 +136,18 @@ class _Warnings(list):
 
 def _load_params(params) -> tuple[ParameterSet, str | None]:
     if isinstance(params, ParameterSet):
-        return params, None
-    from hid.datasets.paramfile import read_params
-    from hid.fileio import sha256_file
+        ps, sha = params, None
+    else:
+        from hid.datasets.paramfile import read_params
+        from hid.fileio import sha256_file
 
-    ps = read_params(params)
-    return ps, sha256_file(params)
+        ps, sha = read_params(params), sha256_file(params)
+    if ps.actuator != "electromagnetic":
+        where = "parameter set" if sha is None else str(params)
+        raise SimulationError(f"{where}: is for a {ps.actuator} actuator; the simulation "
+                              "models electromagnetic actuators only (hid design covers "
+                              "hydraulic ones)")
+    return ps, sha
 
 
 def _params_path(params) -> str | None:

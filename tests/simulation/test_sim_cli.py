@@ -11,7 +11,7 @@ from hid.cli.main import app
 from hid.datasets.mcap_io import read_session
 from hid.datasets.paramfile import write_params
 from hid.errors import DataFormatError, SchemaError
-from hid.models.params import thesis_parameters
+from hid.models.params import ParameterSet, thesis_parameters
 from hid.simulation.simulate import simulate
 
 runner = CliRunner()
@@ -195,3 +195,15 @@ def test_synthetic_sine_is_the_sine_asked_for():
     gm = ground_motion("sine:f=2,a=0.3,T=1", dt=1e-3)
     t = np.arange(len(gm.accel)) * gm.dt
     np.testing.assert_allclose(gm.accel, 0.3 * np.sin(2 * np.pi * 2 * t), atol=1e-12)
+
+
+def test_hydraulic_parameter_file_is_refused_clearly(tmp_path):
+    """hid simulate models the electromagnetic actuator only: say so, naming the file."""
+    ps = ParameterSet("hydraulic")
+    for name, value in (("K_act", 2e9), ("p", 100.0), ("zeta_a", 0.1), ("omega_a", 150.0)):
+        ps.set(name, value, status="known")
+    p = write_params(ps, tmp_path / "hyd.toml")
+    res = CliRunner().invoke(app, ["simulate", str(p), "-o", str(tmp_path / "run.mcap")])
+    assert res.exit_code == 2
+    assert "hyd.toml" in res.stderr and "electromagnetic" in res.stderr
+    assert not (tmp_path / "run.mcap").exists()
