@@ -102,14 +102,15 @@ def test_impedance_alone_reports_unidentifiable(tmp_path):
     assert any("added mass" in e for e in s["identifiability"]["explanations"])
 
 
-def test_added_mass_option_separates_m_and_bl(tmp_path):
+@pytest.mark.parametrize("mass", ["500 g", "500g"])  # a unit with or without the space
+def test_added_mass_option_separates_m_and_bl(tmp_path, mass):
     rng = np.random.default_rng(1)
     f = np.geomspace(1, 500, 100)
     a = write_zma(noisy_frf(thesis(), "ui_v", f, 0.003, rng), tmp_path / "free.zma")
     b = write_zma(noisy_frf(thesis(), "ui_v", f, 0.003, rng, added_mass=0.5),
                   tmp_path / "mass.zma")
     res, text = _run(a, b, "-o", tmp_path / "p.toml", "--json", "--added-mass",
-                     "mass.zma=500 g")
+                     f"mass.zma={mass}")
     assert res.exit_code == 0, text
     s = json.loads(res.stdout)
     for name, truth in (("m", 2.275), ("Bl", 26.31), ("k", 210.0)):
@@ -133,18 +134,6 @@ def test_added_mass_naming_no_input_is_an_error(tmp_path):
     _bad([a, "-o", tmp_path / "p.toml", "--added-mass", "typo.zma=8g"], "typo.zma",
          "hid info")
     assert not (tmp_path / "p.toml").exists()
-
-
-def test_added_mass_without_space_between_number_and_unit(tmp_path):
-    rng = np.random.default_rng(1)
-    f = np.geomspace(1, 500, 100)
-    a = write_zma(noisy_frf(thesis(), "ui_v", f, 0.003, rng), tmp_path / "free.zma")
-    b = write_zma(noisy_frf(thesis(), "ui_v", f, 0.003, rng, added_mass=0.5),
-                  tmp_path / "mass.zma")
-    res, text = _run(a, b, "-o", tmp_path / "p.toml", "--json", "--added-mass", "mass.zma=500g")
-    assert res.exit_code == 0, text
-    m = json.loads(res.stdout)["parameters"]["m"]
-    assert abs(m["value"] - 2.275) < Z_MAX * m["std"]
 
 
 @pytest.mark.parametrize("known", ["X=3", "R=abc", "R"])
