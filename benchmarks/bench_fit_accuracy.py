@@ -201,10 +201,10 @@ def _transducer_run(coil: str, band, velocity: bool, seed: int) -> dict:
     t = time.perf_counter()
     r = fit(frfs, band=band)
     out = {"seconds": time.perf_counter() - t,
-           "model": next(m["model"] for m in r.models if m.get("selected"))}
+           "model": next(m.model for m in r.models if m.selected)}
     for name, truth in (("Bl", w.Bl), ("Mms", w.Mms), ("Re", w.Re)):
         q = r.thiele_small[name]
-        out[name] = {"rel_error": q["value"] / truth - 1, "z": (q["value"] - truth) / q["std"]}
+        out[name] = {"rel_error": q.value / truth - 1, "z": (q.value - truth) / q.std}
     return out
 
 

@@ -174,7 +174,7 @@ def _table(result) -> None:
         typer.echo(f"identifiability: {line}")
     _decay_lines(result)
     _models(result)
-    if result.thiele_small:
+    if result.thiele_small is not None:
         _thiele_small(result.thiele_small)
 
 
@@ -195,18 +195,16 @@ def _models(result) -> None:
     if len(result.models) < 2:
         return
     for m in result.models:
-        mark = "selected" if m.get("selected") else ("rejected: " + m["rejected"][:60]
-                                                       if "rejected" in m else "")
-        bic = f"BIC {m['bic']:.1f}" if "bic" in m else ""
-        typer.echo(f"model: {m['model']:<55}{bic:>14}  {mark}")
+        mark = "selected" if m.selected else ("rejected: " + m.rejected[:60]
+                                              if m.rejected is not None else "")
+        bic = f"BIC {m.bic:.1f}" if m.bic is not None else ""
+        typer.echo(f"model: {m.model:<55}{bic:>14}  {mark}")
 
 
-def _thiele_small(ts: dict) -> None:
+def _thiele_small(ts) -> None:
     typer.echo(f"{'Thiele-Small':<12}{'value':>14}{'std':>12}  unit")
     for n, q in ts.items():
-        if n == "notes":
-            continue
-        std = f"{q['std']:.3g}" if q["std"] is not None else "-"
-        typer.echo(f"{n:<12}{q['value']:>14.6g}{std:>12}  {q['unit']}")
-    for note in ts.get("notes", []):
+        std = f"{q.std:.3g}" if q.std is not None else "-"
+        typer.echo(f"{n:<12}{q.value:>14.6g}{std:>12}  {q.unit}")
+    for note in ts.notes:
         typer.echo(f"thiele-small: {note}")

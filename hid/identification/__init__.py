@@ -1,7 +1,9 @@
 """Identification: from decays, recordings and FRF tables to physical parameters.
 
 - :func:`hid.identification.fit.fit` -> :class:`~hid.identification.fit.FitResult`
-  (the `hid fit` command);
+  (the `hid fit` command), whose parts are typed records of
+  :mod:`~hid.identification.fit_types` (inputs, method, convergence, combinations,
+  models, Thiele–Small);
 - :mod:`~hid.identification.decay` (log decrement, damped-sinusoid fit, Coulomb test);
 - :mod:`~hid.identification.frf_estimation` (Welch H1/H2, period-synchronous averaging,
   sweep DFT; streamed in blocks) on the spectral accumulators of
@@ -13,5 +15,15 @@ Submodules import numpy and scipy; import them where they are used.
 """
 
 from hid.identification.fit import FitResult, fit
+from hid.identification.fit_types import (
+    Combination,
+    Convergence,
+    FitInput,
+    FitMethod,
+    ModelCandidate,
+    ThieleSmall,
+    ThieleSmallParameter,
+)
 
-__all__ = ["fit", "FitResult"]
+__all__ = ["fit", "FitResult", "FitInput", "FitMethod", "Convergence", "Combination",
+           "ModelCandidate", "ThieleSmall", "ThieleSmallParameter"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import datetime as _dt
 from typing import Any
 
+from hid.identification.fit_types import Combination, Convergence, FitMethod
 from hid.identification.identifiability import Identifiability
 from hid.models.params import ParameterSet, parameter_table, thesis_parameters
 
@@ -58,13 +59,14 @@ def decay_only(g, kn: dict[str, float], params_in: ParameterSet | None, actuator
     ps.diagnostics = {"decays": g.decays.summary(), "determined": det,
                       "problems": list(problems), "combinations": combos}
     ps.sensors.update(dict(g.sensors))
-    ps.provenance = {"inputs": g.inputs, "hid_version": __version__,
+    ps.provenance = {"inputs": [i.to_dict() for i in g.inputs], "hid_version": __version__,
                      "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
                      "options": {k: v for k, v in (("band", list(band) if band else None),
                                                    ("mapping", mapping)) if v},
                      "method": "free-decay fit only (no mass)"}
-    method = {"estimator": "damped-sinusoid least squares per decay (no mass: ratios only)"}
-    conv = {"success": True, "message": "decays only; m not determined", "nfev": 0,
-            "dof": 0, "reduced_chi2": float("nan")}
-    return result_cls(g.inputs, method, conv, ps, [], g.decays, g.estimates, ident,
-                      problems, combos, g.frfs)
+    method = FitMethod(
+        estimator="damped-sinusoid least squares per decay (no mass: ratios only)")
+    conv = Convergence(success=True, message="decays only; m not determined", nfev=0,
+                       dof=0, reduced_chi2=float("nan"))
+    return result_cls(list(g.inputs), method, conv, ps, [], g.decays, g.estimates, ident,
+                      problems, [Combination.from_dict(c) for c in combos], g.frfs)

@@ -35,6 +35,14 @@ from hid.identification.coil_models import (
     wants_selection,
 )
 from hid.identification.decay import DecayAnalysis
+from hid.identification.fit_types import (
+    Combination,
+    Convergence,
+    FitInput,
+    FitMethod,
+    ModelCandidate,
+    ThieleSmall,
+)
 from hid.identification.frf_estimation import FRFEstimate, amplitude_dependence
 from hid.identification.identifiability import (
     Identifiability,
@@ -81,6 +89,12 @@ DELAY_PERIOD_FRACTION = 0.1
 #: perturbation (log-normal sigma) of the extra starting points
 START_SPREAD = 0.3
 HYDRAULIC_BASE = {"K_act": 1e9, "p": 100.0, "zeta_a": 0.2, "omega_a": 150.0}
+#: how the joint fit is made (the result's ``method``)
+JOINT_METHOD = FitMethod(
+    estimator="weighted nonlinear least squares (scipy least_squares, trf)",
+    stages=("log-ratio residual from several starts", "linear residual"),
+    jacobian="central differences in log-parameters; exact for delays",
+    uncertainty="s^2 (J^T J)^-1 at the optimum, s^2 = chi2/dof")
 
 
 @dataclass
@@ -89,11 +103,11 @@ class FitResult(Result):
 
     Parameters
     ----------
-    inputs : list of dict
-        The input files (``path``, ``sha256``) and in-memory inputs fitted.
-    method : dict
+    inputs : list of FitInput
+        The input files fitted (path, sha256); data passed in memory are not listed.
+    method : FitMethod
         How the fit was made: estimator, stages, Jacobian, uncertainty (text).
-    convergence : dict
+    convergence : Convergence
         The solver's report: success, status, message, nfev, chi2, dof, reduced_chi2,
         start_costs.
     params : ParameterSet
@@ -108,30 +122,30 @@ class FitResult(Result):
         Which parameters the data determine, which not, and what would fix them.
     problems : list of str, optional
         Warnings about the data and the fit.
-    combinations : list of dict, optional
+    combinations : list of Combination, optional
         Identifiable parameter combinations (e.g. k/m) with value and std.
     all_frfs : list of FRF, optional
         Every FRF gathered, fitted or not.
-    models : list of dict, optional
+    models : list of ModelCandidate, optional
         The candidate coil/creep models compared (BIC, reduced chi2, or why rejected).
-    thiele_small : dict, optional
-        Thiele-Small parameters ``{name: {value, std, unit}}``; None without a coil
-        impedance.
+    thiele_small : ThieleSmall, optional
+        Thiele-Small parameters by name (value, std, unit) and notes; None without a
+        coil impedance.
     """
 
-    inputs: list[dict[str, Any]]
-    method: dict[str, Any]
-    convergence: dict[str, Any]
+    inputs: list[FitInput]
+    method: FitMethod
+    convergence: Convergence
     params: ParameterSet
     frfs: list[FRFFit]
     decays: DecayAnalysis
     estimates: list[FRFEstimate]
     identifiability: Identifiability
     problems: list[str] = field(default_factory=list)
-    combinations: list[dict[str, Any]] = field(default_factory=list)
+    combinations: list[Combination] = field(default_factory=list)
     all_frfs: list[FRF] = field(default_factory=list)
-    models: list[dict[str, Any]] = field(default_factory=list)
-    thiele_small: dict[str, Any] | None = None
+    models: list[ModelCandidate] = field(default_factory=list)
+    thiele_small: ThieleSmall | None = None
 
     def interval95(self, name: str) -> tuple[float, float] | None:
         return self.params.parameters[name].interval95()
@@ -149,7 +163,7 @@ class FitResult(Result):
             "diagnostics": ps.diagnostics,
         }
         if self.thiele_small is not None:
-            out["thiele_small"] = self.thiele_small
+            out["thiele_small"] = self.thiele_small.to_dict()
         return out
 
     def write(self, path: str | os.PathLike, force: bool = False):
@@ -419,10 +433,10 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
                             coil=coil, creep=creep, fit_delays=fit_delays, sd=sd,
                             strict=strict, mapping=mapping))
     result.models = models
-    result.params.diagnostics["models"] = models
+    result.params.diagnostics["models"] = [m.to_dict() for m in models]
     if actuator == "electromagnetic" and any(it.path == "ui_v" for it in prob.items):
-        result.thiele_small = thiele_small(prob, post, kn, cov, sd)
-        result.params.diagnostics["thiele_small"] = result.thiele_small
+        result.thiele_small = ThieleSmall.from_dict(thiele_small(prob, post, kn, cov, sd))
+        result.params.diagnostics["thiele_small"] = result.thiele_small.to_dict()
     _model_spread(result, prob, close, sd)
     if loo:
         _loo(result, prob, max_nfev)
@@ -481,33 +495,35 @@ def _select(actuator, items, decays, start, kn, coil, creep, strict, n_starts, m
     fits, models, first_error = [], [], None
     for i, cand in enumerate(cands):
         if fits and i == 1 and cands[0] == Candidate("L", False) and _explains(fits[0][1]):
-            models[0]["note"] = ("the pure inductance leaves white impedance residuals: no "
-                                 "lossy coil or creep model needed")
+            models[0] = replace(models[0], note=(
+                "the pure inductance leaves white impedance residuals: no "
+                "lossy coil or creep model needed"))
             break
         say(0.3 + 0.5 * i / len(cands), f"fitting the {cand.label} model")
         prob = Problem(actuator, [replace(it, scale=1.0) for it in items], decays,
                        start_values(start, cand, items, kn, actuator), [], cand.coil,
                        cand.creep)
-        row = {"model": cand.label, "coil": cand.coil, "creep": cand.creep}
+        row = ModelCandidate(model=cand.label, coil=cand.coil, creep=cand.creep)
         try:
             sol, names = _fit_model(prob, kn, strict, n_starts, max_nfev)
         except (ConvergenceError, IdentifiabilityError) as e:
             if len(cands) == 1:
                 raise
             first_error = first_error or e
-            models.append({**row, "rejected": str(e)})
+            models.append(replace(row, rejected=str(e)))
             continue
         unit = replace(prob, items=[replace(it, scale=1.0) for it in prob.items])
         ic = information_criterion(prob, residuals(unit, sol.theta), len(prob.free))
-        models.append({**row, "bic": float(ic), "n_free": len(prob.free),
-                       "reduced_chi2": sol.chi2 / max(sol.fun.size - len(prob.free), 1)})
+        models.append(replace(row, bic=float(ic), n_free=len(prob.free),
+                              reduced_chi2=sol.chi2 / max(sol.fun.size - len(prob.free), 1)))
         fits.append((ic, prob, sol, names))
     if not fits:
         raise first_error
     ic, prob, sol, names = min(fits, key=lambda t: t[0])
-    for m in models:
-        m["selected"] = m.get("bic") == ic
-        m["close"] = "bic" in m and not m["selected"] and m["bic"] - ic < MODEL_DBIC
+    for j, m in enumerate(models):
+        selected = m.bic == ic
+        models[j] = replace(m, selected=selected, close=m.bic is not None and not selected
+                            and m.bic - ic < MODEL_DBIC)
     close = [f[1] for f in fits if f[0] != ic and f[0] - ic < MODEL_DBIC]
     return prob, sol, names, models, close
 
@@ -531,13 +547,16 @@ def _model_spread(result: FitResult, prob: Problem, close: list[Problem],
             p.std = float(np.hypot(p.std, spread))
             p.note = "; ".join(x for x in (p.note, note) if x)
     ts = result.thiele_small
-    if ts:
+    if ts is not None:
         alts = [quantities(alt.values, sd) for alt in close]
+        widened = {}
         for n, q in ts.items():
-            if n != "notes" and q.get("std") is not None:
-                spread = max(abs(a[n] - q["value"]) for a in alts if n in a)
-                q["std"] = float(np.hypot(q["std"], spread))
-        ts["notes"].append(note)
+            if q.std is not None:
+                spread = max(abs(a[n] - q.value) for a in alts if n in a)
+                q = replace(q, std=float(np.hypot(q.std, spread)))
+            widened[n] = q
+        result.thiele_small = ThieleSmall(widened, ts.notes + (note,))
+        result.params.diagnostics["thiele_small"] = result.thiele_small.to_dict()
 
 
 def _solve(prob: Problem, n_starts: int, max_nfev: int) -> Solution:
@@ -695,6 +714,7 @@ def _derived_delays(ps: ParameterSet, prob: Problem, cov: np.ndarray) -> None:
 
 def _combination_values(prob: Problem, post: Identifiability,
                         cov: np.ndarray) -> list[dict[str, Any]]:
+    """Each determined combination with its value and std (``post.combinations`` too)."""
     v = prob.values
     out = []
     for c in post.combinations:
@@ -720,25 +740,21 @@ def _assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, option
     combos = _combination_values(prob, post, cov)
     frfs = [frf_fit(prob, prob.values, it) for it in prob.items]
     n_res, n_par = sol.fun.size, len(prob.free)
-    conv = {"success": True, "status": sol.status, "message": sol.message, "nfev": sol.nfev,
-            "chi2": sol.chi2, "dof": n_res - n_par, "reduced_chi2": s2,
-            "start_costs": sol.starts}
-    ps.diagnostics = {**conv, "frfs": [f.summary() for f in frfs],
+    conv = Convergence(success=True, status=sol.status, message=sol.message, nfev=sol.nfev,
+                       chi2=sol.chi2, dof=n_res - n_par, reduced_chi2=s2,
+                       start_costs=tuple(sol.starts))
+    ps.diagnostics = {**conv.to_dict(), "frfs": [f.summary() for f in frfs],
                       "decays": g.decays.summary() if g.decays.decays else {},
                       "problems": list(problems), "combinations": combos}
     ps.identifiability = post.summary()
     if params_in is not None:
         ps.sensors = dict(params_in.sensors)
     ps.sensors.update(_sensors(g))
-    method = {"estimator": "weighted nonlinear least squares (scipy least_squares, trf)",
-              "stages": ["log-ratio residual from several starts", "linear residual"],
-              "jacobian": "central differences in log-parameters; exact for delays",
-              "uncertainty": "s^2 (J^T J)^-1 at the optimum, s^2 = chi2/dof"}
-    ps.provenance = {"inputs": g.inputs, "hid_version": __version__,
+    ps.provenance = {"inputs": [i.to_dict() for i in g.inputs], "hid_version": __version__,
                      "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-                     "options": _options(options), "method": method["estimator"]}
-    return FitResult(g.inputs, method, conv, ps, frfs, g.decays, g.estimates, post,
-                     problems, combos, g.frfs)
+                     "options": _options(options), "method": JOINT_METHOD.estimator}
+    return FitResult(list(g.inputs), JOINT_METHOD, conv, ps, frfs, g.decays, g.estimates,
+                     post, problems, [Combination.from_dict(c) for c in combos], g.frfs)
 
 
 def _sensors(g) -> dict[str, Any]:

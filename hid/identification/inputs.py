@@ -17,6 +17,7 @@ import numpy as np
 from hid.datasets.recording import FRF, Recording, Session
 from hid.errors import DataFormatError
 from hid.identification.decay import DecayAnalysis, analyse_recording
+from hid.identification.fit_types import FitInput
 from hid.identification.frf_estimation import FRFEstimate, estimate_frfs, estimate_from_blocks
 from hid.io.fileio import sha256_file
 
@@ -28,7 +29,7 @@ STREAM_SAMPLES = 4_000_000
 class Gathered:
     """Everything read from the inputs, before any fitting."""
 
-    inputs: list[dict[str, Any]] = field(default_factory=list)      # path + sha256
+    inputs: list[FitInput] = field(default_factory=list)            # path + sha256
     frfs: list[FRF] = field(default_factory=list)                   # every FRF (incl derived)
     fit_frfs: list[FRF] = field(default_factory=list)               # the ones to fit
     estimates: list[FRFEstimate] = field(default_factory=list)
@@ -196,7 +197,7 @@ def _gather_one(g: Gathered, item, added: dict[str, float], **opts) -> None:
 
         if not p.exists():
             raise DataFormatError(f"{p}: no such file; check the path")
-        g.inputs.append({"path": str(p), "sha256": sha256_file(p)})
+        g.inputs.append(FitInput(path=str(p), sha256=sha256_file(p)))
         if p.suffix.lower() == ".mcap" and _stream_mcap(g, p, added, **opts):
             return
         item = read(p, mapping=g.mapping) if p.suffix.lower() == ".mat" else read(p)

@@ -12,6 +12,7 @@ import numpy as np
 
 from hid.datasets.recording import FRF, Recording
 from hid.errors import HidError
+from hid.identification.fit_types import ModelCandidate, ThieleSmall
 from hid.models.params import ParameterSet
 from hid.reports.data_section import add_data
 from hid.reports.document import Section
@@ -138,38 +139,44 @@ def add_fit(sec: Section, ps: ParameterSet, frfs: list[FRF] | None = None,
     add_decays(sec, list(decays or []), sensors)
     add_frfs(sec, ps, list(frfs or []), what)
     add_parameters(sec, ps, source, with_verdicts=True, recordings=recordings)
-    add_models(sec, ps.diagnostics.get("models", []))
-    add_thiele_small(sec, ps.diagnostics.get("thiele_small"))
+    add_models(sec, [_candidate(m) for m in ps.diagnostics.get("models", [])])
+    ts = ps.diagnostics.get("thiele_small")
+    add_thiele_small(sec, ThieleSmall.from_dict(ts) if ts else None)
 
 
 #: Thiele–Small rows in the order a loudspeaker data sheet lists them
 TS_ORDER = ("fs", "Re", "Le", "Qms", "Qes", "Qts", "Bl", "Mms", "Cms", "Rms", "Vas")
 
 
-def add_models(sec: Section, models: list[dict]) -> None:
+def _candidate(m: dict) -> ModelCandidate:
+    """A parameter file's model row (hand-edited ones may lack keys) as a record."""
+    return ModelCandidate.from_dict({"model": "", "coil": "", "creep": False, **m})
+
+
+def add_models(sec: Section, models: list[ModelCandidate]) -> None:
     """The coil/creep models compared by the information criterion, the chosen one marked."""
     if len(models) < 2:
         return
-    rows = [[m.get("model", ""), fmt(m["bic"]) if "bic" in m else "-",
-             str(m.get("n_free", "-")),
-             "selected" if m.get("selected") else m.get("rejected", "")[:80]]
+    rows = [[m.model, fmt(m.bic) if m.bic is not None else "-",
+             str(m.n_free) if m.n_free is not None else "-",
+             "selected" if m.selected else (m.rejected or "")[:80]]
             for m in models]
     sec.table(["model", "BIC", "free parameters", "verdict"], rows,
               caption="Coil and creep models fitted; the lowest Bayesian information "
                       "criterion is kept")
 
 
-def add_thiele_small(sec: Section, ts: dict | None) -> None:
+def add_thiele_small(sec: Section, ts: ThieleSmall | None) -> None:
     """The Thiele–Small parameters with their standard errors (impedance-type data)."""
-    if not ts:
+    if ts is None:
         return
-    rows = [[n, fmt(ts[n]["value"]), fmt(ts[n]["std"]) if ts[n].get("std") is not None
-             else "-", ts[n]["unit"]] for n in TS_ORDER if n in ts]
+    rows = [[n, fmt(ts[n].value), fmt(ts[n].std) if ts[n].std is not None else "-",
+             ts[n].unit] for n in TS_ORDER if n in ts]
     sec.heading("Thiele–Small parameters")
     sec.table(["parameter", "value", "std", "unit"], rows,
               caption="Small-signal parameters from the fitted model (Le at 1 kHz, Cms at "
                       "f_s, Rms = c_m + K_d)")
-    for note in ts.get("notes", []):
+    for note in ts.notes:
         sec.para(str(note), "note")
 
 
@@ -233,9 +240,9 @@ def add_fit_result(sec: Section, result: FitResult,
     """The fit section of a :class:`hid.identification.fit.FitResult`."""
     ps = result.params
     conv = result.convergence
-    sec.para(f"{result.method.get('estimator', 'fit')}: {conv.get('message', '')} "
-             f"({conv.get('nfev')} evaluations, reduced χ² = {fmt(conv.get('reduced_chi2'))}, "
-             f"{conv.get('dof')} degrees of freedom)", "note")
+    sec.para(f"{result.method.estimator}: {conv.message} "
+             f"({conv.nfev} evaluations, reduced χ² = {fmt(conv.reduced_chi2)}, "
+             f"{conv.dof} degrees of freedom)", "note")
     add_data(sec, list(recordings or []), list(result.all_frfs), result.problems,
              overview=False)
     from hid.reports.params_section import sensors_from_recordings

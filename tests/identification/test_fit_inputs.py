@@ -43,7 +43,7 @@ def test_mcap_session_streamed_equals_in_memory(tmp_path, monkeypatch):
     mem = fit(_session())
     monkeypatch.setattr(inputs, "STREAM_SAMPLES", 1000)  # force block streaming
     streamed = fit([str(path)])
-    assert streamed.inputs[0]["sha256"] and streamed.params.provenance["inputs"]
+    assert streamed.inputs[0].sha256 and streamed.params.provenance["inputs"]
     for name in ("m", "k", "Bl", "G_c", "G_v", "R", "L", "tau_xs_c"):
         assert streamed.params[name] == pytest.approx(mem.params[name], rel=SAME_FIT_REL), name
     assert len(streamed.decays.decays) == 1

@@ -45,7 +45,7 @@ def test_joint_fit_recovers_every_parameter_within_its_interval():
         assert abs(_z(r, name)) < Z_MAX, (name, p.value, p.std)
     for path in ("xs_c", "is_c", "xs_v", "is_v"):
         assert abs(r.params[f"tau_{path}"] - TRUTH[f"tau_{path}"]) < DELAY_TOL
-    assert r.convergence["reduced_chi2"] == pytest.approx(1.0, abs=CHI2_TOL)
+    assert r.convergence.reduced_chi2 == pytest.approx(1.0, abs=CHI2_TOL)
     corr = r.params.correlation
     assert np.allclose(np.diag(corr), 1.0) and np.allclose(corr, corr.T)
     s = r.summary()
@@ -124,10 +124,10 @@ def test_unidentifiable_parameters_get_no_std():
     for name in ("m", "Bl", "G_c", "K_d", "L", "R", "G_v"):
         p = r.params.parameters[name]
         assert p.status == "unidentifiable" and p.std is None
-    combos = {c["name"]: c for c in r.combinations}
+    combos = {c.name: c for c in r.combinations}
     for name, truth in (("Bl*G_c/m", 26.31 * 4.25 / 2.275), ("c_m/m", 5 / 2.275),
                         ("k/m", 210 / 2.275)):
-        assert abs(combos[name]["value"] - truth) < Z_MAX * combos[name]["std"], name
+        assert abs(combos[name].value - truth) < Z_MAX * combos[name].std, name
 
 
 def test_hydraulic_actuator_fit():

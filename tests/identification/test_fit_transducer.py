@@ -23,6 +23,7 @@ from hid.cli.main import app
 from hid.datasets.recording import FRF
 from hid.errors import DataFormatError, IdentifiabilityError
 from hid.identification.fit import fit
+from hid.identification.fit_types import ThieleSmall
 
 #: the issue's accuracy targets, relative
 BL_TOL, MMS_TOL, RE_TOL = 0.01, 0.02, 0.02
@@ -36,13 +37,13 @@ CLASSICAL_TOL = 0.03
 runner = CliRunner()
 
 
-def _check(ts, w: Woofer):
+def _check(ts: ThieleSmall, w: Woofer):
     for name, truth, tol in (("Bl", w.Bl, BL_TOL), ("Mms", w.Mms, MMS_TOL),
                              ("Re", w.Re, RE_TOL)):
         q = ts[name]
-        err = q["value"] - truth
+        err = q.value - truth
         assert abs(err) < tol * truth, (name, q, truth)
-        assert abs(err) < Z_MAX * q["std"], (name, q, truth)
+        assert abs(err) < Z_MAX * q.std, (name, q, truth)
 
 
 def _session(coil, seed, velocity, masses=(0.0, 8.017e-3, 16.048e-3)):
@@ -64,10 +65,10 @@ def test_every_band_recovers_bl_mms_re(coil, velocity, band):
     r = fit(frfs, band=band)
     _check(r.thiele_small, w)
     assert r.params.parameters["c"].status == "estimated"
-    selected = [m for m in r.models if m.get("selected")]
+    selected = [m for m in r.models if m.selected]
     assert len(selected) == 1
     if band[1] == 20000.0:  # the whole band shows the coil: the criterion names it
-        assert selected[0]["coil"] == {"semi": "semi", "l2r2": "L2R2"}[coil]
+        assert selected[0].coil == {"semi": "semi", "l2r2": "L2R2"}[coil]
 
 
 def test_unsplittable_damping_is_fitted_as_c_and_reported():
@@ -193,7 +194,7 @@ def test_single_impedance_asked_for_bl_or_vas_says_what_to_measure():
         fit(z, sd=0.0132)
     r = fit(z)  # without the ask: Bl^2/m, fs, Q's, Re, Le; no Bl, Mms
     assert "Bl" not in r.thiele_small and "Qes" in r.thiele_small
-    assert abs(r.thiele_small["Re"]["value"] / w.Re - 1) < RE_TOL
+    assert abs(r.thiele_small["Re"].value / w.Re - 1) < RE_TOL
 
 
 def test_no_resonance_in_band_and_unmoved_added_mass_are_refused():
@@ -228,7 +229,7 @@ def test_cli_impedances_with_added_masses_and_thiele_small(tmp_path):
                      "mass16g.zma=16.048 g", "--sd", "132 cm^2")
     assert res.exit_code == 0, text
     s = json.loads(res.stdout)
-    _check(s["thiele_small"], w)
+    _check(ThieleSmall.from_dict(s["thiele_small"]), w)
     assert "Vas" in s["thiele_small"]
     assert s["parameters"]["c"]["status"] == "estimated"
     res, text = _cli(*files, "-o", tmp_path / "q.toml", "--added-mass", "mass8g.zma=8.017 g",
@@ -248,7 +249,7 @@ def test_cli_velocity_table_in_m_per_s_per_a(tmp_path):
     res, text = _cli(z, v, "-o", tmp_path / "p.toml", "--json")
     assert res.exit_code == 0, text
     s = json.loads(res.stdout)
-    _check(s["thiele_small"], w)
+    _check(ThieleSmall.from_dict(s["thiele_small"]), w)
     assert not any(n.startswith("tau_") for n in s["parameters"])
 
 
@@ -289,7 +290,7 @@ def test_report_shows_thiele_small_and_the_model_comparison(tmp_path):
     tables = {b.caption.split(" ")[0]: b for b in sec.blocks if isinstance(b, Table)}
     ts = {row[0]: row for row in tables["Small-signal"].rows}
     assert set(ts) == {"fs", "Re", "Le", "Qms", "Qes", "Qts", "Bl", "Mms", "Cms", "Rms", "Vas"}
-    assert float(ts["Bl"][1]) == pytest.approx(r.thiele_small["Bl"]["value"], rel=1e-3)
+    assert float(ts["Bl"][1]) == pytest.approx(r.thiele_small["Bl"].value, rel=1e-3)
     models = tables["Coil"].rows
     assert sum(row[-1] == "selected" for row in models) == 1 and len(models) == 6
     back = read_params(r.write(tmp_path / "p.toml"))  # the file carries it for hid report
@@ -303,7 +304,7 @@ def test_extended_coil_option_at_10_300():
     """Old code: --extended-coil at 10:300 failed with 'm is stuck at its lower bound'."""
     w, frfs = _session("l2r2", 18, False)
     r = fit(frfs, band=(10.0, 300.0), extended_coil=True)
-    assert {m["coil"] for m in r.models} == {"L2R2"}
+    assert {m.coil for m in r.models} == {"L2R2"}
     _check(r.thiele_small, w)
 
 
