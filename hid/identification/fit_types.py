@@ -47,7 +47,8 @@ class _Record:
 
         Returns
         -------
-        The record.
+        _Record
+            The record, of the class it is called on.
         """
         names = {f.name for f in fields(cls)}
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()
