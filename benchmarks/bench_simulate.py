@@ -33,6 +33,7 @@ from hid.simulation.controller import ControllerSpec  # noqa: E402
 from hid.simulation.excitation import ground_motion, on_grid  # noqa: E402
 from hid.simulation.hybrid import run_lti  # noqa: E402
 from hid.simulation.integrators import integrator  # noqa: E402
+from hid.simulation.options import Gains  # noqa: E402
 from hid.simulation.simulate import build_loop, simulate  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "results"
@@ -128,7 +129,7 @@ def bench_opensees() -> dict:
 
 def bench_end_to_end() -> dict:
     t0 = time.perf_counter()
-    res = simulate(thesis_parameters(), kp=KP, k_i=K_I)
+    res = simulate(thesis_parameters(), gains=Gains(kp=KP, k_i=K_I))
     t = time.perf_counter() - t0
     s = res.summary()
     return {"what": "simulate() on El Centro incl. numerical reference run, 31180 steps",

@@ -43,6 +43,12 @@ _LAZY: dict[str, tuple[str, str]] = {
     "read": ("hid.io.readers", "read"),
     "fit": ("hid.identification.fit", "fit"),
     "simulate": ("hid.simulation.simulate", "simulate"),
+    # the options of simulate
+    "Gains": ("hid.simulation.options", "Gains"),
+    "ActuatorOptions": ("hid.simulation.options", "ActuatorOptions"),
+    "RunOptions": ("hid.simulation.options", "RunOptions"),
+    "SensorNoise": ("hid.simulation.options", "SensorNoise"),
+    "TransferOptions": ("hid.simulation.options", "TransferOptions"),
     "report": ("hid.reports.report", "report"),
     "demo": ("hid.pipeline", "demo"),
     "integrator_properties": ("hid.simulation.amplification", "integrator_properties"),
@@ -91,6 +97,13 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
     from hid.reports.report import report
     from hid.simulation.amplification import integrator_properties
     from hid.simulation.common import SimulationResult
+    from hid.simulation.options import (
+        ActuatorOptions,
+        Gains,
+        RunOptions,
+        SensorNoise,
+        TransferOptions,
+    )
     from hid.simulation.simulate import simulate
 
 __all__ = [
@@ -98,6 +111,7 @@ __all__ = [
     "SchemaError", "ConvergenceError", "IdentifiabilityError", "DesignError",
     "SimulationError", "OutputExistsError",
     "read", "fit", "design", "simulate", "report", "demo", "integrator_properties",
+    "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
     "read_params", "write_params", "read_structure", "read_design",
     "FitResult", "DesignResult", "SimulationResult", "DemoResult", "ParameterSet",
     "Parameter", "Session", "Recording", "Channel", "FRF", "Structure", "EMActuator",

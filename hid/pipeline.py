@@ -209,11 +209,12 @@ def _design(st: _State):
 
 def _simulate(st: _State):
     from hid.datasets import example_structure_path
+    from hid.simulation.options import RunOptions
     from hid.simulation.simulate import simulate
 
     res = simulate(st.result.files["params"], design=st.result.files["design"],
-                   structure=example_structure_path(), ground_motion_spec="elcentro",
-                   dt=DEMO_DT)
+                   structure=example_structure_path(), ground_motion="elcentro",
+                   run=RunOptions(dt=DEMO_DT))
     res.write(st.result.files["run"], force=st.force)
     summ = res.summary()
     summ.pop("config", None)

@@ -51,7 +51,7 @@ def chain():
     fit = hid.fit(hid.example_session())
     st = hid.example_structure()
     des = hid.design(fit, structure=st, dt=1e-3, stiffness_error=5)
-    run = hid.simulate(fit, design=des, structure=st, duration=2.0)
+    run = hid.simulate(fit, design=des, structure=st, run=hid.RunOptions(duration=2.0))
     return fit, des, run
 
 
@@ -62,7 +62,7 @@ def test_the_stages_chain_in_memory_as_through_files(chain, tmp_path):
     st = hid.example_structure()
     des_f = hid.design(p, structure=st, dt=1e-3, stiffness_error=5)
     assert des_f.kp == pytest.approx(des.kp, rel=1e-9)
-    run_f = hid.simulate(p, design=des_f, structure=st, duration=2.0)
+    run_f = hid.simulate(p, design=des_f, structure=st, run={"duration": 2.0})
     assert run.stable and run_f.stable
     assert run_f.summary()["tracking"] == pytest.approx(run.summary()["tracking"], rel=1e-9)
 

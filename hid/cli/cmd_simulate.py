@@ -97,6 +97,7 @@ def command(
                                         "no one-sample delay of the measured force."),
 ) -> None:
     from hid.limits import MAX_DELAY_STEPS, raised
+    from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise
     from hid.simulation.simulate import simulate
 
     for opt, val, lo, hi, lo_open, eg in (
@@ -116,16 +117,18 @@ def command(
     inputs = [params, design, structure, transfer, controller, Path(ground_motion)]
     check_output(output, force, (".mcap",), "-o run.mcap", inputs=inputs)
     check_output_dir(csv, "--csv", inputs=[*inputs, output])
+    opts = {"gains": Gains(scheme=scheme, kp=kp, k_i=k_i),
+            "actuator": ActuatorOptions(kind=actuator, delay=delay, u_max=u_max,
+                                        extrapolation=extrapolation, extrapolation_lead=lead),
+            "run": RunOptions(dt=dt, duration=duration, scale=scale, integrator=integrator,
+                              alpha=alpha),
+            "noise": SensorNoise(x=noise_x, F=noise_f, seed=seed),
+            "transfer": _transfer_options(transfer, controller, pad, no_noise, no_converters,
+                                          no_force_delay)}
     with progress_bar("simulating") as update, raised(max_samples, max_steps):
         res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
-                       scale=scale, integrator=integrator, dt=dt, actuator=actuator,
-                       scheme=scheme, kp=kp, k_i=k_i, specimen=specimen,
-                       extrapolation=extrapolation, extrapolation_lead=lead, delay=delay,
-                       alpha=alpha, noise_x=noise_x, noise_F=noise_f, u_max=u_max, seed=seed,
-                       duration=duration, on_warning=lambda w: err(f"warning: {w}"),
-                       progress=update, allow_unstable=allow_unstable,
-                       **_transfer_options(transfer, controller, pad, no_noise, no_converters,
-                                           no_force_delay))
+                       specimen=specimen, on_warning=lambda w: err(f"warning: {w}"),
+                       progress=update, allow_unstable=allow_unstable, **opts)
     if res.message:
         err(res.message if res.message.startswith("UNSTABLE") else f"warning: {res.message}")
     for w in getattr(res, "late_warnings", ()):
@@ -144,19 +147,15 @@ def command(
             f"{tr['delay'] * 1e3:.2f} ms; energy error {s['energy_error']:.3g} J; wrote {output}")
 
 
-def _transfer_options(transfer, controller, pad, no_noise, no_converters, no_force_delay
-                      ) -> dict:
-    """The transfer-system path's arguments, passed only when one of them is given."""
+def _transfer_options(transfer, controller, pad, no_noise, no_converters, no_force_delay):
+    """The transfer-system path's options (a TransferOptions), None without one."""
+    from hid.simulation.options import TransferOptions
+
     if transfer is None and controller is None:
         if pad or no_noise or no_converters or no_force_delay:
-            from hid.errors import HidError
-
             raise HidError("--pad, --no-noise, --no-converters and --no-force-delay apply "
                            "with --transfer-system only")
-        return {}
-    out = {"transfer_system": None if transfer is None else str(transfer),
-           "controller": controller}
-    if transfer is not None:
-        out.update(pad=pad, noise=not no_noise, converters=not no_converters,
-                   force_delay=not no_force_delay)
-    return out
+        return None
+    return TransferOptions(None if transfer is None else str(transfer), controller, pad=pad,
+                           noise=not no_noise, converters=not no_converters,
+                           force_delay=not no_force_delay)

@@ -1,13 +1,23 @@
 """Hybrid simulation: rehearse a hybrid test in software (thesis chapters 2, 7, appendix A).
 
-``simulate(params, ...) -> SimulationResult`` runs the whole loop; ``integrator_properties``
-gives the amplification-matrix data behind ``hid integrators``.
+``simulate(params, ...) -> SimulationResult`` runs the whole loop, its options grouped in
+:class:`Gains`, :class:`ActuatorOptions`, :class:`RunOptions`, :class:`SensorNoise` and
+:class:`TransferOptions`; ``integrator_properties`` gives the amplification-matrix data
+behind ``hid integrators``.
 """
 
 from hid.simulation.amplification import Properties, integrator_properties, stability_limit
 from hid.simulation.common import SimulationResult
 from hid.simulation.integrators import METHODS, Stepper, integrator
+from hid.simulation.options import (
+    ActuatorOptions,
+    Gains,
+    RunOptions,
+    SensorNoise,
+    TransferOptions,
+)
 from hid.simulation.simulate import simulate
 
-__all__ = ["simulate", "SimulationResult", "integrator_properties", "Properties",
+__all__ = ["simulate", "SimulationResult", "Gains", "ActuatorOptions", "RunOptions",
+           "SensorNoise", "TransferOptions", "integrator_properties", "Properties",
            "stability_limit", "integrator", "Stepper", "METHODS"]

@@ -8,22 +8,87 @@ parameter file an error. Used keys of ``[controller]``: ``scheme``, ``kp`` (coil
 ``unstable`` and ``unstable_reason`` (the design's UNSTABLE flag); from ``[options]`` the
 specimen ``stiffness`` (and ``stiffness_range``) it was designed for; and from
 ``[hybrid]`` the stable I-modification interval ``k_i_min``..``k_i_max``. A
-DesignResult gives the same dict through the same document
-(:func:`~hid.io.designfile.design_to_dict`), so both paths agree.
+DesignResult gives the same :class:`DesignGains` through the same document
+(:func:`~hid.io.designfile.design_to_dict`), so both paths agree; a dict of these
+fields is accepted too (:meth:`DesignGains.of`).
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from hid.io.designfile import DesignFile, check_params_match, design_from_dict, read_design
 
 
+@dataclass(frozen=True)
+class DesignGains:
+    """What a simulation takes from a design; None where the design does not say.
+
+    Parameters
+    ----------
+    scheme : str, optional
+        The design's feedforward scheme.
+    kp : float, optional
+        Proportional gain, coil V per m.
+    k_i : float, optional
+        I-modification stiffness K_I, N/m.
+    k_ff : float, optional
+        Feedforward stiffness of ff_r / ff_x, N/m; None computes it from the actuator.
+    dt : float, optional
+        The controller step the design was made for, s.
+    stiffness : float, optional
+        The specimen stiffness the design was made for, N/m.
+    stiffness_range : tuple of float, optional
+        The specimen-stiffness range (lo, hi) the design was made for, N/m.
+    k_i_bounds : tuple of float, optional
+        The stable I-modification interval (lo, hi) of the design's hybrid loop, N/m.
+    unstable : bool, default False
+        The design's UNSTABLE flag.
+    unstable_reason : str, default ""
+        Why it is flagged UNSTABLE.
+    where : str, default "the design"
+        Where the gains came from (the design file), for messages.
+    """
+
+    scheme: str | None = None
+    kp: float | None = None
+    k_i: float | None = None
+    k_ff: float | None = None
+    dt: float | None = None
+    stiffness: float | None = None
+    stiffness_range: tuple[float, float] | None = None
+    k_i_bounds: tuple[float, float] | None = None
+    unstable: bool = False
+    unstable_reason: str = ""
+    where: str = "the design"
+
+    @classmethod
+    def of(cls, gains: DesignGains | Mapping[str, Any] | None) -> DesignGains:
+        """``gains`` as DesignGains: a dict of its fields (``design={"kp": 900.0}``), an
+        instance, or None for none.
+
+        Parameters
+        ----------
+        gains : DesignGains, dict or None
+            The gains.
+
+        Returns
+        -------
+        DesignGains
+            The typed gains.
+        """
+        from hid.simulation.options import as_options
+
+        return as_options(cls, gains, "design")
+
+
 def read_design_gains(path: str | os.PathLike, params_path: str | os.PathLike | None,
-                      warnings: list[str]) -> dict[str, Any]:
-    """{scheme, kp, k_i, k_ff?, dt?, stiffness?, stiffness_range?, unstable, ...} of the
-    design file. Checks the design was made for ``params_path``."""
+                      warnings: list[str]) -> DesignGains:
+    """The :class:`DesignGains` of the design file. Checks the design was made for
+    ``params_path``."""
     d = read_design(path)
     if params_path is not None:
         check_params_match(d, params_path, str(path))
@@ -33,8 +98,8 @@ def read_design_gains(path: str | os.PathLike, params_path: str | os.PathLike | 
     return gains_of(d, str(path))
 
 
-def result_gains(result, params_sha256: str | None, warnings: list[str]) -> dict[str, Any]:
-    """The same dict from a DesignResult in memory (its parameter-file hash checked when
+def result_gains(result, params_sha256: str | None, warnings: list[str]) -> DesignGains:
+    """The same gains from a DesignResult in memory (its parameter-file hash checked when
     both sides come from files)."""
     from hid.errors import SchemaError
     from hid.io.designfile import design_to_dict
@@ -50,7 +115,8 @@ def result_gains(result, params_sha256: str | None, warnings: list[str]) -> dict
     return gains_of(design_from_dict(design_to_dict(result)), "the design")
 
 
-def gains_of(d: DesignFile, where: str) -> dict[str, Any]:
+def gains_of(d: DesignFile, where: str) -> DesignGains:
+    """The :class:`DesignGains` of a design document (``where`` names it in messages)."""
     ctl = d.controller
     out: dict[str, Any] = {"scheme": ctl["scheme"], "kp": float(ctl["kp"]),
                            "k_i": float(ctl.get("k_i", 0.0)),
@@ -68,4 +134,4 @@ def gains_of(d: DesignFile, where: str) -> dict[str, Any]:
     hyb = d.hybrid or {}
     if "k_i_min" in hyb and "k_i_max" in hyb and hyb.get("scheme", out["scheme"]) == out["scheme"]:
         out["k_i_bounds"] = (float(hyb["k_i_min"]), float(hyb["k_i_max"]))
-    return out
+    return DesignGains(**out)

@@ -11,8 +11,9 @@ default), the specimen is that whole spring and the actuator's k is not added to
 
 Gains come from a design (a ``hid.design/1`` file, whose ``params_sha256`` must be the
 parameter file's sha256, or a :class:`~hid.design.design.DesignResult` in memory) or
-from arguments; with neither, Kp is half the largest gain that keeps the sampled
-actuator loop (with its delay) stable, and a warning says so. A design flagged
+from ``gains`` (:class:`~hid.simulation.options.Gains`); with neither, Kp is half the
+largest gain that keeps the sampled actuator loop (with its delay) stable, and a warning
+says so. A design flagged
 UNSTABLE is refused unless ``allow_unstable``; a run that diverges says UNSTABLE first.
 """
 
@@ -34,9 +35,18 @@ from hid.simulation.actuator import discretize
 from hid.simulation.amplification import amplification_matrix, stability_limit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius, default_kp
+from hid.simulation.designinput import DesignGains
 from hid.simulation.excitation import GroundMotion
 from hid.simulation.hybrid import REGISTERS, HybridLoop, run_lti, spectral_radius
 from hid.simulation.integrators import Stepper, integrator
+from hid.simulation.options import (
+    ActuatorOptions,
+    Gains,
+    RunOptions,
+    SensorNoise,
+    TransferOptions,
+    as_options,
+)
 
 #: a run has diverged when a displacement exceeds this many times the numerical peak
 DIVERGENCE_FACTOR = 100.0
@@ -61,7 +71,7 @@ def _load_params(params) -> tuple[ParameterSet, str | None]:
         where = "parameter set" if sha is None else str(params)
         raise SimulationError(f"{where}: is for a {ps.actuator} actuator; the simulation "
                               "models electromagnetic actuators only; run a hydraulic "
-                              "one as a transfer system (transfer_system, --transfer-system: "
+                              "one as a transfer system (transfer, --transfer-system: "
                               "a hid.transfer/1 file, kind = \"hydraulic\")")
     return ps, sha
 
@@ -71,13 +81,11 @@ def _params_path(params) -> str | None:
 
 
 def load_design(design, params_path, warnings: list[str],
-                params_sha256: str | None = None) -> dict[str, Any]:
-    """Gains from a design file, a DesignResult or a dict; a design made for another
-    parameter file is an error."""
-    if design is None:
-        return {}
-    if isinstance(design, dict):
-        return dict(design)
+                params_sha256: str | None = None) -> DesignGains:
+    """Gains from a design file, a DesignResult, a DesignGains or a dict of its fields
+    (None: none); a design made for another parameter file is an error."""
+    if design is None or isinstance(design, DesignGains | dict):
+        return DesignGains.of(design)
     from hid.design.design import DesignResult
     from hid.simulation.designinput import read_design_gains, result_gains
 
@@ -86,13 +94,13 @@ def load_design(design, params_path, warnings: list[str],
     return read_design_gains(design, params_path, warnings)
 
 
-def _check_flag(des: dict, allow_unstable: bool, warnings: list[str]) -> None:
+def _check_flag(des: DesignGains, allow_unstable: bool, warnings: list[str]) -> None:
     """Refuse a design flagged UNSTABLE unless allowed (then say so first)."""
-    if not des.get("unstable"):
+    if not des.unstable:
         return
-    reason = des.get("unstable_reason") or "UNSTABLE: the recommended loop is unstable"
+    reason = des.unstable_reason or "UNSTABLE: the recommended loop is unstable"
     if not allow_unstable:
-        raise SimulationError(f"{des.get('where', 'the design')} is flagged {reason} "
+        raise SimulationError(f"{des.where} is flagged {reason} "
                               "Fix the design as it says",
                               fix=Fix("allow_unstable", "True", text="or, to rehearse the "
                                       "unstable loop anyway, pass"))
@@ -124,14 +132,14 @@ def _sim_actuator(act: EMActuator, structure: Structure, spec_obj,
 
 # -- assembly -----------------------------------------------------------------------
 
-def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_max,
+def _controller(act, dact, spec_obj, design: DesignGains, gains: Gains, u_max,
                 warnings: list[str]) -> ControllerSpec:
     from hid.models.specimens import Specimen
 
-    scheme = scheme or design.get("scheme") or "ff_if"
+    scheme = gains.scheme or design.scheme or "ff_if"
     K0 = spec_obj.initial_stiffness
-    k_ff = design.get("k_ff", feedforward_stiffness(act, Specimen(K0)))
-    kp = kp if kp is not None else design.get("kp")
+    k_ff = design.k_ff if design.k_ff is not None else feedforward_stiffness(act, Specimen(K0))
+    kp = gains.kp if gains.kp is not None else design.kp
     if kp is None and dact is not None:
         kp, kmax = default_kp(dact, scheme, k_ff, act.R, act.Bl, K0)
         warnings.append(f"no design file and no kp: using kp = {kp:.6g} V/m, half the largest "
@@ -141,27 +149,27 @@ def _controller(act, dact, spec_obj, design: dict, scheme, kp, ki, kd, k_i, u_ma
         warnings.append(f"UNSTABLE: kp = {float(kp):.6g} V/m makes the sampled actuator loop "
                         "(with its delay) unstable on its own; lower kp (hid design gives the "
                         "limits)")
-    k_i = k_i if k_i is not None else design.get("k_i", 0.0)
-    lo, hi = design.get("k_i_bounds", (None, None))
+    k_i = gains.k_i if gains.k_i is not None else design.k_i
+    lo, hi = design.k_i_bounds or (None, None)
     if lo is not None and not lo <= float(k_i or 0.0) <= hi:
         warnings.append(f"K_I = {float(k_i or 0.0):.6g} N/m is outside the design's stable "
                         f"I-modification interval [{lo:.6g}, {hi:.6g}] N/m: expect instability")
-    return ControllerSpec(scheme, float(kp or 0.0), float(ki or design.get("ki", 0.0)),
-                          float(kd or design.get("kd", 0.0)), k_ff, float(k_i or 0.0), u_max)
+    return ControllerSpec(scheme, float(kp or 0.0), float(gains.pid_ki), float(gains.pid_kd),
+                          k_ff, float(k_i or 0.0), u_max)
 
 
 STIFFNESS_MATCH_RTOL = 0.01   # a design within 1 % of the specimen's stiffness is "for it"
 
 
-def _stiffness_warning(design: dict, K: float) -> str | None:
+def _stiffness_warning(design: DesignGains, K: float) -> str | None:
     """A warning when the design was made for another specimen stiffness than this run's."""
-    if "stiffness" not in design:
+    if design.stiffness is None:
         return None
-    lo, hi = design.get("stiffness_range") or (design["stiffness"], design["stiffness"])
+    lo, hi = design.stiffness_range or (design.stiffness, design.stiffness)
     tol = STIFFNESS_MATCH_RTOL * max(abs(lo), abs(hi), abs(K), 1e-300)
     if lo - tol <= K <= hi + tol:
         return None
-    return (f"the design was made for a specimen stiffness of {design['stiffness']:.6g} N/m"
+    return (f"the design was made for a specimen stiffness of {design.stiffness:.6g} N/m"
             + (f" (range {lo:.6g}..{hi:.6g} N/m)" if lo != hi else "")
             + f", but this run's physical spring is {K:.6g} N/m; its gain limits do not hold "
             f"here (redesign with hid design --stiffness {K:.6g} or --structure)")
@@ -225,57 +233,40 @@ def _histories(loop: HybridLoop, Z: np.ndarray) -> dict[str, np.ndarray]:
     return H
 
 
-def simulate(params=None, design=None, structure=None, ground_motion_spec="elcentro",
-             scale: float = 1.0, integrator_name: str | None = "caa", dt: float | None = None,
-             actuator: str = "model", scheme: str | None = None, kp: float | None = None,
-             k_i: float | None = None, ki: float = 0.0, kd: float = 0.0,
-             specimen=None, specimen_options: dict | None = None, extrapolation: int = 0,
-             extrapolation_lead: float | None = None, noise_x: float = 0.0,
-             noise_F: float = 0.0, u_max: float | None = None, duration: float | None = None,
-             alpha: float | None = None, rho: float | None = None,
-             divergence_limit: float | None = None, fast: bool | None = None, seed: int = 0,
-             delay: float | None = None, on_warning=None, progress=None,
-             compare_numerical: bool = True, allow_unstable: bool = False,
-             transfer_system=None, controller=None, **aliases) -> SimulationResult:
-    """Run a hybrid simulation; see the module doc. Accepts ``ground_motion=``, ``integrator=``.
+def simulate(params=None, design=None, structure=None, ground_motion="elcentro", *,
+             gains: Gains | dict | None = None, actuator: ActuatorOptions | dict | None = None,
+             run: RunOptions | dict | None = None, noise: SensorNoise | dict | None = None,
+             specimen=None, specimen_options: dict | None = None,
+             transfer: TransferOptions | dict | Any = None, allow_unstable: bool = False,
+             on_warning=None, progress=None) -> SimulationResult:
+    """Run a hybrid simulation; see the module doc and :mod:`hid.simulation.options`.
 
     Parameters
     ----------
     params : ParameterSet, FitResult, str or os.PathLike, optional
         The identified electromagnetic actuator (a set, a fit result or its parameter
-        file); required unless
-        ``transfer_system`` is given (then it must be None).
-    design : str, os.PathLike, DesignResult or dict, optional
-        A design file, a :class:`~hid.design.design.DesignResult` (in memory) or a dict
-        of gains; a design flagged UNSTABLE raises unless ``allow_unstable``. None: Kp
+        file); required unless ``transfer`` is given (then it must be None).
+    design : str, os.PathLike, DesignResult, DesignGains or dict, optional
+        A design file, a :class:`~hid.design.design.DesignResult` (in memory), or its
+        gains (:class:`~hid.simulation.designinput.DesignGains` or a dict of its
+        fields); a design flagged UNSTABLE raises unless ``allow_unstable``. None: Kp
         is half the largest gain that keeps the sampled actuator loop stable (warned).
     structure : Structure or str or os.PathLike, optional
         The structure or structure file; None for the thesis's 3-DOF chain (Fig 7.1).
-    ground_motion_spec : str or GroundMotion, default "elcentro"
+    ground_motion : str or GroundMotion, default "elcentro"
         ``"elcentro"``, a .AT2/.csv path, ``"sine:..."``, ``"square:..."``,
-        ``"multisine:..."`` or a GroundMotion (also accepted as ``ground_motion=``).
-    scale : float, default 1.0
-        Factor on the ground motion.
-    integrator_name : str, default "caa"
-        The integrator, a key of :data:`hid.simulation.integrators.METHODS` (also
-        accepted as ``integrator=``); None means ``"caa"``.
-    dt : float, optional
-        Controller and integration step, s; None for 1e-3 s (1/4096 s with
-        ``transfer_system``).
-    actuator : str, default "model"
-        ``"model"`` (the identified actuator, exact ZOH, delay ``tau_xs_v`` or
-        ``delay``) or ``"ideal"`` (applies the command exactly).
-    scheme : str, optional
-        Feedforward scheme (one of :data:`hid.models.control.SCHEMES`); None takes the
-        design's.
-    kp : float, optional
-        Proportional gain, coil V per m; None takes the design's.
-    k_i : float, optional
-        I-modification stiffness, N/m (0 = off); None takes the design's.
-    ki : float, default 0.0
-        Integral gain of a PID controller, V/(m s).
-    kd : float, default 0.0
-        Derivative gain of a PID controller, V s/m.
+        ``"multisine:..."`` or a GroundMotion.
+    gains : Gains or dict, optional
+        The controller's scheme, kp, I-modification k_i and PID gains; None (or a field
+        left None) takes the design's.
+    actuator : ActuatorOptions or dict, optional
+        ``"model"`` or ``"ideal"`` actuator, its delay, voltage limit and the command's
+        extrapolation; None for the identified actuator as it is.
+    run : RunOptions or dict, optional
+        Step, duration, scale, integrator (alpha, rho), the kernel and the divergence
+        check; None for the defaults (dt 1e-3 s, the whole record, caa).
+    noise : SensorNoise or dict, optional
+        Displacement and load-cell noise and their seed; None for none (seed 0).
     specimen : str or specimen object, optional
         ``"spring"`` (the default for None), ``"msd"``, ``"stiffening"``,
         ``"contact"``, ``"friction"``, or a specimen object; the stiffness is the
@@ -283,30 +274,15 @@ def simulate(params=None, design=None, structure=None, ground_motion_spec="elcen
     specimen_options : dict, optional
         Options of a named specimen (e.g. ``m``, ``c`` for msd; ``x_ref``; ``gap``;
         ``F_c``, ``v_s``, ``c``; SI); None for defaults.
-    extrapolation : int, default 0
-        Lagrange extrapolation order of the command (0 = none).
-    extrapolation_lead : float, optional
-        Lead time of the extrapolation, s; None for the actuator delay.
-    noise_x : float, default 0.0
-        Standard deviation of the displacement-sensor noise, m.
-    noise_F : float, default 0.0
-        Standard deviation of the load-cell noise, N.
-    u_max : float, optional
-        Coil-voltage limit (saturation), V; None for no amplifier limit.
-    duration : float, optional
-        Simulate only this long, s; None for the whole record.
-    alpha, rho : float, optional
-        Override the integrator's alpha and rho (see
-        :func:`hid.simulation.integrators.integrator`); None keeps its defaults.
-    divergence_limit : float, optional
-        Displacement at which the run counts as diverged and stops, m; None for 100
-        times the numerical peak (at least 0.01 m).
-    fast : bool, optional
-        None uses the LTI kernel when the loop is linear, False the per-step loop.
-    seed : int, default 0
-        Seed of the sensor-noise generator.
-    delay : float, optional
-        The actuator's loop delay, s; None for the parameter set's ``tau_xs_v``.
+    transfer : TransferOptions, dict, str, os.PathLike or TransferSystem, optional
+        Run the structure through a linear transfer system instead
+        (:func:`hid.simulation.simulate_transfer.simulate_transfer`); a file, a
+        TransferSystem or ``"ideal"`` alone stands for ``TransferOptions(system=...)``.
+        The options of the electromagnetic path are then refused. None for the
+        electromagnetic path.
+    allow_unstable : bool, default False
+        Run a design flagged UNSTABLE instead of raising
+        :class:`~hid.errors.SimulationError`.
     on_warning : callable, optional
         ``on_warning(msg)`` called with each warning as soon as it arises, so problems
         found while setting up (an integrator unstable at the chosen Omega, resampling)
@@ -315,45 +291,43 @@ def simulate(params=None, design=None, structure=None, ground_motion_spec="elcen
     progress : callable, optional
         ``progress(fraction)`` called as the runs advance (fraction 0..1: the purely
         numerical reference run first, then the hybrid run); None for silence.
-    compare_numerical : bool, default True
-        Also run the purely numerical structure as a reference (it is run anyway when
-        ``divergence_limit`` is None, to set that limit).
-    allow_unstable : bool, default False
-        Run a design flagged UNSTABLE instead of raising
-        :class:`~hid.errors.SimulationError`.
-    transfer_system : str, os.PathLike, TransferSystem or "ideal", optional
-        A ``hid.transfer/1`` file, a TransferSystem or ``"ideal"``: run the structure
-        through that transfer system instead, with ``controller``
-        (:func:`hid.simulation.simulate_transfer.simulate_transfer`); the options of
-        the electromagnetic path are then refused. None for the electromagnetic path.
-    controller : str or os.PathLike, optional
-        A ``hid.controller/1`` file, with ``transfer_system`` only.
-    **aliases
-        ``ground_motion=`` and ``integrator=``, the names the command line uses for
-        ``ground_motion_spec`` and ``integrator_name``; with ``transfer_system`` also
-        its options ``pad``, ``converters``, ``noise``, ``force_delay``. Any other
-        keyword is a :class:`~hid.errors.SimulationError`.
 
     Returns
     -------
     SimulationResult or TransferResult
-        The histories, configuration and verdict (a TransferResult with
-        ``transfer_system``); a run that diverged or whose loop is unstable has
-        ``stable`` False and a message starting with UNSTABLE.
+        The histories, configuration and verdict (a TransferResult with ``transfer``);
+        a run that diverged or whose loop is unstable has ``stable`` False and a
+        message starting with UNSTABLE.
     """
-    if transfer_system is not None or controller is not None:
+    gains = as_options(Gains, gains, "gains")
+    act_opts = as_options(ActuatorOptions, actuator, "actuator")
+    run = as_options(RunOptions, run, "run")
+    noise = as_options(SensorNoise, noise, "noise")
+    if transfer is not None:
         from hid.simulation.simulate_transfer import dispatch
 
-        return dispatch(params, transfer_system, controller, dict(locals()), aliases)
+        if not isinstance(transfer, TransferOptions | dict):
+            transfer = TransferOptions(transfer)
+        return dispatch(params, as_options(TransferOptions, transfer, "transfer"),
+                        design=design, structure=structure, ground_motion=ground_motion,
+                        gains=gains, actuator=act_opts, run=run, noise=noise,
+                        specimen=specimen, specimen_options=specimen_options,
+                        allow_unstable=allow_unstable, on_warning=on_warning,
+                        progress=progress)
     if params is None:
         raise SimulationError("params: give a parameter file (the electromagnetic actuator) "
-                              "or transfer_system (--transfer-system) with a controller")
-    dt = 1e-3 if dt is None else dt
-    ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
-    integrator_name = aliases.pop("integrator", integrator_name) or "caa"
-    _check_args(actuator, dt, aliases, scale=(scale, -np.inf), extrapolation=(extrapolation, 0),
-                noise_x=(noise_x, 0.0), noise_F=(noise_F, 0.0), u_max=(u_max, 0.0),
-                duration=(duration, 0.0), delay=(delay, 0.0), kp=(kp, 0.0), k_i=(k_i, 0.0))
+                              "or transfer (--transfer-system) with a controller")
+    return _simulate_em(params, design, structure, ground_motion, gains, act_opts, run, noise,
+                        specimen, specimen_options, allow_unstable, on_warning, progress)
+
+
+def _simulate_em(params, design, structure, ground_motion, gains: Gains,
+                 act_opts: ActuatorOptions, run: RunOptions, noise: SensorNoise, specimen,
+                 specimen_options, allow_unstable: bool, on_warning, progress
+                 ) -> SimulationResult:
+    """The electromagnetic path of :func:`simulate`."""
+    dt = 1e-3 if run.dt is None else run.dt
+    delay, kind, fast = act_opts.delay, act_opts.kind, run.fast
     t0 = time.perf_counter()
     ps, sha = _load_params(params)
     warnings = Warnings(on_warning)
@@ -361,36 +335,36 @@ def simulate(params=None, design=None, structure=None, ground_motion_spec="elcen
                                              specimen, specimen_options, dt, warnings, sha)
     _check_flag(des, allow_unstable, warnings)
     act = _sim_actuator(EMActuator.from_params(ps), st, spec_obj, warnings)
-    integ = integrator(integrator_name, alpha=alpha, rho=rho)
+    integ = integrator(run.integrator or "caa", alpha=run.alpha, rho=run.rho)
     msg = _omega_warning(integ, st, dt)
     if msg:
         warnings.append(msg)
-    gm, ag = excitation(ground_motion_spec, scale, dt, duration, warnings)
+    gm, ag = excitation(ground_motion, run.scale, dt, run.duration, warnings)
     dact_probe = (discretize(act, dt, delay, K=spec_obj.initial_stiffness)
-                  if actuator == "model" else None)
-    ctrl = _controller(act, dact_probe, spec_obj, des, scheme, kp, ki, kd, k_i, u_max, warnings)
-    lead = ((act.delay("xs_v") if delay is None else delay) if extrapolation_lead is None
-            else extrapolation_lead)
-    rng = np.random.default_rng(seed)
-    noise = (rng.normal(0, noise_x, len(ag)) if noise_x else None,   # displacement sensor
-             rng.normal(0, noise_F, len(ag)) if noise_F else None)   # load cell
-    numerical, limit = None, divergence_limit
-    if compare_numerical or limit is None:
+                  if kind == "model" else None)
+    ctrl = _controller(act, dact_probe, spec_obj, des, gains, act_opts.u_max, warnings)
+    lead = ((act.delay("xs_v") if delay is None else delay)
+            if act_opts.extrapolation_lead is None else act_opts.extrapolation_lead)
+    rng = np.random.default_rng(noise.seed)
+    noises = (rng.normal(0, noise.x, len(ag)) if noise.x else None,   # displacement sensor
+              rng.normal(0, noise.F, len(ag)) if noise.F else None)   # load cell
+    numerical, limit = None, run.divergence_limit
+    if run.compare_numerical or limit is None:
         numerical, limit = _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit,
                                                 warnings, _part(progress, 0.0, 0.5))
-    loop = build_loop(act if actuator == "model" else None, st, spec_obj, ctrl, integ, dt,
-                      extrapolation, lead, delay)
-    Z, k, radius = _run(loop, ag, noise, limit, fast,
+    loop = build_loop(act if kind == "model" else None, st, spec_obj, ctrl, integ, dt,
+                      act_opts.extrapolation, lead, delay)
+    Z, k, radius = _run(loop, ag, noises, limit, fast,
                         _part(progress, 0.5 if numerical is not None else 0.0, 1.0))
     H = _histories(loop, Z)
     H["ag"] = ag[:len(Z)]
     H["F_ideal"] = _ideal_force(spec_obj, H["r"], dt)
     H["E_err"] = metrics.energy_history(H["F_fb"], H["r"], H["F_ideal"])
-    config = _config(ps, sha, gm, scale, integ, dt, actuator, ctrl, spec_obj, st, extrapolation,
-                     lead, noise_x, noise_F, limit, loop, fast)
+    config = _config(ps, sha, gm, run.scale, integ, dt, kind, ctrl, spec_obj, st,
+                     act_opts.extrapolation, lead, noise.x, noise.F, limit, loop, fast)
     res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=list(warnings),
                            loop_spectral_radius=radius, numerical=numerical)
-    _verdict(res, k, radius, limit, _unstable_hint(ctrl, actuator, numerical, k))
+    _verdict(res, k, radius, limit, _unstable_hint(ctrl, kind, numerical, k))
     _attach_frfs(res, gm, st.n)
     res.elapsed_s = time.perf_counter() - t0
     return res
@@ -401,8 +375,8 @@ def _design_and_specimen(design, params_path, structure, specimen, specimen_opti
     """The design's gains, the structure and the specimen, with the warnings when the
     design was made for another dt or specimen stiffness."""
     des = load_design(design, params_path, warnings, sha)
-    if "dt" in des and abs(des["dt"] - dt) > 1e-12:
-        warnings.append(f"the design was made for dt = {des['dt']:g} s; simulating at {dt:g} s")
+    if des.dt is not None and abs(des.dt - dt) > 1e-12:
+        warnings.append(f"the design was made for dt = {des.dt:g} s; simulating at {dt:g} s")
     st = load_structure(structure)
     if st.physical is None and not st.physical_dofs:
         raise SchemaError("the structure has no physical spring; mark one (physical_spring = 1)")
@@ -411,27 +385,6 @@ def _design_and_specimen(design, params_path, structure, specimen, specimen_opti
     if msg:
         warnings.append(msg)
     return des, st, spec_obj
-
-
-#: options that must be > 0 when given, and what leaving them out means
-POSITIVE_ARGS = {"duration": "the whole record", "u_max": "no amplifier limit"}
-
-
-def _check_args(actuator: str, dt: float, aliases: dict, **nums) -> None:
-    if aliases:
-        raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
-    if actuator not in ("model", "ideal"):
-        raise SimulationError(f"actuator '{actuator}' is not 'model' or 'ideal'")
-    if not (np.isfinite(dt) and dt > 0):
-        raise SimulationError(f"dt = {dt} must be > 0")
-    for name, (val, lo) in nums.items():
-        if val is not None and not (np.isfinite(val) and val >= lo):
-            raise SimulationError(f"{name} = {val} must be a number >= {lo:g}")
-    for name in POSITIVE_ARGS:
-        val = nums.get(name, (None,))[0]
-        if val is not None and not val > 0:
-            raise SimulationError(f"{name} = {val} must be > 0 (leave it out for "
-                                  f"{POSITIVE_ARGS[name]})")
 
 
 def _part(progress, lo: float, hi: float):

@@ -41,6 +41,13 @@ from hid.models.transfer_system import TransferSystem, read_transfer
 from hid.simulation import vrths_criteria as crit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
 from hid.simulation.lti_fast import dlsim_modal, modes
+from hid.simulation.options import (
+    ActuatorOptions,
+    Gains,
+    RunOptions,
+    SensorNoise,
+    TransferOptions,
+)
 from hid.simulation.rk4 import linear_rk4
 from hid.simulation.rths_loop import (
     DIVERGED,
@@ -389,48 +396,49 @@ def _config(gm, scale, pad, dt, ts, ctrl, st, lab: Lab, seed, res) -> dict[str, 
     }
 
 
-def dispatch(params, transfer_system, controller, options: dict[str, Any],
-             aliases: dict[str, Any]) -> TransferResult:
-    """:func:`hid.simulation.simulate.simulate` with ``transfer_system``: refuse the
+def dispatch(params, transfer: TransferOptions, *, design, structure, ground_motion,
+             gains: Gains, actuator: ActuatorOptions, run: RunOptions, noise: SensorNoise,
+             specimen, specimen_options, allow_unstable: bool, on_warning, progress
+             ) -> TransferResult:
+    """:func:`hid.simulation.simulate.simulate` with ``transfer``: refuse the
     electromagnetic path's inputs and options, then :func:`simulate_transfer`."""
-    if transfer_system is None:
-        raise SimulationError("controller applies with transfer_system (--transfer-system "
-                              "FILE); the electromagnetic path takes design or kp")
     if params is not None:
         where = os.fspath(params) if isinstance(params, str | os.PathLike) else "params"
         raise SimulationError(f"{where}: a parameter file of the electromagnetic path cannot "
-                              "be combined with transfer_system (--transfer-system), which "
+                              "be combined with transfer (--transfer-system), which "
                               "replaces it: give one or the other")
-    used = [k for k, default in EM_ONLY.items() if options.get(k) not in default]
+    given = {"design": design, "specimen": specimen, "specimen_options": specimen_options,
+             "allow_unstable": allow_unstable, "gains": gains, "actuator": actuator,
+             "run": run, "noise": noise}
+    used = [name for name, unset in EM_ONLY.items() if _option(given, name) not in unset]
     if used:
         raise SimulationError(f"{', '.join(used)}: option(s) of the electromagnetic path; "
-                              "with transfer_system the controller file sets the tracking "
+                              "with transfer the controller file sets the tracking "
                               "and the integrator is rk4")
-    extra = {k: aliases.pop(k) for k in TRANSFER_ONLY if k in aliases}
-    gm = aliases.pop("ground_motion", options.get("ground_motion_spec", "elcentro"))
-    integ = aliases.pop("integrator", None)
-    if integ not in (None, "caa", "rk4"):
-        raise SimulationError(f"integrator '{integ}': with transfer_system the numerical "
-                              "substructure is integrated by rk4 only")
-    if aliases:
-        raise SimulationError(f"simulate: unknown option(s) {', '.join(aliases)}")
-    return simulate_transfer(transfer_system, controller, options.get("structure"), gm,
-                             options.get("scale", 1.0), options.get("dt"),
-                             options.get("duration"), seed=options.get("seed", 0),
-                             on_warning=options.get("on_warning"),
-                             progress=options.get("progress"), **extra)
+    if run.integrator not in (None, "caa", "rk4"):
+        raise SimulationError(f"run.integrator '{run.integrator}': with transfer the "
+                              "numerical substructure is integrated by rk4 only")
+    return simulate_transfer(transfer.system, transfer.controller, structure, ground_motion,
+                             run.scale, run.dt, run.duration, pad=transfer.pad,
+                             converters=transfer.converters, noise=transfer.noise,
+                             force_delay=transfer.force_delay, seed=noise.seed,
+                             on_warning=on_warning, progress=progress)
+
+
+def _option(given: dict[str, Any], name: str) -> Any:
+    """The value of ``name`` (``"gains.kp"``: the field of a group) among ``given``."""
+    group, _, field = name.partition(".")
+    return getattr(given[group], field) if field else given[group]
 
 
 #: simulate's options that only the electromagnetic path takes, and their unset values
 EM_ONLY: dict[str, tuple] = {
-    "design": (None,), "integrator_name": (None, "caa", "rk4"), "actuator": ("model",),
-    "scheme": (None,), "kp": (None,), "k_i": (None,), "ki": (0.0,), "kd": (0.0,),
-    "specimen": (None, "spring"), "specimen_options": (None,), "extrapolation": (0,),
-    "extrapolation_lead": (None,), "noise_x": (0.0,), "noise_F": (0.0,), "u_max": (None,),
-    "alpha": (None,), "rho": (None,), "divergence_limit": (None,), "delay": (None,),
-    "allow_unstable": (False,),
+    "design": (None,), "gains.scheme": (None,), "gains.kp": (None,), "gains.k_i": (None,),
+    "gains.pid_ki": (0.0,), "gains.pid_kd": (0.0,), "actuator.kind": ("model",),
+    "actuator.delay": (None,), "actuator.u_max": (None,), "actuator.extrapolation": (0,),
+    "actuator.extrapolation_lead": (None,), "noise.x": (0.0,), "noise.F": (0.0,),
+    "run.alpha": (None,), "run.rho": (None,), "run.divergence_limit": (None,),
+    "specimen": (None, "spring"), "specimen_options": (None,), "allow_unstable": (False,),
 }
-#: options only the transfer-system path takes
-TRANSFER_ONLY = ("pad", "converters", "noise", "force_delay")
 
 __all__ = ["simulate_transfer", "Lab", "TransferResult", "reference_response", "IDEAL"]

@@ -94,7 +94,8 @@ def test_long_delay_design_stays_below_the_delay_limit_and_simulates_stable(para
     d = r.schemes["ff_if"]
     assert r.kp < d.limits["delay"] and r.kp < d.kp_max_delay and not r.unstable
     assert all(r.kp < v for v in d.limits.values() if np.isfinite(v))
-    run = simulate(params, design=r, delay=0.1, dt=1e-3, duration=2.0)   # in memory
+    run = simulate(params, design=r, actuator={"delay": 0.1},               # in memory
+                   run={"dt": 1e-3, "duration": 2.0})
     assert run.stable and run.loop_spectral_radius < 1
     assert run.config["kp"] == pytest.approx(r.kp) and run.config["k_i"] == r.recommendation.k_i
 

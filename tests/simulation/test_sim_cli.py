@@ -12,6 +12,7 @@ from hid.errors import DataFormatError, SchemaError
 from hid.io.mcap import read_session
 from hid.io.paramfile import write_params
 from hid.models.params import ParameterSet, thesis_parameters
+from hid.simulation.options import Gains
 from hid.simulation.simulate import simulate
 
 runner = CliRunner()
@@ -70,7 +71,7 @@ def test_at2_with_missing_samples_is_exit_2(params, tmp_path):
 
 
 def test_dt_not_dividing_the_record_step_resamples_with_a_warning(params, tmp_path):
-    res = simulate(params, dt=3e-3, duration=2.0, k_i=4900.0, kp=925.0)
+    res = simulate(params, run={"dt": 3e-3, "duration": 2.0}, gains={"k_i": 4900.0, "kp": 925.0})
     assert any("does not divide" in w and "resampled" in w for w in res.warnings)
     r = runner.invoke(app, ["simulate", str(params), "--dt", "3e-3", "--duration", "2",
                             "--k-i", "4900", "--kp", "925", "-o", str(tmp_path / "r.mcap")])
@@ -79,8 +80,8 @@ def test_dt_not_dividing_the_record_step_resamples_with_a_warning(params, tmp_pa
 
 def test_integrator_unstable_at_omega_warns_before_running(params, tmp_path):
     seen = []
-    res = simulate(params, integrator="cd", dt=0.05, duration=3.0, actuator="ideal",
-                   on_warning=seen.append)
+    res = simulate(params, run={"integrator": "cd", "dt": 0.05, "duration": 3.0},
+                   actuator={"kind": "ideal"}, on_warning=seen.append)
     assert seen and "unstable at Omega" in seen[0]     # reported first, during set-up
     assert not res.stable and res.diverged_at is not None
     r = runner.invoke(app, ["simulate", str(params), "--integrator", "cd", "--dt", "0.05",
@@ -105,7 +106,7 @@ def test_design_for_another_parameter_file_is_exit_2(params, tmp_path):
     r = runner.invoke(app, ["simulate", str(params), "--design", str(design), "-o",
                             str(tmp_path / "r.mcap")])
     _bad(r, "design.toml", "sha256")
-    ok = simulate(other, design=design, duration=1.0)
+    ok = simulate(other, design=design, run={"duration": 1.0})
     assert ok.config["kp"] > 0 and ok.config["scheme"] == "ff_if"
 
 
@@ -116,7 +117,7 @@ def test_design_for_another_parameter_file_is_exit_2(params, tmp_path):
     (["--ground-motion", "nofile.csv"], ["nofile.csv"]),
     (["--ground-motion", "sine:f=x"], ["sine:f=x"]),
     (["--dt", "-1e-3"], ["dt"]),
-    (["--noise-x", "-1"], ["noise_x", ">= 0"]),
+    (["--noise-x", "-1"], ["noise.x", ">= 0"]),
     (["--extrapolation", "-2"], ["extrapolation"]),
 ])
 def test_other_bad_options_are_exit_2(params, tmp_path, args, words):
@@ -140,7 +141,8 @@ def test_integrators_json_and_table():
 
 def test_unstable_actuator_gain_warns_before_running(params):
     seen = []
-    res = simulate(params, kp=5000.0, k_i=4900.0, duration=2.0, on_warning=seen.append)
+    res = simulate(params, gains=Gains(kp=5000.0, k_i=4900.0), run={"duration": 2.0},
+                   on_warning=seen.append)
     assert any("unstable on its own" in w for w in seen)
     assert not res.stable
 
@@ -154,12 +156,12 @@ def test_k_i_outside_the_design_hybrid_bounds_warns(params, tmp_path):
                             "--structure", str(structure), "-o", str(design)])
     assert d.exit_code == 0, d.stderr
     seen = []
-    simulate(params, design=design, structure=structure, k_i=0.0, duration=0.5,
-             on_warning=seen.append)
+    simulate(params, design=design, structure=structure, gains=Gains(k_i=0.0),
+             run={"duration": 0.5}, on_warning=seen.append)
     assert any("outside the design's stable I-modification interval" in w for w in seen)
     seen.clear()
-    simulate(params, design=design, structure=structure, k_i=4900.0, duration=0.5,
-             on_warning=seen.append)
+    simulate(params, design=design, structure=structure, gains=Gains(k_i=4900.0),
+             run={"duration": 0.5}, on_warning=seen.append)
     assert not any("outside the design" in w for w in seen)
 
 

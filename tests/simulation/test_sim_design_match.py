@@ -6,6 +6,7 @@ from typer.testing import CliRunner
 
 from hid.cli.main import app
 from hid.models.structure import thesis_structure
+from hid.simulation.options import Gains
 from hid.simulation.simulate import simulate
 
 runner = CliRunner()
@@ -21,7 +22,7 @@ def _design(params, tmp_path, name, *args):
 def test_design_for_another_stiffness_warns(params, tmp_path):
     K = thesis_structure().physical_stiffness              # the default structure's spring
     other = _design(params, tmp_path, "d1e4.toml", "--stiffness", "1e4")
-    res = simulate(params, design=other, duration=0.5)
+    res = simulate(params, design=other, run={"duration": 0.5})
     hits = [w for w in res.warnings if "design was made for" in w]
     assert len(hits) == 1 and "10000 N/m" in hits[0] and f"{K:.6g} N/m" in hits[0]
 
@@ -32,7 +33,7 @@ def test_design_for_another_stiffness_warns(params, tmp_path):
 ])
 def test_design_for_this_stiffness_does_not_warn(params, tmp_path, args):
     d = _design(params, tmp_path, "d.toml", *args)
-    res = simulate(params, design=d, duration=0.5)
+    res = simulate(params, design=d, run={"duration": 0.5})
     assert not [w for w in res.warnings if "design was made for" in w], res.warnings
 
 
@@ -49,8 +50,8 @@ def test_cli_prints_the_mismatch_before_the_summary(params, tmp_path):
 @pytest.mark.parametrize("specimen", ["spring", "stiffening"])   # LTI kernel / per-step loop
 def test_progress_is_monotone_and_covers_both_runs(params, specimen):
     calls: list[float] = []
-    simulate(params, kp=925.0, k_i=4900.0, specimen=specimen, duration=3.0,
-             progress=calls.append)
+    simulate(params, gains=Gains(kp=925.0, k_i=4900.0), specimen=specimen,
+             run={"duration": 3.0}, progress=calls.append)
     f = np.asarray(calls)
     assert f.size >= 2 and np.all(np.diff(f) >= 0) and f[0] >= 0 and f[-1] <= 1.0
     # the numerical reference fills the first half, the hybrid run the second
@@ -60,12 +61,13 @@ def test_progress_is_monotone_and_covers_both_runs(params, specimen):
 def test_unstable_without_i_modification_says_what_to_try(params):
     """The default 3-DOF chain diverges without K_I (the actuator lag adds energy, so the
     energy error is positive); the hint names --k-i, and with K_I the same run is stable."""
-    bare = simulate(params, kp=925.0, duration=10.0)
+    bare = simulate(params, gains=Gains(kp=925.0), run={"duration": 10.0})
     assert bare.stable is False and bare.energy_error() > 0
     assert "--k-i" in bare.message and "hid design --structure" in bare.message
-    fixed = simulate(params, kp=925.0, k_i=4900.0, duration=10.0)
+    fixed = simulate(params, gains=Gains(kp=925.0, k_i=4900.0), run={"duration": 10.0})
     assert fixed.stable is True and fixed.message in ("", None)
-    ideal = simulate(params, kp=925.0, actuator="ideal", duration=10.0)
+    ideal = simulate(params, gains=Gains(kp=925.0), actuator={"kind": "ideal"},
+                     run={"duration": 10.0})
     assert "--k-i" not in (ideal.message or "")       # no actuator lag: no such hint
 
 
@@ -74,13 +76,14 @@ def test_a_design_result_in_memory_is_run_and_an_unstable_one_refused(params):
     from hid.errors import SimulationError
 
     good = design(params, None, structure=thesis_structure())
-    run = simulate(params, design=good, duration=0.5)      # no file in between
+    run = simulate(params, design=good, run={"duration": 0.5})      # no file in between
     assert run.config["kp"] == pytest.approx(good.kp)
     assert run.config["k_i"] == pytest.approx(good.recommendation.k_i)
     assert not [w for w in run.warnings if "not checked" in w]   # both from the same file
     bad = design(params, None, structure=thesis_structure(), delay=0.1, kp=1591.0)
     assert bad.unstable
     with pytest.raises(SimulationError, match="flagged UNSTABLE.*allow_unstable=True"):
-        simulate(params, design=bad, duration=0.5)
-    forced = simulate(params, design=bad, delay=0.1, duration=0.5, allow_unstable=True)
+        simulate(params, design=bad, run={"duration": 0.5})
+    forced = simulate(params, design=bad, actuator={"delay": 0.1}, run={"duration": 0.5},
+                      allow_unstable=True)
     assert forced.warnings[0].startswith("UNSTABLE")

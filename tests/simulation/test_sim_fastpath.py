@@ -10,6 +10,7 @@ from hid.models.structure import thesis_structure
 from hid.simulation.controller import ControllerSpec
 from hid.simulation.hybrid import run_lti
 from hid.simulation.integrators import integrator
+from hid.simulation.options import ActuatorOptions, Gains, SensorNoise
 from hid.simulation.simulate import build_loop, simulate
 
 ROUNDOFF = 1e-9   # block products vs sequential products, relative to each channel's peak
@@ -52,16 +53,19 @@ def test_block_kernel_reports_divergence_where_the_recurrence_does():
 
 
 @pytest.mark.parametrize("opts", [
-    dict(k_i=4900.0),
-    dict(k_i=4900.0, extrapolation=3, integrator="hht"),
-    dict(k_i=3000.0, scheme="ff_x", ki=2e3, kd=5.0, noise_x=1e-5, noise_F=0.05),
-    dict(k_i=0.0, scheme="none", integrator="chang"),
+    dict(gains=Gains(kp=900.0, k_i=4900.0)),
+    dict(gains=Gains(kp=900.0, k_i=4900.0), actuator=ActuatorOptions(extrapolation=3),
+         run=dict(integrator="hht")),
+    dict(gains=Gains(kp=900.0, k_i=3000.0, scheme="ff_x", pid_ki=2e3, pid_kd=5.0),
+         noise=SensorNoise(x=1e-5, F=0.05)),
+    dict(gains=Gains(kp=900.0, k_i=0.0, scheme="none"), run=dict(integrator="chang")),
 ])
 def test_fast_path_equals_step_loop(opts):
-    kw = dict(kp=900.0, ground_motion="sine:f=1.5,a=0.5,T=4", compare_numerical=False,
-              divergence_limit=1e3, **opts)
-    fast = simulate(thesis_parameters(), **kw)
-    slow = simulate(thesis_parameters(), fast=False, **kw)
+    run = dict(compare_numerical=False, divergence_limit=1e3, **opts.get("run", {}))
+    kw = dict(ground_motion="sine:f=1.5,a=0.5,T=4",
+              **{k: v for k, v in opts.items() if k != "run"})
+    fast = simulate(thesis_parameters(), run=run, **kw)
+    slow = simulate(thesis_parameters(), run={**run, "fast": False}, **kw)
     assert fast.config["path"] == "lti-fft" and slow.config["path"] == "per-step"
     for name, v in slow.histories.items():
         np.testing.assert_allclose(fast.histories[name], v, atol=ROUNDOFF * max(

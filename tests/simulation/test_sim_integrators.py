@@ -123,8 +123,8 @@ def test_central_difference_in_the_hybrid_loop_diverges_past_omega_two(W, diverg
 
     h = 1e-3
     k = (W / h) ** 2                                   # m = 1 kg, omega = W / h
-    res = simulate(thesis_parameters(), structure=chain([1.0], [k]), actuator="ideal",
-                   integrator="cd", dt=h, ground_motion="sine:f=5,a=1,T=2")
+    res = simulate(thesis_parameters(), structure=chain([1.0], [k]), actuator={"kind": "ideal"},
+                   run={"integrator": "cd", "dt": h}, ground_motion="sine:f=5,a=1,T=2")
     assert res.stable is not diverges
     assert (res.diverged_at is not None) is diverges
     assert any("unstable at Omega" in w for w in res.warnings) is diverges

@@ -9,6 +9,7 @@ from scipy import signal
 from hid.models.params import thesis_parameters
 from hid.models.structure import chain, thesis_structure
 from hid.simulation.excitation import ground_motion, on_grid
+from hid.simulation.options import RunOptions
 from hid.simulation.simulate import simulate
 
 ROUNDOFF = 1e-10     # same algorithm, different code: round-off relative to the peak
@@ -36,7 +37,7 @@ def _newmark_caa(M, C, K, r, ag, h):
 
 def test_ideal_hybrid_equals_plain_newmark_on_the_whole_structure():
     st = thesis_structure()
-    res = simulate(thesis_parameters(), actuator="ideal", duration=8.0)
+    res = simulate(thesis_parameters(), actuator={"kind": "ideal"}, run={"duration": 8.0})
     ag, _ = on_grid(ground_motion("elcentro"), 1e-3, 8.0)
     ref = _newmark_caa(st.M, st.C, st.K, st.r, ag, 1e-3)
     u = res.histories["u"]
@@ -48,7 +49,7 @@ def test_ideal_hybrid_equals_plain_newmark_on_the_whole_structure():
 def test_numerical_solution_agrees_with_lsim():
     st = thesis_structure()
     h, T = 2.5e-4, 10.0
-    res = simulate(thesis_parameters(), actuator="ideal", dt=h, duration=T)
+    res = simulate(thesis_parameters(), actuator={"kind": "ideal"}, run={"dt": h, "duration": T})
     ag, _ = on_grid(ground_motion("elcentro"), h, T)
     n = st.n
     Mi = np.linalg.inv(st.M)
@@ -68,7 +69,7 @@ def test_numerical_solution_agrees_with_opensees(tmp_path):
         pytest.skip(f"openseespy not usable: {reason}")
     st = thesis_structure()
     h, T = 1e-3, 6.0
-    res = simulate(thesis_parameters(), actuator="ideal", dt=h, duration=T)
+    res = simulate(thesis_parameters(), actuator={"kind": "ideal"}, run={"dt": h, "duration": T})
     ag, _ = on_grid(ground_motion("elcentro"), h, T)
     n = st.n
     k = [-st.K[i, i - 1] if i > 0 else st.K[0, 0] + st.K[0, 1] for i in range(n)]
@@ -89,8 +90,9 @@ def test_el_centro_sdof_peaks_match_reference(Tn, peak):
     k = m * (2 * np.pi / Tn) ** 2
     c = 2 * 0.02 * np.sqrt(k * m)
     st = chain([m], [k], [c], physical_spring=1)
-    res = simulate(thesis_parameters(), structure=st, actuator="ideal", dt=2e-3,
-                   scale=9.81 / 9.80665, compare_numerical=False, divergence_limit=10.0)
+    res = simulate(thesis_parameters(), structure=st, actuator={"kind": "ideal"},
+                   run=RunOptions(dt=2e-3, scale=9.81 / 9.80665, compare_numerical=False,
+                                  divergence_limit=10.0))
     at_record_steps = res.histories["u"][::10, 0]  # dt 2 ms, record step 20 ms
     assert np.max(np.abs(at_record_steps)) == pytest.approx(peak, rel=ELCENTRO_REL)
 
@@ -100,7 +102,8 @@ def test_physical_spring_between_two_masses(spring):
     """The specimen is the deformation u_j - u_{j-1}: ideal hybrid = plain Newmark still."""
     m, k, c = 3.5, 4000.0, 17.5
     st = chain([m] * 3, [k] * 3, [c] * 3, physical_spring=spring)
-    res = simulate(thesis_parameters(), structure=st, actuator="ideal", duration=5.0)
+    res = simulate(thesis_parameters(), structure=st, actuator={"kind": "ideal"},
+                   run={"duration": 5.0})
     ag, _ = on_grid(ground_motion("elcentro"), 1e-3, 5.0)
     ref = _newmark_caa(st.M, st.C, st.K, st.r, ag, 1e-3)
     assert np.max(np.abs(res.histories["u"] - ref)) < ROUNDOFF * np.max(np.abs(ref))

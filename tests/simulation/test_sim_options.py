@@ -5,10 +5,11 @@ import pytest
 
 from hid.models.params import thesis_parameters
 from hid.simulation.hybrid import lagrange_weights
+from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise
 from hid.simulation.simulate import simulate
 
-KW = dict(kp=925.0, k_i=4900.0, ground_motion="sine:f=1,a=0.5,T=6", compare_numerical=False,
-          divergence_limit=1.0)
+KW = dict(gains=Gains(kp=925.0, k_i=4900.0), ground_motion="sine:f=1,a=0.5,T=6",
+          run=RunOptions(compare_numerical=False, divergence_limit=1.0))
 
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4])
@@ -22,7 +23,8 @@ def test_lagrange_weights_extrapolate_polynomials_of_their_order_exactly(order):
 
 def test_extrapolation_sends_the_target_ahead():
     """The command leads the target by the extrapolation lead (second-order polynomial)."""
-    res = simulate(thesis_parameters(), extrapolation=2, extrapolation_lead=0.002, **KW)
+    res = simulate(thesis_parameters(), actuator=ActuatorOptions(extrapolation=2,
+                   extrapolation_lead=0.002), **KW)
     H = res.histories
     from hid.simulation.metrics import delay_estimate
 
@@ -31,7 +33,7 @@ def test_extrapolation_sends_the_target_ahead():
 
 
 def test_saturation_clips_the_coil_voltage_and_runs_the_general_path():
-    res = simulate(thesis_parameters(), u_max=0.5, **KW)
+    res = simulate(thesis_parameters(), actuator=ActuatorOptions(u_max=0.5), **KW)
     assert res.config["path"] == "per-step"
     u = res.histories["u_coil"]
     assert np.max(np.abs(u)) == pytest.approx(0.5)
@@ -40,7 +42,7 @@ def test_saturation_clips_the_coil_voltage_and_runs_the_general_path():
 
 
 def test_sensor_noise_has_the_requested_spread():
-    res = simulate(thesis_parameters(), noise_x=2e-5, noise_F=0.1, seed=3, **KW)
+    res = simulate(thesis_parameters(), noise=SensorNoise(x=2e-5, F=0.1, seed=3), **KW)
     H = res.histories
     assert np.std(H["x_meas"] - H["x"]) == pytest.approx(2e-5, rel=0.05)
     assert np.std(H["F_meas"] - H["F"]) == pytest.approx(0.1, rel=0.05)

@@ -6,6 +6,7 @@ import pytest
 from hid.models.nonlinear import INCH, Contact, CoulombFriction, StiffeningSpring, make_specimen
 from hid.models.params import thesis_parameters
 from hid.models.structure import thesis_structure
+from hid.simulation.options import Gains, RunOptions
 from hid.simulation.simulate import simulate
 
 DERIV = 1e-6   # central difference of the force law vs its tangent stiffness (relative)
@@ -38,9 +39,10 @@ def test_friction_saturates_at_the_coulomb_force():
 
 @pytest.mark.parametrize("kind", ["stiffening", "contact", "friction"])
 def test_hybrid_loop_applies_the_specimen_law_to_the_recorded_motion(kind):
-    res = simulate(thesis_parameters(), specimen=kind, kp=925.0, k_i=0.0 if kind == "friction"
-                   else 4028.0, ground_motion="sine:f=1,a=0.8,T=3", compare_numerical=False,
-                   divergence_limit=1.0)
+    res = simulate(thesis_parameters(), specimen=kind,
+                   gains=Gains(kp=925.0, k_i=0.0 if kind == "friction" else 4028.0),
+                   ground_motion="sine:f=1,a=0.8,T=3",
+                   run=RunOptions(compare_numerical=False, divergence_limit=1.0))
     assert res.config["path"] == "per-step" and res.stable
     spec = make_specimen(kind, thesis_structure().physical_stiffness)
     H = res.histories
@@ -53,9 +55,9 @@ def test_hybrid_loop_applies_the_specimen_law_to_the_recorded_motion(kind):
 def test_mass_spring_damper_specimen_rides_on_the_actuator_exactly():
     """An msd specimen is folded into the actuator model; the recorded force is its law."""
     opts = {"m": 0.5, "c": 20.0}
-    res = simulate(thesis_parameters(), specimen="msd", specimen_options=opts, kp=925.0,
-                   k_i=4028.0, ground_motion="sine:f=1,a=0.5,T=3", compare_numerical=False,
-                   divergence_limit=1.0)
+    res = simulate(thesis_parameters(), specimen="msd", specimen_options=opts,
+                   gains=Gains(kp=925.0, k_i=4028.0), ground_motion="sine:f=1,a=0.5,T=3",
+                   run=RunOptions(compare_numerical=False, divergence_limit=1.0))
     H = res.histories
     k = thesis_structure().physical_stiffness
     acc = np.gradient(H["v_act"], 1e-3)

@@ -10,6 +10,7 @@ from hid.models.hybrid_loop import hybrid_system
 from hid.models.params import thesis_parameters
 from hid.models.structure import LB_PER_IN, LB_S2_PER_IN, chain, thesis_structure
 from hid.simulation import metrics
+from hid.simulation.options import Gains, RunOptions
 from hid.simulation.simulate import simulate
 
 KP = 925.0
@@ -27,7 +28,7 @@ def _undamped():
 
 
 def test_caa_undamped_with_delayed_actuator_goes_unstable():
-    res = simulate(thesis_parameters(), structure=_undamped(), kp=KP, k_i=0.0,
+    res = simulate(thesis_parameters(), structure=_undamped(), gains=Gains(kp=KP, k_i=0.0),
                    ground_motion=SINE)
     assert not res.stable
     assert res.diverged_at is not None and 0 < res.diverged_at < 20
@@ -41,15 +42,16 @@ def test_i_modification_within_design_bounds_restores_stability():
     st = _undamped()
     lo, hi = first_ki_interval(thesis_actuator(), st, KP)    # continuous design bounds
     assert 0 < lo < hi < np.inf
-    mid = simulate(thesis_parameters(), structure=st, kp=KP, k_i=0.5 * (lo + hi),
+    mid = simulate(thesis_parameters(), structure=st, gains=Gains(kp=KP, k_i=0.5 * (lo + hi)),
                    ground_motion=SINE)
     assert mid.stable and mid.diverged_at is None and mid.loop_spectral_radius < 1.0
-    over = simulate(thesis_parameters(), structure=st, kp=KP, k_i=2.0 * hi, ground_motion=SINE)
+    over = simulate(thesis_parameters(), structure=st, gains=Gains(kp=KP, k_i=2.0 * hi),
+                    ground_motion=SINE)
     assert not over.stable                                   # over-compensation (Fig 7.10)
 
 
 def test_ideal_actuator_with_undamped_structure_is_marginal():
-    res = simulate(thesis_parameters(), structure=_undamped(), actuator="ideal",
+    res = simulate(thesis_parameters(), structure=_undamped(), actuator={"kind": "ideal"},
                    ground_motion=SINE)
     assert res.stable and res.loop_spectral_radius == pytest.approx(1.0, abs=1e-9)
 
@@ -81,10 +83,10 @@ def test_energy_error_of_a_lagging_spring_is_eq_7_2():
 
 def test_energy_error_sign_follows_the_loop_stability():
     """Without I-modification the lag adds energy; K_I above the stiffness removes it."""
-    kw = dict(kp=KP, ground_motion=SINE, duration=4.0, compare_numerical=False,
-              divergence_limit=10.0)
-    lagging = simulate(thesis_parameters(), k_i=0.0, **kw)
-    imod = simulate(thesis_parameters(), k_i=6000.0, **kw)
+    kw = dict(ground_motion=SINE,
+              run=RunOptions(duration=4.0, compare_numerical=False, divergence_limit=10.0))
+    lagging = simulate(thesis_parameters(), gains=Gains(kp=KP, k_i=0.0), **kw)
+    imod = simulate(thesis_parameters(), gains=Gains(kp=KP, k_i=6000.0), **kw)
     assert lagging.energy_error() > 0 > imod.energy_error()
     H = imod.histories
     assert H["E_err"][-1] == imod.energy_error() == imod.summary()["energy_error"]
@@ -92,7 +94,7 @@ def test_energy_error_sign_follows_the_loop_stability():
 
 def test_multisine_frf_of_numerical_solution_matches_structure_frf():
     st = thesis_structure()
-    res = simulate(thesis_parameters(), actuator="ideal", dt=5e-4,
+    res = simulate(thesis_parameters(), actuator={"kind": "ideal"}, run={"dt": 5e-4},
                    ground_motion="multisine:f=0.5-15,a=0.5,T=10,seed=2,periods=3")
     frf = res.frf(0)
     exact = metrics.structure_frf(st.M, st.C, st.K, st.r, frf.freq_hz, 0)
@@ -107,7 +109,8 @@ def test_hybrid_frf_matches_continuous_hybrid_model():
     spring carries no dashpot here, because that model moves it onto the specimen."""
     m, k, c = 0.02 * LB_S2_PER_IN, 23 * LB_PER_IN, 17.5
     st = chain([m] * 3, [k] * 3, [0.0, c, c])
-    res = simulate(thesis_parameters(), structure=st, kp=KP, k_i=4900.0, delay=0.0, dt=2e-4,
+    res = simulate(thesis_parameters(), structure=st, gains=Gains(kp=KP, k_i=4900.0),
+                   actuator={"delay": 0.0}, run={"dt": 2e-4},
                    ground_motion="multisine:f=0.5-12,a=0.3,T=10,seed=4,periods=3")
     frf = res.frf(0)
     hs = hybrid_system(thesis_actuator(), st, KP, "ff_if", 4900.0)

@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 from hid.cli.main import app
 from hid.models.structure import chain, thesis_structure
 from hid.models.transfer_system import from_tf
+from hid.simulation.options import TransferOptions
 from hid.simulation.simulate import simulate
 from hid.simulation.simulate_transfer import simulate_transfer
 from hid.simulation.tfcontroller import controller_from_dict
@@ -57,7 +58,7 @@ def _lsim_whole(st, ag: np.ndarray, h: float) -> np.ndarray:
                                       physical_spring=2, physical_damping=6.0)],
                          ids=["thesis-chain", "spring-between-floors"])
 def test_ideal_transfer_system_reproduces_the_whole_structure(st):
-    res = simulate(transfer_system="ideal", structure=st, ground_motion=SINE)
+    res = simulate(transfer="ideal", structure=st, ground_motion=SINE)
     assert res.stable and res.message == ""
     ref = _lsim_whole(st, res.histories["ag"], res.h)
     u = res.histories["u"]
@@ -141,7 +142,7 @@ def test_unstable_run_says_unstable_first(tmp_path):
     (["--transfer-system", TS, "--controller", CTRL, "--kp", "1"], "kp"),
     (["--transfer-system", TS, "--controller", CTRL, "--integrator", "newmark"], "rk4"),
     ([PARAMS, "--pad", "5"], "--transfer-system"),
-    ([], "transfer_system"),
+    ([], "or transfer ("),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, argv, words):
     out = tmp_path / "run.mcap"
@@ -224,8 +225,8 @@ def test_diverging_run_stops_at_the_first_sample_beyond_the_limit():
 
     hot = controller_from_dict({"schema": "hid.controller/1",
                                 "feedback": {"num": [2000.0], "den": [1.0]}})
-    res = simulate(transfer_system=TS, controller=hot, structure=STRUCT,
-                   ground_motion="sine:f=2,a=1,T=1", converters=False)
+    res = simulate(transfer=TransferOptions(TS, hot, converters=False), structure=STRUCT,
+                   ground_motion="sine:f=2,a=1,T=1")
     assert not res.stable and res.message.startswith("UNSTABLE")
     assert res.warnings[0] == res.message and res.diverged_at is not None
     x = res.histories["x_meas"]
