@@ -19,6 +19,7 @@ UNSTABLE is refused unless ``allow_unstable``; a run that diverges says UNSTABLE
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Any
 
@@ -91,6 +92,9 @@ def load_design(design, params_path, warnings: list[str],
 
     if isinstance(design, DesignResult):
         return result_gains(design, params_sha256, warnings)
+    if not isinstance(design, str | os.PathLike):
+        raise SimulationError(f"design: a {type(design).__name__} is not a design file, a "
+                              "DesignResult or a dict of its gains (DesignGains)")
     return read_design_gains(design, params_path, warnings)
 
 

@@ -40,6 +40,7 @@ def test_a_dict_gives_the_same_object_and_none_the_defaults():
     ("actuator", {"delay": 0.0, "tau": 1}, ["actuator: unknown key(s) 'tau'", "kind"]),
     ("gains", 42, ["gains: a int is not a Gains", "kp"]),
     ("actuator", "ideal", ["actuator: a str is not a ActuatorOptions", "kind"]),
+    ("design", 42, ["design: a int is not a design file", "DesignResult"]),
 ])
 def test_an_unknown_key_or_a_wrong_group_names_the_argument(argument, value, words):
     with pytest.raises(SimulationError) as exc:
