@@ -241,8 +241,9 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
              gains: Gains | dict | None = None, actuator: ActuatorOptions | dict | None = None,
              run: RunOptions | dict | None = None, noise: SensorNoise | dict | None = None,
              specimen=None, specimen_options: dict | None = None,
-             transfer: TransferOptions | dict | Any = None, allow_unstable: bool = False,
-             on_warning=None, progress=None) -> SimulationResult:
+             transfer: TransferOptions | dict | str | os.PathLike | None = None,
+             allow_unstable: bool = False, on_warning=None, progress=None
+             ) -> SimulationResult:
     """Run a hybrid simulation; see the module doc and :mod:`hid.simulation.options`.
 
     Parameters
