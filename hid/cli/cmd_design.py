@@ -81,9 +81,9 @@ def _text(res) -> str:
     lines.append(f"specimen K = {res.stiffness:g} N/m; Kp in coil V/m")
     for name, d in res.schemes.items():
         lo = "" if d.kp_min != d.kp_min else f"Kp_min {d.kp_min:.4g}  "
-        disc = d.kp_max_discrete or {}
-        sampled = (f"  sampled {disc['zoh']:.4g} ({disc['zoh_delay']:.4g} with a 1-step "
-                   "delay)" if {"zoh", "zoh_delay"} <= set(disc) else "")
+        disc = d.kp_max_discrete
+        sampled = (f"  sampled {disc.zoh:.4g} ({disc.zoh_delay:.4g} with a 1-step "
+                   "delay)" if disc is not None else "")
         unit = d.summary()["ff_gain_unit"]
         lines.append(f"  {name:6s} {lo}Kp_max {d.kp_max:.4g}{sampled}  kp {d.kp:.4g}  "
                      f"ff {d.ff_gain:.4g}{' ' + unit if unit else ''}  {d.note}".rstrip())

@@ -9,10 +9,20 @@ import sys
 import types
 
 from hid.design.design import DesignResult, SchemeDesign, design
+from hid.design.result_types import (
+    DesignOptions,
+    DiscreteKpMax,
+    InputFiles,
+    LabUnits,
+    LimitCurve,
+    MassLimit,
+    RootLocus,
+)
 from hid.io.designfile import DesignFile, check_params_match, read_design, write_design
 
-__all__ = ["design", "DesignResult", "SchemeDesign", "DesignFile", "read_design",
-           "write_design", "check_params_match"]
+__all__ = ["design", "DesignResult", "SchemeDesign", "LimitCurve", "RootLocus", "MassLimit",
+           "DiscreteKpMax", "LabUnits", "DesignOptions", "InputFiles", "DesignFile",
+           "read_design", "write_design", "check_params_match"]
 
 
 class _CallablePackage(types.ModuleType):

@@ -9,13 +9,15 @@ percentage: the feedforward's assumed stiffness may be off by ``E_F = 1 ± error
 
 DesignResult (arrays for plots; ``summary()`` is the JSON of ``hid design --json``):
 
-* ``stiffness_grid`` (N/m) and ``limits_grid[scheme] = {"kp_max", "kp_min"}`` (V/m, NaN
-  where absent): continuous gain limits versus stiffness per scheme;
+* ``stiffness_grid`` (N/m) and ``limits_grid[scheme]``
+  (:class:`~hid.design.result_types.LimitCurve`: ``stiffness``, ``kp_max``, ``kp_min``,
+  V/m, NaN where absent): continuous gain limits versus stiffness per scheme;
   ``discrete_stiffness`` and ``discrete_grid[scheme]`` (ZOH at ``dt``, when given);
 * ``delay_margin_stiffness`` and ``delay_margin_grid[scheme]`` (s, inf = no crossover):
   delay margin at the scheme's Kp versus stiffness;
 * ``schemes[scheme]`` (:class:`SchemeDesign`): ``kp_min``, ``kp_max``, ``kp_*_robust``,
-  ``kp``, ``ff_gain``, ``kp_max_discrete`` (dict zoh / zoh_delay / tustin / tustin_delay),
+  ``kp``, ``ff_gain``, ``kp_max_discrete``
+  (:class:`~hid.design.result_types.DiscreteKpMax`: zoh, zoh_delay, tustin, tustin_delay),
   ``delay_margin``, ``kp_max_delay``; ``frf`` (:class:`~hid.design.impedance.SchemeFRF`:
   ``freq_hz``, ``h_cl``, ``compliance``, ``impedance``, ``phase_lag_deg``,
   ``tracking_error``); ``robust`` (:class:`~hid.design.delay.RobustStability`: ``omega``,
@@ -23,14 +25,19 @@ DesignResult (arrays for plots; ``summary()`` is the JSON of ``hid design --json
   ``disagreement()``);
 * ``deformation`` (:class:`~hid.design.impedance.Deformation`: ``freq_hz``,
   ``uncompensated``, ``ff_if``, ``ratio``), Figs 6.10/6.11 at the design Kp;
-* ``root_loci[name] = (values, poles)`` for name in kp, stiffness (primary scheme), ki,
-  kd (uncompensated PID); ``poles`` has one row per value, sorted by real part;
+* ``root_loci[name]`` (:class:`~hid.design.result_types.RootLocus`: ``values``,
+  ``poles``) for name in kp, stiffness (primary scheme), ki, kd (uncompensated PID);
+  ``poles`` has one row per value, sorted by real part;
 * ``schedule`` (:class:`~hid.design.feedforward.GainSchedule`, eq 7.13 for
-  K_sub = K (1 + 2|x|/inch) over |x| <= 1 in) and ``mass_limit`` (kg);
+  K_sub = K (1 + 2|x|/inch) over |x| <= 1 in) and ``mass_limit``
+  (:class:`~hid.design.result_types.MassLimit`: ``at_design_kp``, ``at_kp0``, kg);
 * ``hybrid`` (:class:`~hid.design.hybrid.HybridBounds`: intervals, bounds and the scans
   ``kp_grid``/``kp_max_real``, ``ki_grid``/``ki_max_real``) with a structure;
 * ``recommendation`` (:class:`~hid.design.recommend.Recommendation`, ``text()``);
-* ``lab`` (unit, per_si factor) when the parameter file has the sensor calibration.
+* ``lab`` (:class:`~hid.design.result_types.LabUnits`: unit, per_si factor, note) when the
+  parameter file has the sensor calibration;
+* ``options`` (:class:`~hid.design.result_types.DesignOptions`) and ``inputs``
+  (:class:`~hid.design.result_types.InputFiles`): what the design was made from.
 """
 
 from __future__ import annotations
@@ -62,6 +69,15 @@ from hid.design.impedance import (
     scheme_frf,
 )
 from hid.design.recommend import WELL_KNOWN_PERCENT, Recommendation, assess_imod, recommend
+from hid.design.result_types import (
+    DesignOptions,
+    DiscreteKpMax,
+    InputFiles,
+    LabUnits,
+    LimitCurve,
+    MassLimit,
+    RootLocus,
+)
 from hid.errors import DesignError, Fix
 from hid.models.control import SCHEMES, closed_loop
 from hid.models.digital import METHODS
@@ -105,7 +121,7 @@ class SchemeDesign:
     ff_gain_discrete : float, optional
         The feedforward gain from the sampled (ZOH) plant's DC gain at ``dt``; None
         without ``dt``.
-    kp_max_discrete : dict of str to float, optional
+    kp_max_discrete : DiscreteKpMax, optional
         Sampled-loop Kp_max, V/m, by discretisation (``zoh``, ``zoh_delay``, ``tustin``,
         ``tustin_delay``; None where absent); None without ``dt``.
     delay_margin : float, default nan
@@ -133,7 +149,7 @@ class SchemeDesign:
     kp: float
     ff_gain: float
     ff_gain_discrete: float | None = None
-    kp_max_discrete: dict[str, float] | None = None
+    kp_max_discrete: DiscreteKpMax | None = None
     delay_margin: float = float("nan")
     kp_max_delay: float | None = None
     robust: RobustStability | None = None
@@ -162,9 +178,9 @@ class SchemeDesign:
                "binding_limit": self.binding_limit[0] or None,
                "kp_fraction_of_binding": _opt(self.kp / self.binding_limit[1])
                if safety.finite(self.binding_limit[1]) else None}
-        if self.kp_max_discrete:
-            out["kp_max_discrete"] = self.kp_max_discrete.get("zoh")
-            out["kp_max_discrete_all"] = dict(self.kp_max_discrete)
+        if self.kp_max_discrete is not None:
+            out["kp_max_discrete"] = self.kp_max_discrete.zoh
+            out["kp_max_discrete_all"] = self.kp_max_discrete.to_dict()
         return out
 
 
@@ -206,9 +222,9 @@ class DesignResult(Result):
         The feedforward stiffness uncertainty, percent; None for none.
     stiffness_grid : numpy.ndarray
         Stiffness grid of the continuous limit curves, N/m.
-    limits_grid : dict of str to dict
-        ``limits_grid[scheme] = {"kp_max": array, "kp_min": array}`` on
-        ``stiffness_grid``, V/m (NaN where absent).
+    limits_grid : dict of str to LimitCurve
+        ``limits_grid[scheme]``: Kp_max and Kp_min on ``stiffness_grid``, V/m (NaN where
+        absent).
     discrete_grid : dict of str to numpy.ndarray, optional
         Sampled-loop (ZOH) Kp_max per scheme on ``discrete_stiffness``, V/m.
     discrete_stiffness : numpy.ndarray, optional
@@ -222,22 +238,24 @@ class DesignResult(Result):
     deformation : Deformation, optional
         Specimen deformation per interface force, uncompensated and ff_if (Figs 6.10,
         6.11), at the design Kp.
-    root_loci : dict of str to tuple, optional
-        ``root_loci[name] = (values, poles)`` for kp, stiffness, ki and kd.
+    root_loci : dict of str to RootLocus, optional
+        ``root_loci[name] = RootLocus(values, poles)`` for kp, stiffness, ki and kd.
     schedule : GainSchedule, optional
         The eq 7.13 gain schedule of ff_r; None when not computed.
-    mass_limit : dict of str to float, optional
-        Largest stable specimen mass for ff_if, kg (at the design Kp and at Kp = 0).
+    mass_limit : MassLimit, optional
+        Largest stable specimen mass for ff_if, kg (at the design Kp and at Kp = 0);
+        None when not computed (hydraulic actuator).
     hybrid : HybridBounds, optional
         The hybrid-loop Kp and k_i bounds; None without a structure.
     recommendation : Recommendation, optional
         The recommended controller and its reasons.
-    lab : dict, optional
-        Lab units (``unit``, ``per_si`` factor); None without a sensor calibration.
-    inputs : dict, optional
+    lab : LabUnits, optional
+        Lab units (``unit``, ``per_si`` factor, ``note``); None without a sensor
+        calibration.
+    inputs : InputFiles, optional
         Parameter and structure files with their sha256.
-    options : dict, optional
-        The arguments :func:`design` was called with.
+    options : DesignOptions, optional
+        The arguments :func:`design` was called with; None for a hydraulic actuator.
     stiffness_ff : float, default nan
         The stiffness ff_r and ff_x compensate (k of the actuator + K), N/m.
     warnings : list of str, optional
@@ -257,21 +275,21 @@ class DesignResult(Result):
     delay_source: str
     stiffness_error: float | None
     stiffness_grid: np.ndarray
-    limits_grid: dict[str, dict[str, np.ndarray]]
+    limits_grid: dict[str, LimitCurve]
     discrete_grid: dict[str, np.ndarray] = field(default_factory=dict)
     discrete_stiffness: np.ndarray | None = None
     delay_margin_grid: dict[str, np.ndarray] = field(default_factory=dict)
     delay_margin_stiffness: np.ndarray | None = None
     freq_hz: np.ndarray = field(default_factory=lambda: FREQ_HZ)
     deformation: Deformation | None = None
-    root_loci: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    root_loci: dict[str, RootLocus] = field(default_factory=dict)
     schedule: GainSchedule | None = None
-    mass_limit: dict[str, float] = field(default_factory=dict)
+    mass_limit: MassLimit | None = None
     hybrid: HybridBounds | None = None
     recommendation: Recommendation | None = None
-    lab: dict[str, Any] | None = None
-    inputs: dict[str, Any] = field(default_factory=dict)
-    options: dict[str, Any] = field(default_factory=dict)
+    lab: LabUnits | None = None
+    inputs: InputFiles = field(default_factory=InputFiles)
+    options: DesignOptions | None = None
     stiffness_ff: float = float("nan")   # N/m, k_actuator + K: what ff_r/ff_x compensate
     warnings: list[str] = field(default_factory=list)
 
@@ -290,7 +308,7 @@ class DesignResult(Result):
         return bool(self.unstable_reason)
 
     def to_lab(self, kp: float) -> float | None:
-        return None if self.lab is None else float(kp) * self.lab["per_si"]
+        return None if self.lab is None else float(kp) * self.lab.per_si
 
     def summary(self) -> dict[str, Any]:
         """JSON-safe dict (SI; lab units in ``lab_units``)."""
@@ -305,10 +323,10 @@ class DesignResult(Result):
             "dt": self.dt, "delay": self.delay,
             "delay_source": self.delay_source, "stiffness_error": self.stiffness_error,
             "robust_stability": self._robust_summary(), "hybrid": self._hybrid_summary(),
-            "mass_limit": dict(self.mass_limit),
+            "mass_limit": {} if self.mass_limit is None else self.mass_limit.to_dict(),
             "recommendation": None if self.recommendation is None
             else self.recommendation.summary(),
-            "inputs": dict(self.inputs), "warnings": list(self.warnings),
+            "inputs": self.inputs.to_dict(), "warnings": list(self.warnings),
             "unstable": self.unstable,
         }
         if self.lab:
@@ -338,7 +356,7 @@ class DesignResult(Result):
                 "kp_min": _opt(kp_lo), "kp_max": _opt(kp_hi),
                 "kp_intervals": [list(i) for i in h.kp_intervals],
                 "kp_interval_is_sliver": h.kp_slivers(),
-                "partition": self.options.get("partition"),
+                "partition": None if self.options is None else self.options.partition,
                 "kp_intervals_without_imod": [list(i) for i in h.kp_intervals_without_imod],
                 "k_i_min": _opt(ki_lo), "k_i_max": _opt(ki_hi),
                 "k_i_intervals": [list(i) for i in h.ki_intervals],
@@ -346,14 +364,14 @@ class DesignResult(Result):
                 "max_real_at_design": h.max_real_at_design,
                 "stable_at_design": bool(h.max_real_at_design < 0),
                 "delay": h.delay,
-                "inputs": self.inputs.get("structure")}
+                "inputs": self.inputs.structure}
 
     def _lab_summary(self) -> dict[str, Any]:
-        f = self.lab["per_si"]
+        f = self.lab.per_si
         conv = {s: {k: (None if v is None else v * f) for k, v in (
             ("kp_max", _opt(d.kp_max)), ("kp_min", _opt(d.kp_min)), ("kp", _opt(d.kp)))}
             for s, d in self.schemes.items()}
-        return {**self.lab, "kp": self.kp * f, "schemes": conv}
+        return {**self.lab.to_dict(), "kp": self.kp * f, "schemes": conv}
 
 
 def _lst(v):
@@ -387,22 +405,22 @@ def _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_
         raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)} or all")
 
 
-def _load(params, structure) -> tuple[ParameterSet, Structure | None, dict[str, Any]]:
+def _load(params, structure) -> tuple[ParameterSet, Structure | None, InputFiles]:
     from hid.io.fileio import sha256_file
     from hid.io.paramfile import read_params
     from hid.io.structfile import read_structure
 
-    inputs: dict[str, Any] = {}
+    files: dict[str, Any] = {}
     ps = as_parameter_set(params)
     if ps is None:
-        inputs["params"] = str(params)
+        files["params"] = str(params)
         ps = read_params(params)
-        inputs["params_sha256"] = sha256_file(params)
+        files["params_sha256"] = sha256_file(params)
     if isinstance(structure, (str, os.PathLike)):
-        inputs["structure"] = str(structure)
-        inputs["structure_sha256"] = sha256_file(structure) if Path(structure).exists() else None
+        files["structure"] = str(structure)
+        files["structure_sha256"] = sha256_file(structure) if Path(structure).exists() else None
         structure = read_structure(structure)
-    return ps, structure, inputs
+    return ps, structure, InputFiles(**files)
 
 
 def _band(stiffness_error: float | None) -> np.ndarray:
@@ -490,10 +508,10 @@ def _scheme_design(act, scheme, spec, grid, opts) -> SchemeDesign:
         cl = closed_loop(act, kp, scheme, spec, ef)
         d.robust = robust_stability(lp, cl.num_r, cl.den, kp, opts["delay"])
     if opts["dt"] is not None:
-        d.kp_max_discrete = {
+        d.kp_max_discrete = DiscreteKpMax(**{
             f"{m}{'_delay' if n else ''}": _opt(dsc.discrete_kp_limits(
                 act, scheme, spec, opts["dt"], m, n, ef).kp_max)
-            for m in METHODS for n in (0, 1)}
+            for m in METHODS for n in (0, 1)})
         if scheme != "none":
             d.ff_gain_discrete = discrete_dc_gains(act, k_ff_spec, opts["dt"])[scheme]
         else:
@@ -506,7 +524,7 @@ def _curves(res: DesignResult, act: EMActuator, spec: Specimen) -> None:
     res.delay_margin_stiffness = g[:: max(1, len(g) // 40)]
     for s in res.schemes:
         gl = kp_limits(act, s, g, spec.C, spec.M)
-        res.limits_grid[s] = {"kp_max": gl.kp_max, "kp_min": gl.kp_min}
+        res.limits_grid[s] = LimitCurve(g, gl.kp_max, gl.kp_min)
         kp = res.schemes[s].kp
         if np.isfinite(kp):
             res.delay_margin_grid[s] = np.array([
@@ -526,13 +544,16 @@ def _curves(res: DesignResult, act: EMActuator, spec: Specimen) -> None:
     prim = res.primary
     kpmax = res.schemes[prim].kp_max
     res.root_loci = {
-        "kp": (v := np.linspace(0, 1.5 * kpmax, 61), root_locus(act, prim, spec, v, "kp")),
-        "stiffness": (g, root_locus(act, prim, spec, g, "stiffness", kp=kp)),
-        "ki": (v2 := np.linspace(0, 2e5, 61), root_locus(act, "none", spec, v2, "ki", kp=kp)),
-        "kd": (v3 := np.linspace(0, 50, 61), root_locus(act, "none", spec, v3, "kd", kp=kp)),
+        "kp": RootLocus(v := np.linspace(0, 1.5 * kpmax, 61),
+                        root_locus(act, prim, spec, v, "kp")),
+        "stiffness": RootLocus(g, root_locus(act, prim, spec, g, "stiffness", kp=kp)),
+        "ki": RootLocus(v2 := np.linspace(0, 2e5, 61),
+                        root_locus(act, "none", spec, v2, "ki", kp=kp)),
+        "kd": RootLocus(v3 := np.linspace(0, 50, 61),
+                        root_locus(act, "none", spec, v3, "kd", kp=kp)),
     }
-    res.mass_limit = {"ff_if_at_kp": largest_mass(act, kp, spec.K, spec.C),
-                      "ff_if_at_kp0_eq_6_20": largest_mass(act, 0.0, spec.K, spec.C)}
+    res.mass_limit = MassLimit(at_design_kp=largest_mass(act, kp, spec.K, spec.C),
+                               at_kp0=largest_mass(act, 0.0, spec.K, spec.C))
     if spec.K > 0 and "ff_r" in res.schemes and np.isfinite(res.schemes["ff_r"].kp):
         x = np.linspace(-0.0254, 0.0254, 101)
         res.schedule = gain_schedule(act, spec.K, res.schemes["ff_r"].kp, x)
@@ -606,7 +627,7 @@ def design(params, stiffness: float | None = None,
     _validate_specimen(specimen_mass, specimen_damping)
     ps, structure, inputs = _load(params, structure)
     if from_structure:
-        stiffness = _physical_spring(structure, inputs.get("structure", "the structure"))
+        stiffness = _physical_spring(structure, inputs.structure or "the structure")
         _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
                   scheme)
     if ps.actuator == "hydraulic":
@@ -633,13 +654,11 @@ def design(params, stiffness: float | None = None,
                        pd.kp, kp_fraction, dt, delay, source, stiffness_error, grid, {},
                        inputs=inputs)
     _annotate(res, ps, act, stiffness_estimate)
-    res.options = {"stiffness": stiffness, "stiffness_range": _lst(stiffness_range),
-                   "scheme": scheme, "kp": kp, "kp_fraction": kp_fraction, "dt": dt,
-                   "delay": delay, "stiffness_error": stiffness_error,
-                   "stiffness_estimate": stiffness_estimate,
-                   "specimen_mass": specimen_mass, "specimen_damping": specimen_damping,
-                   "partition": None if structure is None else structure.partition(),
-                   "stiffness_from_structure": from_structure}
+    res.options = DesignOptions(
+        stiffness, None if stiffness_range is None else tuple(stiffness_range), scheme, kp,
+        kp_fraction, dt, delay, stiffness_error, stiffness_estimate, specimen_mass,
+        specimen_damping, None if structure is None else structure.partition(),
+        from_structure)
     _curves(res, act, spec)
     _hybrid(res, act0, structure, stiffness_error, design_k, kp, stiffness_estimate)
     _loop_warnings(res)
@@ -727,14 +746,14 @@ def _delay(ps: ParameterSet, delay: float | None) -> tuple[float | None, str]:
     return None, "none"
 
 
-def _lab(ps: ParameterSet) -> dict[str, Any] | None:
+def _lab(ps: ParameterSet) -> LabUnits | None:
     sens = ps.sensors.get("displacement", {})
     if "m_per_unit" not in sens or "G_v" not in ps:
         return None
     unit = sens.get("unit", "unit")
-    return {"unit": f"V/{unit}", "per_si": float(sens["m_per_unit"]) / ps["G_v"],
-            "note": f"controller volts per {unit} of displacement error = Kp / G_v * "
-                    f"m_per_unit (the thesis labels this unit '{unit}/V')"}
+    return LabUnits(f"V/{unit}", float(sens["m_per_unit"]) / ps["G_v"],
+                    f"controller volts per {unit} of displacement error = Kp / G_v * "
+                    f"m_per_unit (the thesis labels this unit '{unit}/V')")
 
 
 def _hybrid(res: DesignResult, act: EMActuator, structure, stiffness_error, design_k,
@@ -911,6 +930,6 @@ def _design_hydraulic(ps, stiffness, stiffness_range, scheme, kp, kp_fraction, d
     g = hydraulic_kp_limits(h, grid)
     res = DesignResult("hydraulic", stiffness, stiffness_range, Specimen(stiffness), {"none": d},
                        "none", kp, kp_fraction, None, delay, "given" if delay else "none",
-                       None, grid, {"none": {"kp_max": g.kp_max, "kp_min": g.kp_min}},
+                       None, grid, {"none": LimitCurve(grid, g.kp_max, g.kp_min)},
                        inputs=inputs)
     return res

@@ -178,7 +178,9 @@ def design_to_dict(result) -> dict[str, Any]:
     hyb = s["hybrid"] or {}
     doc = {"schema": SCHEMA, "hid_version": __version__,
            "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-           "inputs": s["inputs"], "options": result.options, "controller": ctl,
+           "inputs": s["inputs"],
+           "options": {} if result.options is None else result.options.to_dict(),
+           "controller": ctl,
            "limits": limits,
            "hybrid": {k: hyb.get(k) for k in ("scheme", "kp", "k_i", "kp_min", "kp_max",
                                               "k_i_min", "k_i_max", "stable_at_design",

@@ -27,35 +27,38 @@ from hid.reports.plots import (
 
 if TYPE_CHECKING:
     from hid.design.design import DesignResult
+    from hid.design.result_types import LabUnits
 
 #: the robustness curves are drawn down to this value (they fall off steeply above the loop
 #: bandwidth; only the region near 1 matters)
 ROBUST_FLOOR = 1e-3
 #: the hybrid-loop plots show up to this multiple of the largest stable bound
 ZOOM_FACTOR = 2.5
-MASS_LABELS = {"ff_if_at_kp": "with FF_if at the design Kp",
-               "ff_if_at_kp0_eq_6_20": "with FF_if as Kp tends to 0 (eq 6.20)"}
+#: the report's words for the attributes of :class:`hid.design.result_types.MassLimit`
+MASS_LABELS = {"at_design_kp": "with FF_if at the design Kp",
+               "at_kp0": "with FF_if as Kp tends to 0 (eq 6.20)"}
 
 
-def lab_units(sensors: dict, g_v: float | None) -> dict | None:
+def lab_units(sensors: dict, g_v: float | None) -> LabUnits | None:
     """Lab gain units (controller V per sensor unit) from a sensor unit and G_v, as the
     design computes them (:func:`hid.design.gain_limits.kp_to_lab`)."""
     from hid.design.gain_limits import kp_to_lab
+    from hid.design.result_types import LabUnits
 
     disp = (sensors or {}).get("displacement") or {}
     if not g_v or not disp.get("m_per_unit") or not disp.get("unit"):
         return None
     unit = disp["unit"]
-    return {"unit": f"V/{unit}", "per_si": float(kp_to_lab(1.0, g_v, disp["m_per_unit"])),
-            "note": f"lab units: controller volts per {unit} of displacement error = Kp / G_v "
-                    f"x {fmt(disp['m_per_unit'])} m/{unit}; the parameter file has no "
+    return LabUnits(f"V/{unit}", float(kp_to_lab(1.0, g_v, disp["m_per_unit"])),
+                    f"lab units: controller volts per {unit} of displacement error = Kp / "
+                    f"G_v x {fmt(disp['m_per_unit'])} m/{unit}; the parameter file has no "
                     f"[sensors] table, so the sensor unit comes from "
                     f"{disp.get('source', 'the recordings')} (the thesis labels this unit "
-                    "upside down)"}
+                    "upside down)")
 
 
 def _lab(res) -> tuple[float, str] | None:
-    return None if not res.lab else (float(res.lab["per_si"]), str(res.lab["unit"]))
+    return None if not res.lab else (float(res.lab.per_si), str(res.lab.unit))
 
 
 def scheme_rows(res) -> list[list[str]]:
@@ -63,7 +66,7 @@ def scheme_rows(res) -> list[list[str]]:
     lab = _lab(res)
     rows = []
     for name, d in res.schemes.items():
-        disc = (d.kp_max_discrete or {}).get("zoh")
+        disc = None if d.kp_max_discrete is None else d.kp_max_discrete.zoh
         margin = "∞" if np.isinf(d.delay_margin) else fmt(d.delay_margin * 1e3)
         kp_lab = "–" if lab is None or not np.isfinite(d.kp) else fmt(d.kp * lab[0])
         kpmax_lab = "–" if lab is None else fmt(d.kp_max * lab[0])
@@ -80,16 +83,16 @@ def gain_limits_figure(res):
     """Kp_max (and Kp_min) against specimen stiffness for every scheme (Figure 6.4)."""
     fig = new_figure(4.2)
     ax = fig.add_subplot()
-    k = res.stiffness_grid
     for name, lim in res.limits_grid.items():
         c = SCHEME_COLOURS.get(name, "#000000")
         # uncompensated and FF_r share their limit (the reference feedforward is outside
         # the loop): draw the first wide so the second stays visible on top of it
-        ax.plot(k, lim["kp_max"], "-", color=c, lw=3.0 if name == "none" else 1.4,
+        ax.plot(lim.stiffness, lim.kp_max, "-", color=c, lw=3.0 if name == "none" else 1.4,
                 alpha=0.6 if name == "none" else 1.0, label=f"{SCHEME_LABELS[name]} Kp_max")
-        kmin = np.asarray(lim["kp_min"], float)
+        kmin = np.asarray(lim.kp_min, float)
         if np.any(np.isfinite(kmin) & (kmin > 0)):
-            ax.plot(k, kmin, "--", color=c, lw=1.1, label=f"{SCHEME_LABELS[name]} Kp_min")
+            ax.plot(lim.stiffness, kmin, "--", color=c, lw=1.1,
+                    label=f"{SCHEME_LABELS[name]} Kp_min")
         if res.discrete_stiffness is not None and name in res.discrete_grid:
             ax.plot(res.discrete_stiffness, res.discrete_grid[name], "o", ms=3, color=c,
                     mfc="none", label=f"{SCHEME_LABELS[name]} sampled (ZOH, h = {fmt(res.dt)} s)")
@@ -253,10 +256,11 @@ SCHEME_HEADER = ["scheme", "Kp_min [V/m]", "Kp_max [V/m]", "robust Kp_max", "sam
 
 
 def add_design(sec: Section, res: DesignResult, source: str = "",
-               lab: dict | None = None) -> None:
+               lab: LabUnits | None = None) -> None:
     """Tables, figures and the recommendation of one design result.
 
-    ``lab`` (see :func:`lab_units`) supplies lab gain units when the design has none.
+    ``lab`` (a :class:`~hid.design.result_types.LabUnits`, see :func:`lab_units`)
+    supplies lab gain units when the design has none.
     """
     if res.lab is None and lab is not None:  # a copy: the caller's result is left as it was
         res = replace(res, lab=lab, warnings=[w for w in getattr(res, "warnings", [])
@@ -268,10 +272,10 @@ def add_design(sec: Section, res: DesignResult, source: str = "",
              + (f"; loop delay {fmt(res.delay * 1e3)} ms ({res.delay_source})" if res.delay else "")
              + (f"; controller step {fmt(res.dt)} s" if res.dt else ""))
     if res.lab:
-        sec.para(str(res.lab.get("note", "")), "note")
+        sec.para(str(res.lab.note), "note")
     for w in getattr(res, "warnings", []):
         sec.para(str(w), "warning")
-    partition = (getattr(res, "options", None) or {}).get("partition")
+    partition = getattr(getattr(res, "options", None), "partition", None)
     if partition:
         sec.para(f"hybrid partition — {partition}", "note")
     rows, header, align = scheme_rows(res), list(SCHEME_HEADER), "lrrrrrrrrrrl"
@@ -328,9 +332,9 @@ def add_recommendation(sec: Section, res) -> None:
                  f"N/m, delay {fmt(h.delay * 1e3)} ms): stable Kp {iv or 'none'}; "
                  + ("stable" if ok else "UNSTABLE") + f" at the design Kp = {fmt(h.kp)} V/m",
                  "ok" if ok else "warning")
-    if res.mass_limit:
+    if res.mass_limit is not None:
         sec.para("largest attachable specimen mass: " + "; ".join(
-            f"{MASS_LABELS.get(k, k)}: {fmt(v)} kg" for k, v in res.mass_limit.items()))
+            f"{label}: {fmt(getattr(res.mass_limit, a))} kg" for a, label in MASS_LABELS.items()))
 
 
 def _robust_verdicts(sec: Section, res) -> None:

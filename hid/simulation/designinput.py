@@ -39,10 +39,10 @@ def result_gains(result, params_sha256: str | None, warnings: list[str]) -> dict
     from hid.errors import SchemaError
     from hid.io.designfile import design_to_dict
 
-    want = result.inputs.get("params_sha256")
+    want = result.inputs.params_sha256
     if want is not None and params_sha256 is not None and want != params_sha256:
         raise SchemaError(f"the design was made for parameter file "
-                          f"{result.inputs.get('params')!r}, not this one; redo the design "
+                          f"{result.inputs.params!r}, not this one; redo the design "
                           "with these parameters")
     if want is None or params_sha256 is None:
         warnings.append("design given in memory: its parameter set was not checked against "

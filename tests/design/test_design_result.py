@@ -32,7 +32,7 @@ def test_arrays_for_the_report_are_consistent():
     r = design(PS, 1e4, stiffness_range=(0.0, 1e5), dt=1e-3, delay=2e-3)
     g = r.stiffness_grid
     assert g[0] == 0.0 and g[-1] == 1e5
-    np.testing.assert_allclose(r.limits_grid["ff_x"]["kp_max"],
+    np.testing.assert_allclose(r.limits_grid["ff_x"].kp_max,
                                kp_limits(ACT, "ff_x", g).kp_max, rtol=1e-15)
     assert len(r.delay_margin_grid["none"]) == len(r.delay_margin_stiffness)
     assert r.discrete_grid["none"].shape == r.discrete_stiffness.shape

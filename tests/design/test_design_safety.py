@@ -185,7 +185,7 @@ def sampled_radius(st, r, delay, dt):
 
     spec = LinearSpecimen(K=st.physical_stiffness)
     act = _sim_actuator(ACT, st, spec, [])
-    k_e = r.options["stiffness_estimate"] or st.physical_stiffness
+    k_e = r.options.stiffness_estimate or st.physical_stiffness
     ctrl = ControllerSpec(r.primary, r.kp, 0.0, 0.0, act.k + k_e, r.recommendation.k_i)
     loop = build_loop(act, st, spec, ctrl, integrator("caa"), dt or SIM_DT, delay=delay)
     return spectral_radius(loop.lti()[0])

@@ -77,7 +77,7 @@ def test_gain_limit_figure_plots_the_design_curves():
     for scheme, label in (("none", "uncompensated"), ("ff_x", "FF_x"), ("ff_if", "FF_if")):
         line = _line(ax, f"{label} Kp_max")
         np.testing.assert_allclose(line.get_xdata(), res.stiffness_grid, rtol=EXACT)
-        np.testing.assert_allclose(line.get_ydata(), res.limits_grid[scheme]["kp_max"],
+        np.testing.assert_allclose(line.get_ydata(), res.limits_grid[scheme].kp_max,
                                    rtol=EXACT)
     star = _line(ax, "design point")
     assert star.get_xdata()[0] == res.stiffness and star.get_ydata()[0] == res.kp
