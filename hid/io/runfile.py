@@ -11,10 +11,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hid.datasets.recording import Channel, Recording, Session
+
+if TYPE_CHECKING:
+    from hid.simulation.histories import Histories
 
 #: history name -> (role, unit, description)
 CHANNELS = {
@@ -36,17 +40,18 @@ CHANNELS = {
 }
 
 
-def _channels(H: dict[str, np.ndarray], ag: np.ndarray | None) -> list[Channel]:
+def _channels(H: Histories, names=tuple(CHANNELS)) -> list[Channel]:
+    """Channels of the histories ``H`` has among ``names`` (``ag`` first), then u, v, a."""
     chans = []
-    if ag is not None:
-        role, unit, desc = CHANNELS["ag"]
-        chans.append(Channel("ag", role, ag, unit, unit, {"description": desc}))
-    for name, (role, unit, desc) in CHANNELS.items():
-        if name in H:
-            chans.append(Channel(name, role, H[name], unit, unit, {"description": desc}))
+    for name in ("ag", *(n for n in CHANNELS if n != "ag")):
+        value = getattr(H, name) if name in names else None
+        if value is not None:
+            role, unit, desc = CHANNELS[name]
+            chans.append(Channel(name, role, value, unit, unit, {"description": desc}))
     for key, unit in (("u", "m"), ("v", "m/s"), ("a", "m/s^2")):
-        for j in range(H[key].shape[1]):
-            chans.append(Channel(f"{key}{j + 1}", "response", H[key][:, j], unit, unit,
+        X = getattr(H, key)
+        for j in range(X.shape[1]):
+            chans.append(Channel(f"{key}{j + 1}", "response", X[:, j], unit, unit,
                                  {"description": f"DOF {j + 1} relative {key}", "dof": j + 1}))
     return chans
 
@@ -54,12 +59,10 @@ def _channels(H: dict[str, np.ndarray], ag: np.ndarray | None) -> list[Channel]:
 def to_session(res) -> Session:
     """The result as a Session (recordings 'hybrid' and 'numerical')."""
     fs = 1.0 / res.h
-    H = {k: v for k, v in res.histories.items() if k != "ag"}
-    recs = [Recording("hybrid", fs, _channels(H, res.histories.get("ag")),
+    recs = [Recording("hybrid", fs, _channels(res.histories),
                       stimulus="other", metadata={"kind": "hybrid simulation"})]
-    if res.numerical is not None:
-        num = {k: v for k, v in res.numerical.items() if k in ("u", "v", "a", "r", "F")}
-        recs.append(Recording("numerical", fs, _channels(num, None),
+    if res.numerical is not None:   # its target and force besides u, v, a
+        recs.append(Recording("numerical", fs, _channels(res.numerical, ("r", "F")),
                               metadata={"kind": "purely numerical solution (ideal actuator)"}))
     meta = {k: v for k, v in res.summary().items() if k != "config"}
     return Session(recs, list(res.frfs), {"hid.simulation": meta}, "hid simulate")

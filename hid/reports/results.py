@@ -14,7 +14,7 @@ from hid.reports.document import FigureBlock, Section
 
 #: section titles per result type
 TITLES = {"FitResult": "Identification", "DesignResult": "Controller design",
-          "SimulationResult": "Hybrid simulation"}
+          "SimulationResult": "Hybrid simulation", "TransferResult": "Hybrid simulation"}
 
 
 def is_result(obj: Any) -> bool:
@@ -35,7 +35,7 @@ def result_section(result: Any, recordings: list | None = None,
         from hid.reports.design_section import add_design
 
         add_design(sec, result)
-    elif kind == "SimulationResult":
+    elif kind in ("SimulationResult", "TransferResult"):
         from hid.reports.sim_section import add_run, from_result
 
         add_run(sec, from_result(result))

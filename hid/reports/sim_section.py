@@ -59,16 +59,16 @@ class RunData:
 def from_result(res: SimulationResult) -> RunData:
     """RunData of a SimulationResult (its own FRF estimates and energy history)."""
     H = res.histories
-    num = None if res.numerical is None else np.asarray(res.numerical["u"])
-    u = np.asarray(H["u"])
+    num = None if res.numerical is None else np.asarray(res.numerical.u)
+    u = np.asarray(H.u)
     frfs = []
-    if u.ndim == 2 and u.shape[1] and hasattr(res, "frf") and H.get("ag") is not None:
+    if u.ndim == 2 and u.shape[1] and hasattr(res, "frf") and H.ag is not None:
         top = u.shape[1] - 1
         frfs.append(("hybrid", res.frf(top)))
         if num is not None:
             frfs.append(("numerical", res.frf(top, numerical=True)))
-    return RunData(res.t, H["r"], H["x_meas"], H["F"], H["F_fb"], H.get("ag"), u, num,
-                   res.summary(), frfs, energy=H.get("E_err"))
+    return RunData(res.t, H.r, H.x_meas, H.F, H.F_fb, H.ag, u, num,
+                   res.summary(), frfs, energy=H.E_err)
 
 
 def _dofs(rec) -> np.ndarray:

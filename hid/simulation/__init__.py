@@ -6,8 +6,11 @@ gives the amplification-matrix data behind ``hid integrators``.
 
 from hid.simulation.amplification import Properties, integrator_properties, stability_limit
 from hid.simulation.common import SimulationResult
+from hid.simulation.histories import Histories
 from hid.simulation.integrators import METHODS, Stepper, integrator
+from hid.simulation.runconfig import RunConfig, TransferRunConfig
 from hid.simulation.simulate import simulate
 
-__all__ = ["simulate", "SimulationResult", "integrator_properties", "Properties",
-           "stability_limit", "integrator", "Stepper", "METHODS"]
+__all__ = ["simulate", "SimulationResult", "Histories", "RunConfig", "TransferRunConfig",
+           "integrator_properties", "Properties", "stability_limit", "integrator", "Stepper",
+           "METHODS"]

@@ -20,6 +20,8 @@ from hid.models.structure import Structure, thesis_structure
 from hid.result import Result
 from hid.simulation import metrics
 from hid.simulation.excitation import GroundMotion, ground_motion, on_grid, scaled
+from hid.simulation.histories import Histories
+from hid.simulation.runconfig import RunConfig, TransferRunConfig
 
 
 @dataclass
@@ -30,16 +32,19 @@ class SimulationResult(Result):
     ----------
     t : numpy.ndarray
         Time of each step, s.
-    histories : dict of str to numpy.ndarray
-        ``u``, ``v``, ``a`` (steps x DOFs; m, m/s, m/s^2 relative to the ground), the
-        loop registers of :data:`hid.simulation.hybrid.REGISTERS` (target ``r`` and
-        sent command ``r_sent``, actuator ``x`` and ``v_act``, measured ``x_meas``,
-        specimen force ``F``, measured ``F_meas``, fed-back ``F_fb``, coil current
-        ``i`` and voltage ``u_coil``), ground acceleration ``ag``, the ideal specimen
-        force ``F_ideal`` and the energy error ``E_err`` (J, eq 7.2).
-    config : dict
-        The run's configuration: ground motion, integrator, dt, gains, specimen,
-        extrapolation, noise, divergence limit, kernel.
+    histories : Histories
+        One attribute per history (:class:`~hid.simulation.histories.Histories`, units
+        there): ``u``, ``v``, ``a`` (steps x DOFs; m, m/s, m/s^2 relative to the
+        ground), the loop registers of :data:`hid.simulation.hybrid.REGISTERS` (target
+        ``r`` and sent command ``r_sent``, actuator ``x`` and ``v_act``, measured
+        ``x_meas``, specimen force ``F``, measured ``F_meas``, fed-back ``F_fb``, coil
+        current ``i`` and voltage ``u_coil``), ground acceleration ``ag``, the ideal
+        specimen force ``F_ideal`` and the energy error ``E_err`` (J, eq 7.2); also a
+        read-only Mapping by name (``histories["u"]``).
+    config : RunConfig or TransferRunConfig
+        The run's configuration (:mod:`hid.simulation.runconfig`): ground motion,
+        integrator, dt, gains, specimen, extrapolation, noise, divergence limit,
+        kernel; ``config.to_dict()`` is ``summary()["config"]``.
     stable : bool, default True
         False when the run diverged or the loop's spectral radius exceeds 1.
     diverged_at : float, optional
@@ -51,8 +56,9 @@ class SimulationResult(Result):
     loop_spectral_radius : float, optional
         Spectral radius of the linear hybrid loop's step matrix; None for a nonlinear
         loop.
-    numerical : dict of str to numpy.ndarray, optional
-        ``u``, ``v``, ``a`` of the purely numerical reference run; None when not run.
+    numerical : Histories, optional
+        The purely numerical reference run: ``u``, ``v``, ``a`` (and, on the
+        electromagnetic path, the ideal-actuator loop's registers); None when not run.
     frfs : list of FRF, optional
         With a multisine: FRFs ground acceleration -> each DOF, hybrid and numerical.
     elapsed_s : float, default 0.0
@@ -60,42 +66,44 @@ class SimulationResult(Result):
     """
 
     t: np.ndarray
-    histories: dict[str, np.ndarray]
-    config: dict[str, Any]
+    histories: Histories
+    config: RunConfig | TransferRunConfig
     stable: bool = True
     diverged_at: float | None = None
     message: str = ""
     warnings: list[str] = field(default_factory=list)
     loop_spectral_radius: float | None = None
-    numerical: dict[str, np.ndarray] | None = None
+    numerical: Histories | None = None
     frfs: list = field(default_factory=list)
     elapsed_s: float = 0.0
 
     @property
     def h(self) -> float:
-        return float(self.config["dt"])
+        return float(self.config.dt)
 
     def peak_displacement(self) -> list[float]:
-        u = self.histories["u"]
+        u = self.histories.u
         return [float(v) for v in np.max(np.abs(u), axis=0)] if len(u) else []
 
     def tracking(self) -> dict[str, float]:
-        return metrics.tracking(self.histories["r"], self.histories["x_meas"], self.h)
+        return metrics.tracking(self.histories.r, self.histories.x_meas, self.h)
 
     def frf(self, dof: int = 0, numerical: bool = False):
         """FRF ground acceleration -> DOF ``dof`` displacement (multisine lines or Welch H1)."""
         H = self.numerical if numerical else self.histories
         if H is None:
             raise SimulationError("the purely numerical solution was not computed")
-        n = min(len(H["u"]), len(self.histories["ag"]))
-        ex = self.config.get("excitation", {})
+        ag = self.histories.ag
+        n = min(len(H.u), len(ag))
+        ex = self.config.excitation
         name = f"{'numerical' if numerical else 'hybrid'} u{dof + 1}/ag"
-        return metrics.frf_estimate(self.histories["ag"][:n], H["u"][:n, dof], self.h,
-                                    ex.get("lines_hz"), ex.get("period"), name=name)
+        return metrics.frf_estimate(ag[:n], H.u[:n, dof], self.h,
+                                    None if ex is None else ex.lines_hz,
+                                    None if ex is None else ex.period, name=name)
 
     def energy_error(self) -> float:
-        """-int (F_fb - F_ideal) dr (J), eq 7.2; the history is ``histories['E_err']``."""
-        E = self.histories["E_err"]
+        """-int (F_fb - F_ideal) dr (J), eq 7.2; the history is ``histories.E_err``."""
+        E = self.histories.E_err
         return float(E[-1]) if len(E) else 0.0
 
     def summary(self) -> dict[str, Any]:
@@ -107,15 +115,15 @@ class SimulationResult(Result):
             "loop_spectral_radius": self.loop_spectral_radius,
         }
         if self.numerical is not None:
-            un = self.numerical["u"]
+            un = self.numerical.u
             out["peak_displacement_numerical"] = [float(v) for v in np.max(np.abs(un), axis=0)]
         H = self.histories
-        out["peak_force"] = float(np.max(np.abs(H["F"]))) if len(H["F"]) else 0.0
-        if "u_coil" in H:
-            out["peak_coil_voltage"] = float(np.max(np.abs(H["u_coil"]))) if len(H["F"]) else 0.0
+        out["peak_force"] = float(np.max(np.abs(H.F))) if len(H.F) else 0.0
+        if H.u_coil is not None:
+            out["peak_coil_voltage"] = float(np.max(np.abs(H.u_coil))) if len(H.F) else 0.0
         out["steps"] = int(len(self.t) - 1)
         out["elapsed_s"] = self.elapsed_s
-        out["config"] = self.config
+        out["config"] = self.config.to_dict()
         out["warnings"] = list(self.warnings)
         return out
 

@@ -19,6 +19,7 @@ UNSTABLE is refused unless ``allow_unstable``; a run that diverges says UNSTABLE
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -35,8 +36,10 @@ from hid.simulation.amplification import amplification_matrix, stability_limit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius, default_kp
 from hid.simulation.excitation import GroundMotion
+from hid.simulation.histories import Histories
 from hid.simulation.hybrid import REGISTERS, HybridLoop, run_lti, spectral_radius
 from hid.simulation.integrators import Stepper, integrator
+from hid.simulation.runconfig import Excitation, IntegratorParams, RunConfig
 
 #: a run has diverged when a displacement exceeds this many times the numerical peak
 DIVERGENCE_FACTOR = 100.0
@@ -216,13 +219,18 @@ def _run(loop: HybridLoop, ag: np.ndarray, noise, limit: float, fast: bool | Non
     return Z[:, keep], k, radius
 
 
-def _histories(loop: HybridLoop, Z: np.ndarray) -> dict[str, np.ndarray]:
-    """Named histories from the recorded columns (see Layout.keep)."""
+def _histories(loop: HybridLoop, Z: np.ndarray, ag: np.ndarray | None = None,
+               spec_obj=None, dt: float = 0.0) -> Histories:
+    """The histories of the recorded columns (see Layout.keep); with the ground motion
+    ``ag`` (the hybrid run) also ``ag``, the ideal specimen force and the energy error."""
     n = loop.lay.n
-    H = {"u": Z[:, :n], "v": Z[:, n:2 * n], "a": Z[:, 2 * n:3 * n]}
-    for j, name in enumerate(REGISTERS):
-        H[name] = Z[:, 3 * n + j]
-    return H
+    H = Histories(u=Z[:, :n], v=Z[:, n:2 * n], a=Z[:, 2 * n:3 * n],
+                  **{name: Z[:, 3 * n + j] for j, name in enumerate(REGISTERS)})
+    if ag is None:
+        return H
+    F_ideal = _ideal_force(spec_obj, H.r, dt)
+    return replace(H, ag=ag[:len(Z)], F_ideal=F_ideal,
+                   E_err=metrics.energy_history(H.F_fb, H.r, F_ideal))
 
 
 def simulate(params=None, design=None, structure=None, ground_motion_spec="elcentro",
@@ -382,10 +390,7 @@ def simulate(params=None, design=None, structure=None, ground_motion_spec="elcen
                       extrapolation, lead, delay)
     Z, k, radius = _run(loop, ag, noise, limit, fast,
                         _part(progress, 0.5 if numerical is not None else 0.0, 1.0))
-    H = _histories(loop, Z)
-    H["ag"] = ag[:len(Z)]
-    H["F_ideal"] = _ideal_force(spec_obj, H["r"], dt)
-    H["E_err"] = metrics.energy_history(H["F_fb"], H["r"], H["F_ideal"])
+    H = _histories(loop, Z, ag, spec_obj, dt)
     config = _config(ps, sha, gm, scale, integ, dt, actuator, ctrl, spec_obj, st, extrapolation,
                      lead, noise_x, noise_F, limit, loop, fast)
     res = SimulationResult(np.arange(len(Z)) * dt, H, config, warnings=list(warnings),
@@ -453,7 +458,7 @@ def _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit, warning
                         "this structure at this dt")
         return numerical, (NUMERICAL_LIMIT if limit is None else limit)
     if limit is None:
-        limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical["u"]))))
+        limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(numerical.u))))
     return numerical, limit
 
 
@@ -461,8 +466,8 @@ def _attach_frfs(res: SimulationResult, gm: GroundMotion, n_dof: int) -> None:
     """With a multisine: FRFs ground acceleration -> every DOF, hybrid and numerical."""
     if "lines_hz" not in gm.metadata:
         return
-    res.config["excitation"] = {"lines_hz": gm.metadata["lines_hz"],
-                                "period": gm.metadata["period"]}
+    res.config = replace(res.config, excitation=Excitation(gm.metadata["lines_hz"],
+                                                           gm.metadata["period"]))
     if res.stable:
         res.frfs = [res.frf(j, num) for j in range(n_dof) for num in
                     ((False, True) if res.numerical is not None else (False,))]
@@ -496,7 +501,7 @@ def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: 
                        "displacement "
                        f"exceeded {limit:.3g} m); the run was stopped there{hint}")
         if res.numerical is not None:
-            res.numerical = {n: v[:k + 1] for n, v in res.numerical.items()}
+            res.numerical = res.numerical.truncated(k + 1)
     elif radius is not None and radius > 1 + RADIUS_TOL:
         res.stable = False
         res.message = (f"UNSTABLE: the hybrid loop is unstable (spectral radius "
@@ -507,21 +512,20 @@ def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: 
 
 
 def _config(ps, sha, gm: GroundMotion, scale, integ, dt, actuator, ctrl, spec_obj, st,
-            extrapolation, lead, noise_x, noise_F, limit, loop, fast) -> dict[str, Any]:
-    return {
-        "params_sha256": sha, "ground_motion": gm.name, "ground_motion_source": gm.source,
-        "record_dt": gm.dt, "scale": scale, "integrator": integ.name,
-        "integrator_params": {"alpha": integ.alpha, "beta": integ.beta, "gamma": integ.gamma,
-                              "rho": integ.rho},
-        "dt": dt, "actuator": actuator, "scheme": ctrl.scheme, "kp": ctrl.kp, "ki": ctrl.ki,
-        "kd": ctrl.kd, "k_ff": ctrl.k_ff, "k_i": ctrl.k_i, "u_max": ctrl.u_max,
-        "specimen": spec_obj.kind, "specimen_initial_stiffness": spec_obj.initial_stiffness,
-        "n_dof": st.n, "physical_dofs": list(st.physical_dofs),
-        "extrapolation_order": extrapolation, "extrapolation_lead": lead if extrapolation else 0.0,
-        "noise_x": noise_x, "noise_F": noise_F, "divergence_limit": limit,
-        "delay_steps": None if loop.dact is None else loop.dact.d + loop.dact.f,
-        "path": "lti-fft" if loop.linear and fast is not False else "per-step",
-    }
+            extrapolation, lead, noise_x, noise_F, limit, loop, fast) -> RunConfig:
+    return RunConfig(
+        params_sha256=sha, ground_motion=gm.name, ground_motion_source=gm.source,
+        record_dt=gm.dt, scale=scale, integrator=integ.name,
+        integrator_params=IntegratorParams(integ.alpha, integ.beta, integ.gamma, integ.rho),
+        dt=dt, actuator=actuator, scheme=ctrl.scheme, kp=ctrl.kp, ki=ctrl.ki,
+        kd=ctrl.kd, k_ff=ctrl.k_ff, k_i=ctrl.k_i, u_max=ctrl.u_max,
+        specimen=spec_obj.kind, specimen_initial_stiffness=spec_obj.initial_stiffness,
+        n_dof=st.n, physical_dofs=list(st.physical_dofs),
+        extrapolation_order=extrapolation, extrapolation_lead=lead if extrapolation else 0.0,
+        noise_x=noise_x, noise_F=noise_F, divergence_limit=limit,
+        delay_steps=None if loop.dact is None else loop.dact.d + loop.dact.f,
+        path="lti-fft" if loop.linear and fast is not False else "per-step",
+    )
 
 
 __all__ = ["simulate", "SimulationResult", "build_loop", "load_design", "LinearSpecimen"]

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -40,6 +40,7 @@ from hid.models.structure import Structure
 from hid.models.transfer_system import TransferSystem, read_transfer
 from hid.simulation import vrths_criteria as crit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
+from hid.simulation.histories import Histories
 from hid.simulation.lti_fast import dlsim_modal, modes
 from hid.simulation.rk4 import linear_rk4
 from hid.simulation.rths_loop import (
@@ -53,6 +54,7 @@ from hid.simulation.rths_loop import (
     zoh,
 )
 from hid.simulation.rths_stability import spectral_radius
+from hid.simulation.runconfig import LabSpecimen, TransferRunConfig
 from hid.simulation.tfcontroller import TFController, read_controller
 
 IDEAL = "ideal"
@@ -95,23 +97,31 @@ class Lab:
 
 
 class TransferResult(SimulationResult):
-    """A SimulationResult with the benchmark-style criteria of a transfer-system run."""
+    """A SimulationResult with the benchmark-style criteria of a transfer-system run.
 
-    J: dict[str, float]
+    Its ``histories`` have ``command`` (and no coil ``i``, ``u_coil``, nor ``r_sent``,
+    ``x``, ``v_act``, ``F_meas``; ``F_ideal`` and ``E_err`` only when the specimen is
+    known), its ``numerical`` only ``u``, ``v``, ``a``, its ``config`` is a
+    :class:`~hid.simulation.runconfig.TransferRunConfig` and ``J`` the
+    :class:`~hid.simulation.vrths_criteria.Criteria`.
+    """
+
+    J: crit.Criteria
     #: warnings the run itself found, after its verdict (also in ``warnings``)
     late_warnings: list[str]
 
     def summary(self) -> dict[str, Any]:
         out = super().summary()
         out.pop("peak_coil_voltage", None)
-        H = self.histories
-        out["peak_command"] = float(np.max(np.abs(H["command"]))) if len(H["command"]) else 0.0
-        out["J"] = dict(getattr(self, "J", {}))
+        command = self.histories.command
+        out["peak_command"] = float(np.max(np.abs(command))) if len(command) else 0.0
+        J = getattr(self, "J", None)
+        out["J"] = {} if J is None else J.to_dict()
         return out
 
     def energy_error(self) -> float | None:
         """As for the electromagnetic path; None when the specimen is not known (kind ss)."""
-        return super().energy_error() if "E_err" in self.histories else None
+        return super().energy_error() if self.histories.E_err is not None else None
 
     def headline(self) -> str:
         """One line: verdict, J1-J3, peak displacements."""
@@ -236,8 +246,8 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
         res, radius, stop = _run_loop(ts, ctrl, A, B, b, ag, dt, lab, seed, late)
     if progress is not None:
         progress(0.9)
-    out = _result(st, res, A, B, b, ag, dt, stop, radius, warnings)
-    out.config = _config(gm, scale, pad, dt, ts, ctrl, st, lab, seed, res)
+    out = _result(st, res, A, B, b, ag, dt, stop, radius, warnings,
+                  _config(gm, scale, pad, dt, ts, ctrl, st, lab, seed))
     _attach_specimen_energy(out, ts, dt)
     _verdict(out, stop, len(ag), radius)
     out.late_warnings = late
@@ -305,42 +315,40 @@ def _run_ideal(st: Structure, ag: np.ndarray, dt: float):
     return hist, float(np.max(np.abs(np.linalg.eigvals(Phi)))), len(ag)
 
 
-def _result(st, res, A, B, b, ag, dt, stop, radius, warnings) -> TransferResult:
+def _result(st, res, A, B, b, ag, dt, stop, radius, warnings,
+            config: TransferRunConfig) -> TransferResult:
     """Histories truncated where the run stopped, with DOF accelerations and the
     whole structure's exact response as the purely numerical reference."""
     n, k = st.n, max(int(stop), 1)
     Z = res.pop("states")[:k]
-    H = {name: np.asarray(v)[:k] for name, v in res.items()}
-    H["ag"] = ag[:k]
-    H["u"], H["v"] = Z[:, :n], Z[:, n:]
-    U = np.column_stack([ag[:k], np.nan_to_num(H["F_fb"])])
-    H["a"] = Z @ A[n:].T + U @ B[n:].T
+    loop = {name: np.asarray(v)[:k] for name, v in res.items()}
+    U = np.column_stack([ag[:k], np.nan_to_num(loop["F_fb"])])
+    H = Histories(u=Z[:, :n], v=Z[:, n:], a=Z @ A[n:].T + U @ B[n:].T, ag=ag[:k], **loop)
     ref = reference_response(st, ag, dt)
     Aw, Bw = _state_space(st.M, st.C, st.K, st.M, st.r, np.zeros(n))
-    numerical = {"u": ref[:k, :n], "v": ref[:k, n:],
-                 "a": ref[:k] @ Aw[n:].T + np.outer(ag[:k], Bw[n:, 0])}
-    out = TransferResult(np.arange(k) * dt, H, {}, warnings=list(warnings),
+    numerical = Histories(u=ref[:k, :n], v=ref[:k, n:],
+                          a=ref[:k] @ Aw[n:].T + np.outer(ag[:k], Bw[n:, 0]))
+    out = TransferResult(np.arange(k) * dt, H, config, warnings=list(warnings),
                          loop_spectral_radius=radius, numerical=numerical)
     out.J = _criteria(H, b, ref[:, :n], dt, stop == len(ag))
     return out
 
 
-def _criteria(H, b, ref, dt, complete: bool) -> dict[str, float]:
+def _criteria(H: Histories, b, ref, dt, complete: bool) -> crit.Criteria:
     """J1-J3; J4-J9 (3 DOFs) or per-DOF NRMS / peak errors against the reference."""
     if not complete:
-        return {f"J{i}": float("nan") for i in range(1, 10)}
-    floors = H["u"].copy()
+        return crit.Criteria(**{f"J{i}": float("nan") for i in range(1, 10)})
+    floors = H.u.copy()
     single = np.count_nonzero(b) == 1
     if single:
-        floors[:, int(np.argmax(np.abs(b)))] = H["x_meas"]
+        floors[:, int(np.argmax(np.abs(b)))] = H.x_meas
     if floors.shape[1] == 3 and single and b[0] == 1.0:
-        return crit.criteria(H["r"], H["x_meas"], floors, ref, dt)
-    J = {"J1": 1e3 * crit.tracking_delay(H["r"], H["x_meas"], dt),
-         "J2": crit.nrms(H["x_meas"], H["r"]), "J3": crit.peak(H["x_meas"], H["r"])}
-    for j in range(floors.shape[1]):
-        J[f"nrms_u{j + 1}"] = crit.nrms(floors[:, j], ref[:, j])
-        J[f"peak_u{j + 1}"] = crit.peak(floors[:, j], ref[:, j])
-    return J
+        return crit.Criteria(**crit.criteria(H.r, H.x_meas, floors, ref, dt))
+    dofs = range(floors.shape[1])
+    return crit.Criteria(1e3 * crit.tracking_delay(H.r, H.x_meas, dt),
+                         crit.nrms(H.x_meas, H.r), crit.peak(H.x_meas, H.r),
+                         nrms_u=tuple(crit.nrms(floors[:, j], ref[:, j]) for j in dofs),
+                         peak_u=tuple(crit.peak(floors[:, j], ref[:, j]) for j in dofs))
 
 
 def _attach_specimen_energy(out: TransferResult, ts, dt: float) -> None:
@@ -349,14 +357,15 @@ def _attach_specimen_energy(out: TransferResult, ts, dt: float) -> None:
 
     H = out.histories
     if ts is None:
-        H["F_ideal"] = H["F"].copy()
-    elif ts.specimen is not None and len(H["r"]) >= 3:
+        F_ideal = H.F.copy()
+    elif ts.specimen is not None and len(H.r) >= 3:
         me, ce, ke = ts.specimen
-        v = np.gradient(H["r"], dt)
-        H["F_ideal"] = ke * H["r"] + ce * v + me * np.gradient(v, dt)
+        v = np.gradient(H.r, dt)
+        F_ideal = ke * H.r + ce * v + me * np.gradient(v, dt)
     else:
         return      # kind ss: the specimen's own force is unknown, so is the energy error
-    H["E_err"] = metrics.energy_history(np.nan_to_num(H["F_fb"]), H["r"], H["F_ideal"])
+    out.histories = replace(H, F_ideal=F_ideal, E_err=metrics.energy_history(
+        np.nan_to_num(H.F_fb), H.r, F_ideal))
 
 
 def _verdict(out: TransferResult, stop: int, n: int, radius: float) -> None:
@@ -374,19 +383,17 @@ def _verdict(out: TransferResult, stop: int, n: int, radius: float) -> None:
         out.warnings.insert(0, out.message)
 
 
-def _config(gm, scale, pad, dt, ts, ctrl, st, lab: Lab, seed, res) -> dict[str, Any]:
-    return {
-        "path": "transfer-system", "ground_motion": gm.name,
-        "ground_motion_source": gm.source, "record_dt": gm.dt, "scale": scale, "pad_s": pad,
-        "integrator": "rk4", "dt": dt, "rate_hz": 1.0 / dt,
-        "transfer_system": IDEAL if ts is None else (ts.name or "transfer system"),
-        "specimen": None if ts is None or ts.specimen is None else
-        dict(zip(("me", "ce", "ke"), ts.specimen, strict=True)),
-        "controller": None if ctrl is None else ctrl.to_dict(),
-        "lab": lab.to_dict() if ts is not None else None, "seed": seed,
-        "n_dof": st.n, "physical_dofs": list(st.physical_dofs),
-        "actuator": "ideal" if ts is None else "transfer system",
-    }
+def _config(gm, scale, pad, dt, ts, ctrl, st, lab: Lab, seed) -> TransferRunConfig:
+    return TransferRunConfig(
+        path="transfer-system", ground_motion=gm.name,
+        ground_motion_source=gm.source, record_dt=gm.dt, scale=scale, pad_s=pad,
+        integrator="rk4", dt=dt, rate_hz=1.0 / dt,
+        transfer_system=IDEAL if ts is None else (ts.name or "transfer system"),
+        specimen=None if ts is None or ts.specimen is None else LabSpecimen(*ts.specimen),
+        controller=ctrl, lab=lab if ts is not None else None, seed=seed,
+        n_dof=st.n, physical_dofs=list(st.physical_dofs),
+        actuator="ideal" if ts is None else "transfer system",
+    )
 
 
 def dispatch(params, transfer_system, controller, options: dict[str, Any],

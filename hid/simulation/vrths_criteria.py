@@ -14,6 +14,10 @@ errors of floors 2 and 3 (all in %).
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 #: lags (samples) J1 searches
@@ -64,3 +68,58 @@ def criteria(target: np.ndarray, xm: np.ndarray, floors: np.ndarray, ref: np.nda
         "J6": nrms(floors[:, 1], ref[:, 1]), "J7": nrms(floors[:, 2], ref[:, 2]),
         "J8": peak(floors[:, 1], ref[:, 1]), "J9": peak(floors[:, 2], ref[:, 2]),
     }
+
+
+@dataclass(frozen=True)
+class Criteria(Mapping):
+    """J1-J3 of a transfer-system run, and its floor errors against the reference.
+
+    A 3-DOF structure tested at its first floor has the benchmark's J4-J9; any other
+    has per-DOF NRMS and peak errors instead. ``to_dict()`` is the form of
+    ``summary()["J"]`` (J1, J2, J3, then J4..J9 or ``nrms_u1``, ``peak_u1``, ...); the
+    object is also a read-only Mapping of it (``J["J2"]``).
+
+    Parameters
+    ----------
+    J1 : float
+        Tracking delay, ms.
+    J2 : float
+        NRMS tracking error, %.
+    J3 : float
+        Peak tracking error, %.
+    J4, J5, J6, J7, J8, J9 : float, optional
+        The benchmark's floor errors, % (see the module doc); None when not defined.
+    nrms_u : tuple of float, default ()
+        NRMS error of each DOF against the reference, % (when J4-J9 are not defined).
+    peak_u : tuple of float, default ()
+        Peak error of each DOF against the reference, %.
+    """
+
+    J1: float
+    J2: float
+    J3: float
+    J4: float | None = None
+    J5: float | None = None
+    J6: float | None = None
+    J7: float | None = None
+    J8: float | None = None
+    J9: float | None = None
+    nrms_u: tuple[float, ...] = ()
+    peak_u: tuple[float, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The criteria by name, as ``summary()["J"]`` gives them."""
+        out = {n: getattr(self, n) for n in NAMES if getattr(self, n) is not None}
+        for j, (nr, pk) in enumerate(zip(self.nrms_u, self.peak_u, strict=True)):
+            out[f"nrms_u{j + 1}"] = nr
+            out[f"peak_u{j + 1}"] = pk
+        return out
+
+    def __getitem__(self, key: str) -> float:
+        return self.to_dict()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.to_dict())
+
+    def __len__(self) -> int:
+        return len(self.to_dict())

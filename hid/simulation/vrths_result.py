@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ class BenchmarkResult:
 
     cases: list[dict[str, Any]]
     meta: dict[str, Any]
-    histories: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+    histories: dict[int, CaseHistories] = field(default_factory=dict)
 
     @property
     def stable(self) -> bool:
@@ -90,11 +91,48 @@ def summary_stats(runs: list[dict[str, Any]]) -> tuple[dict[str, float], dict[st
     return mean, worst
 
 
-def decimated(hist: dict[str, np.ndarray], h: float) -> dict[str, np.ndarray]:
+@dataclass(frozen=True, eq=False)
+class CaseHistories(Mapping):
+    """The nominal run of one case, decimated for the result file (SI).
+
+    Also a read-only Mapping by name (``h["xm"]``), in the file's order.
+
+    Parameters
+    ----------
+    dt : numpy.ndarray
+        Sample interval of the stored histories, s (a 0-d array).
+    target : numpy.ndarray
+        Target displacement (numerical first floor), m.
+    xm : numpy.ndarray
+        Measured specimen displacement, m.
+    floors : numpy.ndarray
+        Floor displacements of the hybrid run, m (floors x samples).
+    ref : numpy.ndarray
+        Floor displacements of the reference structure, m (floors x samples).
+    """
+
+    dt: np.ndarray
+    target: np.ndarray
+    xm: np.ndarray
+    floors: np.ndarray
+    ref: np.ndarray
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in _CASE_FIELDS:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_CASE_FIELDS)
+
+    def __len__(self) -> int:
+        return len(_CASE_FIELDS)
+
+
+_CASE_FIELDS = tuple(f.name for f in fields(CaseHistories))
+
+
+def decimated(hist: dict[str, np.ndarray], h: float) -> CaseHistories:
     q = HISTORY_DECIMATION
-    out = {"dt": np.array(h * q)}
-    for k in ("target", "xm"):
-        out[k] = hist[k][::q]
-    for k in ("floors", "ref"):
-        out[k] = hist[k][::q].T
-    return out
+    return CaseHistories(np.array(h * q), hist["target"][::q], hist["xm"][::q],
+                         hist["floors"][::q].T, hist["ref"][::q].T)
