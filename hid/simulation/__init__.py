@@ -8,6 +8,7 @@ behind ``hid integrators``.
 
 from hid.simulation.amplification import Properties, integrator_properties, stability_limit
 from hid.simulation.common import SimulationResult
+from hid.simulation.histories import Histories
 from hid.simulation.integrators import METHODS, Stepper, integrator
 from hid.simulation.options import (
     ActuatorOptions,
@@ -16,8 +17,10 @@ from hid.simulation.options import (
     SensorNoise,
     TransferOptions,
 )
+from hid.simulation.runconfig import RunConfig, TransferRunConfig
 from hid.simulation.simulate import simulate
 
-__all__ = ["simulate", "SimulationResult", "Gains", "ActuatorOptions", "RunOptions",
-           "SensorNoise", "TransferOptions", "integrator_properties", "Properties",
-           "stability_limit", "integrator", "Stepper", "METHODS"]
+__all__ = ["simulate", "SimulationResult", "Histories", "RunConfig", "TransferRunConfig",
+           "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
+           "integrator_properties", "Properties", "stability_limit", "integrator", "Stepper",
+           "METHODS"]
