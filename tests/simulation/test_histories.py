@@ -20,7 +20,16 @@ import pytest
 from hid.io.mcap import read_session
 from hid.io.runfile import CHANNELS
 from hid.models.structure import chain, thesis_structure
-from hid.simulation import Histories, RunConfig, TransferRunConfig
+from hid.simulation import (
+    ActuatorOptions,
+    Gains,
+    Histories,
+    RunConfig,
+    RunOptions,
+    SensorNoise,
+    TransferOptions,
+    TransferRunConfig,
+)
 from hid.simulation.excitation import ground_motion
 from hid.simulation.hybrid import REGISTERS
 from hid.simulation.simulate import simulate
@@ -38,8 +47,9 @@ SINE = "sine:f=2,a=0.5,T=1"
 MULTISINE = "multisine:f=1-20,a=0.5,T=2,periods=2"
 #: the gains given as a design dict (so k_ff is a known input, not derived)
 GAINS = {"scheme": "ff_if", "kp": 150.0, "k_i": 500.0, "k_ff": 3900.0}
-KW = dict(design=GAINS, dt=DT, delay=DELAY, extrapolation=2, extrapolation_lead=1e-3,
-          noise_x=1e-6, noise_F=0.1, divergence_limit=0.5)
+KW = dict(design=GAINS, run=RunOptions(dt=DT, divergence_limit=0.5),
+          actuator=ActuatorOptions(delay=DELAY, extrapolation=2, extrapolation_lead=1e-3),
+          noise=SensorNoise(x=1e-6, F=0.1))
 
 #: the histories each path records
 EM_NAMES = ["u", "v", "a", *REGISTERS, "ag", "F_ideal", "E_err"]
@@ -62,7 +72,8 @@ def em():
 
 @pytest.fixture(scope="module")
 def transfer():
-    return simulate(transfer_system=TS, controller=CTRL, structure=STRUCT, duration=1.0)
+    return simulate(structure=STRUCT, transfer=TransferOptions(TS, CTRL),
+                    run=RunOptions(duration=1.0))
 
 
 def _old_em_config(spec: str) -> dict:
@@ -132,7 +143,7 @@ def test_numerical_is_histories_too(em, transfer):
 
 
 def test_a_diverged_run_cuts_the_numerical_histories_where_it_stopped():
-    res = simulate(PARAMS, kp=1e6, duration=2.0)
+    res = simulate(PARAMS, gains=Gains(kp=1e6), run=RunOptions(duration=2.0))
     assert not res.stable and res.diverged_at is not None
     k = round(res.diverged_at / res.h)
     assert res.numerical.n_steps == k + 1
@@ -193,7 +204,7 @@ def test_summary_keys_are_unchanged(em, transfer):
 def test_criteria_of_a_two_dof_run_are_the_per_dof_errors():
     st = chain([2.0, 3.0], [5000.0, 8000.0], [4.0, 6.0], physical_spring=2,
                physical_damping=6.0)
-    res = simulate(transfer_system="ideal", structure=st, ground_motion="sine:f=3,a=0.5,T=2")
+    res = simulate(transfer="ideal", structure=st, ground_motion="sine:f=3,a=0.5,T=2")
     J, H, ref = res.J, res.histories, res.numerical.u
     assert list(J) == ["J1", "J2", "J3", "nrms_u1", "peak_u1", "nrms_u2", "peak_u2"]
     assert J.J2 == J["J2"] == 0.0 and J.J4 is None and "J4" not in J
