@@ -61,6 +61,8 @@ _LAZY: dict[str, tuple[str, str]] = {
     "FitResult": ("hid.identification.fit", "FitResult"),
     "DesignResult": ("hid.design.design", "DesignResult"),
     "SimulationResult": ("hid.simulation.common", "SimulationResult"),
+    "TransferResult": ("hid.simulation.simulate_transfer", "TransferResult"),
+    "Histories": ("hid.simulation.histories", "Histories"),
     "DemoResult": ("hid.pipeline", "DemoResult"),
     "ParameterSet": ("hid.models.params", "ParameterSet"),
     "Parameter": ("hid.models.params", "Parameter"),
@@ -97,6 +99,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
     from hid.reports.report import report
     from hid.simulation.amplification import integrator_properties
     from hid.simulation.common import SimulationResult
+    from hid.simulation.histories import Histories
     from hid.simulation.options import (
         ActuatorOptions,
         Gains,
@@ -105,6 +108,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
         TransferOptions,
     )
     from hid.simulation.simulate import simulate
+    from hid.simulation.simulate_transfer import TransferResult
 
 __all__ = [
     "__version__", "HidError", "DataFormatError", "UnitError", "MissingChannelError",
@@ -113,7 +117,8 @@ __all__ = [
     "read", "fit", "design", "simulate", "report", "demo", "integrator_properties",
     "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
     "read_params", "write_params", "read_structure", "read_design",
-    "FitResult", "DesignResult", "SimulationResult", "DemoResult", "ParameterSet",
+    "FitResult", "DesignResult", "SimulationResult", "TransferResult",
+    "Histories", "DemoResult", "ParameterSet",
     "Parameter", "Session", "Recording", "Channel", "FRF", "Structure", "EMActuator",
     "example_session", "example_params", "example_structure", "el_centro",
 ]

@@ -212,7 +212,8 @@ def _simulate(st: _State):
     from hid.simulation.options import RunOptions
     from hid.simulation.simulate import simulate
 
-    res = simulate(st.result.files["params"], design=st.result.files["design"],
+    # the design in memory (its parameter-file hash is checked as a file's would be)
+    res = simulate(st.result.files["params"], design=st.objects["design"],
                    structure=example_structure_path(), ground_motion="elcentro",
                    run=RunOptions(dt=DEMO_DT))
     res.write(st.result.files["run"], force=st.force)

@@ -19,8 +19,10 @@ from hid.simulation.options import (
 )
 from hid.simulation.runconfig import RunConfig, TransferRunConfig
 from hid.simulation.simulate import simulate
+from hid.simulation.simulate_transfer import TransferResult
 
-__all__ = ["simulate", "SimulationResult", "Histories", "RunConfig", "TransferRunConfig",
+__all__ = ["simulate", "SimulationResult", "TransferResult", "Histories", "RunConfig",
+           "TransferRunConfig",
            "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
            "integrator_properties", "Properties", "stability_limit", "integrator", "Stepper",
            "METHODS"]
