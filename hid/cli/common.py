@@ -19,7 +19,8 @@ from typing import Any
 
 import typer
 
-from hid.errors import HidError, HidNote, OutputExistsError
+from hid.errors import HidError, HidNote
+from hid.io.fileio import check_output  # noqa: F401 - the commands import it from here
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1
@@ -124,28 +125,6 @@ def _quiet_stdout() -> None:
         os.dup2(devnull, sys.stdout.fileno())
     except (OSError, ValueError):  # pragma: no cover - stdout without a file descriptor
         pass
-
-
-def check_output(path: Path, force: bool, suffixes: tuple[str, ...] = (),
-                 example: str = "", inputs: Iterable = ()) -> Path:
-    """Refuse an output path before any work: a directory, a missing folder, a wrong suffix,
-    one of the ``inputs`` (even with ``--force``) or an existing file without ``--force`` is
-    a HidError naming the path and the fix."""
-    from hid.io.fileio import check_not_input, check_writable
-
-    path = Path(path)
-    check_not_input(path, inputs)
-    hint = f" (for example {example})" if example else ""
-    if path.is_dir():
-        raise OutputExistsError(f"{path}: is a directory; give a file name{hint}")
-    if not path.parent.is_dir():
-        raise HidError(f"{path}: folder {path.parent} does not exist; create it or give "
-                       f"another path{hint}")
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise HidError(f"{path}: the output must end in {' or '.join(suffixes)}{hint}")
-    if path.exists() and not force:
-        raise OutputExistsError(f"{path}: exists; pass --force to overwrite it")
-    return check_writable(path, force)
 
 
 def check_output_dir(path: Path | None, option: str, inputs: Iterable = ()) -> None:

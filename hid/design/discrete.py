@@ -26,7 +26,8 @@ from hid.models.electromagnetic import EMActuator
 from hid.models.specimens import Specimen, spring
 
 __all__ = ["BISECT_RTOL", "bilinear_w", "DiscreteLimits", "discrete_kp_limits",
-           "discrete_kp_max_array", "spectral_radius", "kp_max_bisect", "kp_max_bisect_batch"]
+           "discrete_kp_max_array", "sampled_loop_radius", "kp_max_bisect",
+           "kp_max_bisect_batch"]
 
 
 def bilinear_w(p: np.ndarray) -> np.ndarray:
@@ -77,10 +78,10 @@ def discrete_kp_max_array(act: EMActuator, scheme: str, K: np.ndarray, h: float,
                                         error_factor).kp_max for k in np.atleast_1d(K)])
 
 
-def spectral_radius(act: EMActuator, kp: float, scheme: str, spec: Specimen | None, h: float,
-                    method: str = "zoh", delay_steps: int = 0,
-                    error_factor: float = 1.0) -> float:
-    """max |z| of the sampled closed loop at ``kp``."""
+def sampled_loop_radius(act: EMActuator, kp: float, scheme: str, spec: Specimen | None,
+                        h: float, method: str = "zoh", delay_steps: int = 0,
+                        error_factor: float = 1.0) -> float:
+    """max |z| of the sampled actuator loop at ``kp`` (the spectral radius of its matrix)."""
     dp = discrete_plant(act, spec, h, method)
     a = discrete_closed_loop_matrix(dp, act, kp, scheme, spec, error_factor, delay_steps)
     return float(np.max(np.abs(np.linalg.eigvals(a))))
@@ -91,8 +92,8 @@ def kp_max_bisect(act: EMActuator, scheme: str, spec: Specimen | None, h: float,
                   error_factor: float = 1.0) -> float:
     """Bisection on max |z| = 1 between a stable ``lo`` and an unstable ``hi``."""
     def stable(kp):
-        return spectral_radius(act, float(kp), scheme, spec, h, method, delay_steps,
-                               error_factor) < 1
+        return sampled_loop_radius(act, float(kp), scheme, spec, h, method, delay_steps,
+                                   error_factor) < 1
 
     lo, hi = bisect_gain_limit(stable, lo, hi, BISECT_RTOL)
     return float(0.5 * (lo + hi))

@@ -66,6 +66,49 @@ def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
     return p
 
 
+def check_output(path: str | os.PathLike, force: bool = False, suffixes: tuple[str, ...] = (),
+                 example: str = "", inputs: Iterable = ()) -> Path:
+    """Refuse an output path before any work, with a HidError naming the path and the fix.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    force : bool, optional
+        Overwrite an existing file (never one of ``inputs``).
+    suffixes : tuple of str, optional
+        The allowed suffixes, lower case with the dot (``(".mcap",)``); empty: any.
+    example : str, optional
+        An example output named in the messages (``-o run.mcap``).
+    inputs : iterable, optional
+        The inputs of the run (None entries are skipped); the output may be none of them.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    HidError
+        ``path`` is one of ``inputs``, its folder does not exist or its suffix is not one
+        of ``suffixes``.
+    OutputExistsError
+        ``path`` is a folder, or exists and ``force`` is false.
+    """
+    path = Path(path)
+    check_not_input(path, inputs)
+    hint = f" (for example {example})" if example else ""
+    if path.is_dir():
+        raise OutputExistsError(f"{path}: is a directory; give a file name{hint}")
+    if not path.parent.is_dir():
+        raise HidError(f"{path}: folder {path.parent} does not exist; create it or give "
+                       f"another path{hint}")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise HidError(f"{path}: the output must end in {' or '.join(suffixes)}{hint}")
+    return check_writable(path, force)
+
+
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike, force: bool = False) -> Iterator[Path]:
     """Yield a temporary path; on success it is renamed to ``path``, on error removed."""

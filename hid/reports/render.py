@@ -6,7 +6,8 @@ import os
 from pathlib import Path
 
 from hid.errors import HidError
-from hid.io.fileio import atomic_output, check_writable, write_text_atomic
+from hid.io import fileio
+from hid.io.fileio import atomic_output, write_text_atomic
 from hid.reports.document import Document
 
 FORMATS = (".html", ".htm", ".pdf")
@@ -22,9 +23,10 @@ def output_format(path: str | os.PathLike) -> str:
 
 
 def check_output(path: str | os.PathLike, force: bool = False) -> Path:
-    """Fail early (before any work) on a bad suffix or an existing file without force."""
+    """Fail early (before any work) on a bad suffix, a folder, a missing folder or an
+    existing file without force (:func:`hid.io.fileio.check_output`)."""
     output_format(path)
-    return check_writable(path, force)
+    return fileio.check_output(path, force)
 
 
 def write_document(doc: Document, path: str | os.PathLike, force: bool = False) -> Path:

@@ -20,7 +20,7 @@ from hid.simulation.rths_loop import DiscreteSS, LoopSetup
 PSI_FREQS = np.geomspace(0.05, 2000.0, 4000)
 
 
-def spectral_radius(setup: LoopSetup) -> float:
+def loop_setup_radius(setup: LoopSetup) -> float:
     """Largest |eigenvalue| of the linear closed loop (integer part of the force delay)."""
     return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(setup)))))
 
@@ -85,7 +85,7 @@ def _fr(b: DiscreteSS, z: np.ndarray, row: int) -> np.ndarray:
 
 def critical_delay(s: LoopSetup, freq_hz: np.ndarray = PSI_FREQS) -> float:
     """tau_cr (s): the extra pure delay on fe at which the nominal loop is marginal."""
-    if spectral_radius(s) >= 1.0:
+    if loop_setup_radius(s) >= 1.0:
         return 0.0
     L = loop_gain(s, freq_hz)
     mag = np.abs(L)

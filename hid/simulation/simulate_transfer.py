@@ -52,7 +52,7 @@ from hid.simulation.rths_loop import (
     run_loop,
     zoh,
 )
-from hid.simulation.rths_stability import spectral_radius
+from hid.simulation.rths_stability import loop_setup_radius
 from hid.simulation.tfcontroller import TFController, read_controller
 
 IDEAL = "ideal"
@@ -288,7 +288,7 @@ def _run_loop(ts, ctrl, A, B, b, ag, dt, lab: Lab, seed: int, late: list[str]):
         states[:stop] += numerical_fe_response(num, fe_in)[:, 1:]
     hist = {"r": lr.target, "x_meas": lr.xm_meas, "F": lr.fe_meas, "F_fb": lr.fe_in,
             "command": lr.command, "states": states}
-    return hist, spectral_radius(setup), stop
+    return hist, loop_setup_radius(setup), stop
 
 
 def _run_ideal(st: Structure, ag: np.ndarray, dt: float):

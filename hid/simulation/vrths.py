@@ -35,7 +35,7 @@ from hid.simulation.rths_loop import (
     run_loop,
     zoh,
 )
-from hid.simulation.rths_stability import critical_delay, psi, spectral_radius
+from hid.simulation.rths_stability import critical_delay, loop_setup_radius, psi
 from hid.simulation.tfcontroller import TFController, read_controller
 from hid.simulation.vrths_criteria import criteria
 from hid.simulation.vrths_result import BenchmarkResult, decimated, summary_stats
@@ -235,7 +235,7 @@ def _prepare(model: CaseModel, controller: TFController, ag: np.ndarray,
 def _finish(p: _Prepared, res, defn: dict[str, Any], realism: Realism, ref: np.ndarray,
             keep: bool) -> CaseRun:
     model, n = p.model, p.model.num.n
-    radius = spectral_radius(p.setup)
+    radius = loop_setup_radius(p.setup)
     if res.diverged:
         J = {f"J{i}": float("nan") for i in range(1, 10)}
         floors = np.full((len(res.target), n), np.nan)

@@ -5,7 +5,7 @@ import control
 import numpy as np
 import pytest
 
-from hid.design.discrete import discrete_kp_limits, kp_max_bisect, spectral_radius
+from hid.design.discrete import discrete_kp_limits, kp_max_bisect, sampled_loop_radius
 from hid.design.feedforward import discrete_dc_gains, ff_gains
 from hid.design.gain_limits import kp_limits
 from hid.models import thesis_actuator
@@ -34,7 +34,7 @@ def test_jury_equals_bisection_on_spectral_radius(scheme, method, steps):
     d = discrete_kp_limits(ACT, scheme, spec, H, method, steps)
     b = kp_max_bisect(ACT, scheme, spec, H, 1.0, 2 * d.kp_max, method, steps)
     assert d.kp_max == pytest.approx(b, rel=JURY_REL)
-    assert spectral_radius(ACT, d.kp_max * 0.999, scheme, spec, H, method, steps) < 1
+    assert sampled_loop_radius(ACT, d.kp_max * 0.999, scheme, spec, H, method, steps) < 1
 
 
 def test_one_step_delay_lowers_the_limit():
