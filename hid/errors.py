@@ -6,32 +6,131 @@ received, what is allowed, and where (file, line, channel, key); the CLI prints 
 message as one line on stderr and exits with code 2.
 """
 
+from __future__ import annotations
 
 from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
 class Fix:
-    """One way to fix an error: set a Python argument (the CLI words it as its flag).
+    """One way to fix a problem: set a Python argument (the CLI words it as its flag).
 
     ``Fix("known", "{'K_d': VALUE}", "K_d=VALUE", "give it with")`` reads
     ``give it with known={'K_d': VALUE}`` from Python and
-    ``give it with --known K_d=VALUE`` on the command line.
+    ``give it with --known K_d=VALUE`` on the command line. A value ``"True"`` is the bare
+    flag (``--force``), ``"False"`` the negative one (``--no-converters``). With
+    ``command="design"`` the argument belongs to another call: ``design(stiffness=K)``
+    from Python, ``hid design --stiffness K`` on the command line. ``sep=""`` writes a
+    subscript: ``Fix("known", "['R']", "R", "", sep="")`` is ``known['R']``, ``--known R``.
+    ``flag`` names a flag of the command being run that sets what ``command`` sets from
+    Python: ``Fix("steps", "N", command="hid.limits.raised", flag="--max-steps")``.
     """
 
     argument: str          #: the Python argument, e.g. ``known``
     value: str = ""        #: an example value as Python writes it
     flag_value: str = ""   #: the same as the flag's value (default: ``value``)
-    text: str = "give"     #: the words before the argument
+    text: str = "give"     #: the words before the argument ("" for none)
+    command: str = ""      #: the function (and CLI command) the argument belongs to
+    sep: str = "="         #: between argument and value in Python (``""``: ``known['R']``)
+    flag: str = ""         #: the flag of the command being run, where it is not the argument
 
     def python(self) -> str:
-        return f"{self.text} {self.argument}" + (f"={self.value}" if self.value else "")
+        call = f"{self.argument}{self.sep}{self.value}" if self.value else self.argument
+        if self.command:
+            call = f"{self.command}({call})"
+        return _join(self.text, call)
 
     def cli(self, flags: dict[str, str] | None = None) -> str:
-        flag = (flags or {}).get(self.argument) or "--" + self.argument.replace("_", "-")
-        # a boolean switch (value True) is the bare flag
-        value = self.flag_value or ("" if self.value == "True" else self.value)
-        return f"{self.text} {flag}" + (f" {value}" if value else "")
+        flag = self.flag or (flags or {}).get(self.argument) or \
+            "--" + self.argument.replace("_", "-")
+        value = self.flag_value
+        if not value and self.value in ("True", "False"):  # a switch is the bare flag
+            flag = flag if self.value == "True" else "--no-" + flag.removeprefix("--")
+        elif not value:
+            value = self.value
+        call = _join(flag, value)
+        other = self.command and not self.flag   # an argument of another command
+        return _join(self.text, f"hid {self.command} {call}" if other else call)
+
+
+def _join(*words: str) -> str:
+    return " ".join(w for w in words if w)
+
+
+def _python(part: object) -> str:
+    return part.python() if isinstance(part, Fix) else str(part)
+
+
+def _cli(part: object, flags: dict[str, str] | None) -> str:
+    if isinstance(part, Fix):
+        return part.cli(flags)
+    if isinstance(part, Advice):
+        return part.cli_message(flags)
+    return str(part)
+
+
+def _words(parts: tuple, fixes: tuple[Fix, ...], word) -> str:
+    what = "".join(word(p) for p in parts)
+    hints = [word(f) for f in fixes]
+    return what + ("; " + " or ".join(hints) if hints else "")
+
+
+class Advice(str):
+    """A warning, problem or note that names the argument which would help.
+
+    A ``str`` (results keep their warnings as lists of strings) whose text names the
+    Python argument; :meth:`cli_message` words it with the command-line flag instead,
+    as :class:`HidError` does for errors. Joining it with ``+`` keeps both wordings.
+
+    Parameters
+    ----------
+    *parts : str, Fix or Advice
+        The message, in pieces: text, and :class:`Fix` objects written inline where they
+        stand (``Advice("give the mass (", Fix("known", "{'m': 2.3}", "m=2.3", ""), ")")``).
+    fix : Fix, optional
+        One fix appended after the message (``"...; give band=(LO, HI)"``).
+    fixes : sequence of Fix, optional
+        Further alternative fixes, appended after ``fix`` and joined with "or".
+    """
+
+    parts: tuple
+    fixes: tuple[Fix, ...]
+
+    def __new__(cls, *parts: object, fix: Fix | None = None,
+                fixes: tuple[Fix, ...] | list[Fix] = ()) -> Advice:
+        all_fixes = ((fix,) if fix else ()) + tuple(fixes)
+        self = super().__new__(cls, _words(parts, all_fixes, _python))
+        self.parts, self.fixes = parts, all_fixes
+        return self
+
+    def cli_message(self, flags: dict[str, str] | None = None) -> str:
+        """The message with each argument worded as its flag (``flags``: argument -> flag
+        where the flag is not ``--`` + the argument with dashes)."""
+        return _words(self.parts, self.fixes, lambda p: _cli(p, flags))
+
+    def __add__(self, other: object) -> Advice:
+        if not isinstance(other, str):
+            return NotImplemented
+        return Advice(self, other)
+
+    def __radd__(self, other: object) -> Advice:
+        if not isinstance(other, str):
+            return NotImplemented
+        return Advice(other, self)
+
+
+def joined(sep: str, items: list) -> Advice:
+    """``sep.join(items)`` that keeps each :class:`Advice`'s two wordings."""
+    return Advice(*[part for i, item in enumerate(items)
+                    for part in ((sep, item) if i else (item,))])
+
+
+def cli_words(message: object, flags: dict[str, str] | None = None) -> str:
+    """``message`` as the command line words it: an :class:`Advice` or :class:`HidError`
+    with flags, anything else as ``str()``."""
+    if isinstance(message, Advice | HidError):
+        return message.cli_message(flags)
+    return str(message)
 
 
 class HidError(Exception):
@@ -44,7 +143,8 @@ class HidError(Exception):
     Parameters
     ----------
     *args : object
-        What is wrong, as for :class:`Exception` (usually one message string).
+        What is wrong, as for :class:`Exception` (usually one message string); several
+        pieces (text, :class:`Fix` written inline, :class:`Advice`) are joined.
     fix : Fix, optional
         The one argument that would fix the error; None when no argument would.
     fixes : sequence of Fix, optional
@@ -60,17 +160,18 @@ class HidError(Exception):
         super().__init__(*args)
         self.fixes: tuple[Fix, ...] = ((fix,) if fix else ()) + tuple(fixes)
 
-    def _with(self, hints: list[str]) -> str:
-        what = super().__str__()
-        return what + ("; " + " or ".join(hints) if hints else "")
+    def _pieces(self) -> tuple:
+        if any(isinstance(a, Fix | Advice) for a in self.args):
+            return self.args
+        return (super().__str__(),)
 
     def __str__(self) -> str:
-        return self._with([f.python() for f in self.fixes])
+        return _words(self._pieces(), self.fixes, _python)
 
     def cli_message(self, flags: dict[str, str] | None = None) -> str:
         """The message with each fix worded as a flag (``flags``: argument -> flag where
         the flag is not ``--`` + the argument with dashes)."""
-        return self._with([f.cli(flags) for f in self.fixes])
+        return _words(self._pieces(), self.fixes, lambda p: _cli(p, flags))
 
 
 class DataFormatError(HidError, ValueError):
@@ -106,7 +207,7 @@ class SimulationError(HidError, RuntimeError):
 
 
 class OutputExistsError(HidError, FileExistsError):
-    """An output file exists and --force was not given."""
+    """An output file exists and ``force`` was not given."""
 
 
 class HidNote(UserWarning):

@@ -12,7 +12,7 @@ import contextlib
 import math
 from collections.abc import Iterator
 
-from hid.errors import HidError
+from hid.errors import Fix, HidError
 
 #: samples per synthesised or generated signal (50 M doubles = 400 MB per channel)
 MAX_SAMPLES = 50_000_000
@@ -49,6 +49,6 @@ def check_count(kind: str, n: float, what: str) -> int:
     if not math.isfinite(n) or n > lim:
         shown = "an unbounded number of" if not math.isfinite(n) else f"{n:.3g}"
         raise HidError(f"{what} needs {shown} {kind}, more than the limit {lim:.3g}; ask for "
-                       f"less, or raise the limit with --max-{kind} N (hid.limits.raised("
-                       f"{kind}=N))")
+                       "less, or raise the limit with ",
+                       Fix(kind, "N", text="", command="hid.limits.raised", flag=f"--max-{kind}"))
     return int(n)

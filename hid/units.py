@@ -73,11 +73,9 @@ def unit_factor(unit: str, role: str, where: str = "") -> tuple[float, str]:
         si, table = QUANTITIES[q]
         if u in table:
             return table[u], si
-    loc = f"{where}: " if where else ""
-    raise UnitError(
-        f"{loc}unit '{unit}' is not accepted for a {role} channel; "
-        f"use one of: {', '.join(accepted_units(role))}"
-    )
+    loc = where + ": " if where else ""
+    raise UnitError(loc + f"unit '{unit}' is not accepted for a {role} channel; "
+                    f"use one of: {', '.join(accepted_units(role))}")
 
 
 def quantity_factor(unit: str, quantity: str, where: str = "") -> float:
@@ -86,22 +84,21 @@ def quantity_factor(unit: str, quantity: str, where: str = "") -> float:
     u = unit.strip()
     if u in table:
         return table[u]
-    loc = f"{where}: " if where else ""
-    raise UnitError(
-        f"{loc}unit '{unit}' is not a {quantity} unit; use one of: {', '.join(table)}"
-    )
+    loc = where + ": " if where else ""
+    raise UnitError(loc + f"unit '{unit}' is not a {quantity} unit; use one of: "
+                    f"{', '.join(table)}")
 
 
 def parse_quantity(text: str, quantity: str, where: str = "") -> float:
     """Parse ``"8.017 g"`` or ``"8.017g"`` into SI (kg for mass). A bare number is SI."""
     match = _QUANTITY.match(str(text))
     if match is None:
-        loc = f"{where}: " if where else ""
-        raise UnitError(f"{loc}cannot read a number from '{text}' (write e.g. '8.017 g')")
+        loc = where + ": " if where else ""
+        raise UnitError(loc + f"cannot read a number from '{text}' (write e.g. '8.017 g')")
     value = float(match.group(1))
     if not math.isfinite(value):
-        loc = f"{where}: " if where else ""
-        raise UnitError(f"{loc}'{text}' is not a finite number")
+        loc = where + ": " if where else ""
+        raise UnitError(loc + f"'{text}' is not a finite number")
     unit = match.group(2).strip()
     return value * quantity_factor(unit, quantity, where) if unit else value
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import check_output, err, handle_errors, print_json
+from hid.cli.common import check_output, err, handle_errors, print_json, warn
 
 NAME = "benchmark"
 HELP = ("Run a shared benchmark problem. vrths: the virtual real-time hybrid simulation "
@@ -77,11 +77,11 @@ def command(
         if not nom["stable"]:
             err(f"UNSTABLE: case {c['case']} diverged with the nominal plant")
         for lim in nom["limits_exceeded"]:
-            err(f"warning: case {c['case']}: actuator limit exceeded: {lim}")
+            warn(f"case {c['case']}: actuator limit exceeded: " + lim)
         for channel, count in nom.get("saturated", {}).items():
             if count:
-                err(f"warning: case {c['case']}: the {channel} converter saturated at "
-                    f"+-3.8 V on {count} samples")
+                warn(f"case {c['case']}: the {channel} converter saturated at +-3.8 V on "
+                     f"{count} samples")
         pert = c.get("perturbed")
         if pert and pert["n_stable"] < pert["n"]:
             err(f"UNSTABLE: case {c['case']}: {pert['n'] - pert['n_stable']} of "

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import EXIT_INTERNAL, err, handle_errors, print_json
+from hid.cli.common import EXIT_INTERNAL, err, handle_errors, print_json, warn
 
 NAME = "demo"
 HELP = ("Ingest the bundled example session, fit it, design the controller for the bundled "
@@ -72,7 +72,7 @@ def command(
             if result.files[key].exists():
                 typer.echo(str(result.files[key]))
     for step, why in result.skipped.items():
-        err(f"warning: {step} was skipped: {why}")
+        warn(f"{step} was skipped: " + why)
     if result.skipped:  # the report (if written) says what is missing; not a full success
         raise typer.Exit(EXIT_INTERNAL)
     if not quiet:

@@ -6,7 +6,15 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import check_output, err, handle_errors, parse_range, print_json
+from hid.cli.common import (
+    check_output,
+    err,
+    handle_errors,
+    parse_range,
+    print_json,
+    warn,
+    words,
+)
 
 NAME = "design"
 HELP = ("Design the displacement loop for an identified actuator and a specimen: safe Kp "
@@ -66,7 +74,7 @@ def command(
                  dt, delay, stiffness_error, structure, specimen_mass, specimen_damping,
                  stiffness_estimate)
     for w in res.warnings:
-        err(w if w.startswith("UNSTABLE") else f"warning: {w}")
+        warn(w, "" if w.startswith("UNSTABLE") else "warning")
     if output is not None:
         write_design(res, output, force)
         err(f"wrote {output}")
@@ -77,7 +85,7 @@ def command(
 
 
 def _text(res) -> str:
-    lines = [w for w in res.warnings if w.startswith("UNSTABLE")]
+    lines = [words(w) for w in res.warnings if w.startswith("UNSTABLE")]
     lines.append(f"specimen K = {res.stiffness:g} N/m; Kp in coil V/m")
     for name, d in res.schemes.items():
         lo = "" if d.kp_min != d.kp_min else f"Kp_min {d.kp_min:.4g}  "
@@ -95,5 +103,5 @@ def _text(res) -> str:
                      f"V/m; {'stable' if h.max_real_at_design < 0 else 'UNSTABLE'} at "
                      f"Kp = {h.kp:.4g}")
     if res.recommendation is not None:
-        lines.append(res.recommendation.text())
+        lines.append(res.recommendation.text(words))
     return "\n".join(lines)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
 
 import typer
@@ -14,6 +13,8 @@ from hid.cli.common import (
     parse_assignments,
     parse_range,
     print_json,
+    warn,
+    words,
 )
 
 NAME = "fit"
@@ -72,7 +73,7 @@ def command(
         err(f"error: --actuator {actuator}: use electromagnetic or hydraulic")
         raise typer.Exit(2)
     area = parse_quantity(sd, "area", "--sd") if sd else None
-    with progress_bar("fitting") as update, _cli_words():
+    with progress_bar("fitting") as update:
         result = fit([str(p) for p in data], known=kn, band=rng, added_mass=masses,
                      mapping=_mapping(mapping),
                      params_in=str(params_in) if params_in else None, actuator=actuator,
@@ -81,7 +82,7 @@ def command(
                      progress=lambda frac, *a: update(frac))
     result.write(output, force)
     for p in result.problems:
-        err(f"warning: {p}")
+        warn(p)
     if as_json:
         print_json(result.summary())
     else:
@@ -98,30 +99,6 @@ def _mass(name: str, value: str) -> float:
         raise SchemaError(f"--added-mass {name}={value}: an added mass must be finite and "
                           ">= 0 (for example '8.017 g')")
     return kg
-
-
-#: library argument names -> the flags that set them
-_FLAGS = ((r"known=\{'(\w+)': [^}]*\}", r"--known \1=VALUE"), (r"known\['(\w+)'\]", r"--known \1"),
-          (r"\badded_mass=", "--added-mass "),
-          (r"\bcoil=", "--coil "), (r"\bsd=", "--sd "), (r"\bfit_delays=True", "--fit-delays"))
-
-
-@contextmanager
-def _cli_words():
-    """Re-word a library error's Python argument names as this command's flags."""
-    import re
-
-    from hid.errors import HidError
-
-    try:
-        yield
-    except HidError as exc:
-        from hid.cli.common import FLAGS
-
-        text = exc.cli_message(FLAGS)  # the structured fixes, then the words in the text
-        for pattern, flag in _FLAGS:
-            text = re.sub(pattern, flag, text)
-        raise type(exc)(text) from None
 
 
 def _known_value(name: str, value: str) -> float:
@@ -171,7 +148,7 @@ def _table(result) -> None:
         value = "-" if p.status == "unidentifiable" else f"{p.value:.6g}"
         typer.echo(f"{n:<12}{value:>14}{std:>12}  {p.unit:<10}{p.status}")
     for line in result.identifiability.explanations:
-        typer.echo(f"identifiability: {line}")
+        typer.echo(f"identifiability: {words(line)}")
     _decay_lines(result)
     _models(result)
     if result.thiele_small:
@@ -209,4 +186,4 @@ def _thiele_small(ts: dict) -> None:
         std = f"{q['std']:.3g}" if q["std"] is not None else "-"
         typer.echo(f"{n:<12}{q['value']:>14.6g}{std:>12}  {q['unit']}")
     for note in ts.get("notes", []):
-        typer.echo(f"thiele-small: {note}")
+        typer.echo(f"thiele-small: {words(note)}")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import handle_errors, print_json, progress_bar
+from hid.cli.common import handle_errors, print_json, progress_bar, words
 
 NAME = "info"
 HELP = ("Show what recording files hold: recordings (mode, stimulus, sample rate, duration, "
@@ -39,4 +39,4 @@ def command(
     if json_out:
         print_json(result.summary())
     else:
-        typer.echo(result.render_text())
+        typer.echo(result.render_text(words))

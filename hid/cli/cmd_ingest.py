@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import check_output, err, handle_errors, print_json, progress_bar
+from hid.cli.common import check_output, handle_errors, print_json, progress_bar, warn
 
 NAME = "ingest"
 HELP = ("Read and validate recording files (CSV, ZMA, TDMS, LVM, UFF 58, MCAP) and write "
@@ -39,4 +39,4 @@ def command(
         typer.echo(result.render_text())
     for p in result.problems:
         if "resampled" in p:
-            err(f"note: {p}")
+            warn(p, "note")

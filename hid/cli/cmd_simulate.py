@@ -14,6 +14,7 @@ from hid.cli.common import (
     handle_errors,
     print_json,
     progress_bar,
+    warn,
 )
 from hid.errors import HidError
 from hid.limits import MAX_SAMPLES, MAX_STEPS
@@ -122,14 +123,14 @@ def command(
                        scheme=scheme, kp=kp, k_i=k_i, specimen=specimen,
                        extrapolation=extrapolation, extrapolation_lead=lead, delay=delay,
                        alpha=alpha, noise_x=noise_x, noise_F=noise_f, u_max=u_max, seed=seed,
-                       duration=duration, on_warning=lambda w: err(f"warning: {w}"),
+                       duration=duration, on_warning=warn,
                        progress=update, allow_unstable=allow_unstable,
                        **_transfer_options(transfer, controller, pad, no_noise, no_converters,
                                            no_force_delay))
     if res.message:
-        err(res.message if res.message.startswith("UNSTABLE") else f"warning: {res.message}")
+        warn(res.message, "" if res.message.startswith("UNSTABLE") else "warning")
     for w in getattr(res, "late_warnings", ()):
-        err(f"warning: {w}")
+        warn(w)
     res.write(output, force=force, csv_dir=csv)
     if json_out:
         print_json(res.summary())

@@ -10,10 +10,10 @@ from hid.cli.common import (
     check_number,
     check_output,
     check_output_dir,
-    err,
     handle_errors,
     print_json,
     progress_bar,
+    warn,
 )
 from hid.limits import MAX_SAMPLES
 
@@ -65,7 +65,7 @@ def command(
         print_json(summary)
         return
     for w in summary["warnings"]:
-        err(f"warning: {w}")
+        warn(w)
     typer.echo(f"wrote {summary['output']}: {len(summary['recordings'])} recordings, "
                f"{len(summary['frfs'])} FRFs (synthetic, seed {seed})")
     for r in summary["recordings"]:

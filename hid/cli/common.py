@@ -19,7 +19,7 @@ from typing import Any
 
 import typer
 
-from hid.errors import HidError, HidNote
+from hid.errors import Advice, HidError, HidNote, cli_words
 from hid.io.fileio import check_output  # noqa: F401 - the commands import it from here
 
 EXIT_BAD_INPUT = 2
@@ -86,10 +86,24 @@ def handle_errors(func: Callable) -> Callable:
     return wrapper
 
 
+def words(message: object) -> str:
+    """A library message (warning, problem, note, error) in the command line's words: each
+    Python argument it names (an :class:`hid.errors.Advice` or HidError fix) as its flag."""
+    return cli_words(message, FLAGS)
+
+
+def warn(message: object, kind: str = "warning") -> None:
+    """Print a library warning, problem or note as one ``kind: ...`` line on stderr, in
+    :func:`words` (``kind=""``: the message alone, e.g. an ``UNSTABLE:`` line)."""
+    text = words(message)
+    err(f"{kind}: {text}" if kind else text)
+
+
 def _show_note(default: Callable, message, category, *args: Any, **kwargs: Any) -> None:
     """A HidNote as one ``note:`` line; other warnings as Python shows them."""
     if issubclass(category, HidNote):
-        err(f"note: {' '.join(str(message).split())}")
+        text = message.args[0] if isinstance(message, Warning) and message.args else message
+        warn(" ".join(words(text).split()), "note")
     else:
         default(message, category, *args, **kwargs)
 
@@ -139,7 +153,7 @@ def check_output_dir(path: Path | None, option: str, inputs: Iterable = ()) -> N
 
 
 #: Python arguments whose flag is not ``--`` + the argument with dashes
-FLAGS = {"params_in": "--params"}
+FLAGS = {"params_in": "--params", "mapping": "--map", "output": "-o", "csv_dir": "--csv"}
 _NP_REPR = re.compile(r"np\.(?:float|int|uint|complex|bool_?)\d*\(([^()]*)\)")
 
 
@@ -151,6 +165,8 @@ def _one_line(exc: BaseException | str) -> str:
 
 def _jsonable(obj: Any) -> Any:
     np = sys.modules.get("numpy")  # numpy values can only exist if numpy was imported
+    if isinstance(obj, Advice):
+        return words(obj)
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):

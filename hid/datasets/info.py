@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hid.datasets.recording import FRF, Recording, Session, plain
+from hid.errors import Advice
 
 
 @dataclass
@@ -41,8 +42,19 @@ class InfoResult:
         """JSON-safe description of every file."""
         return {"files": [_file_summary(f) for f in self.files], "problems": self.problems}
 
-    def render_text(self) -> str:
-        """A terminal rendering of :meth:`summary`."""
+    def render_text(self, words: Callable[[str], str] = str) -> str:
+        """A terminal rendering of :meth:`summary`.
+
+        Parameters
+        ----------
+        words : callable, optional
+            Words each problem (the CLI names flags where the text names arguments).
+
+        Returns
+        -------
+        str
+            One line per file, recording, channel, FRF, variable and problem.
+        """
         lines: list[str] = []
         for f in self.summary()["files"]:
             lines.append(f"{f['path']} ({f['format']}): {len(f['recordings'])} recording(s), "
@@ -62,7 +74,7 @@ class InfoResult:
                 lines.append(f"  variable {v['name']:<24} {'x'.join(map(str, v['shape'])):>12}"
                              f"  min {v['min']:.6g}  max {v['max']:.6g}")
             for p in f["problems"]:
-                lines.append(f"  problem: {p}")
+                lines.append(f"  problem: {words(p)}")
         if not any(f["problems"] for f in self.summary()["files"]):
             lines.append("no problems found")
         return "\n".join(lines)
@@ -91,9 +103,10 @@ def _file_summary(f: FileInfo) -> dict[str, Any]:
 def _mat_hint(f: FileInfo) -> list[str]:
     if f.format != "mat" or f.session.recordings:
         return []
-    from hid.io.mat_io import EXAMPLE
+    from hid.io.mat_io import EXAMPLE, MAP
 
-    return [f"{f.path}: a MATLAB file names no roles; give them with --map, e.g. {EXAMPLE}"]
+    return [Advice(f"{f.path}: a MATLAB file names no roles; give them with ", MAP, ", e.g. ",
+                   EXAMPLE)]
 
 
 def recording_summary(r: Recording) -> dict[str, Any]:

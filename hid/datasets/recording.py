@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from hid.errors import DataFormatError, MissingChannelError
+from hid.io.finite import clean
 
 ROLES = ("stimulus", "displacement", "velocity", "current", "acceleration", "force")
 #: further roles for computed channels (simulation outputs); readers accept only ROLES
@@ -28,18 +29,9 @@ MODE_LETTER = {"voltage": "v", "current": "c", "current-off": "o"}
 
 
 def plain(obj: Any) -> Any:
-    """A JSON-safe copy of a metadata value: numpy to Python, keys to str, else str()."""
-    if isinstance(obj, dict):
-        return {str(k): plain(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, str | int | float | bool) or obj is None:
-        return obj
-    return str(obj)
+    """A JSON-safe copy of a metadata value: numpy to Python, keys to str, else str();
+    non-finite numbers are kept (:func:`hid.io.finite.clean`, policy ``"keep"``)."""
+    return clean(obj, "keep", other="str")
 
 
 def path_name(output: str, input: str, mode: str) -> str:

@@ -61,8 +61,8 @@ from hid.design.impedance import (
     root_locus,
     scheme_frf,
 )
-from hid.design.recommend import WELL_KNOWN_PERCENT, Recommendation, assess_imod, recommend
-from hid.errors import DesignError, Fix
+from hid.design.recommend import STIFFNESS_ERROR, Recommendation, assess_imod, recommend
+from hid.errors import Advice, DesignError, Fix
 from hid.models.control import SCHEMES, closed_loop
 from hid.models.digital import METHODS
 from hid.models.electromagnetic import EMActuator
@@ -673,8 +673,8 @@ def _loop_warnings(res: DesignResult) -> None:
         name, top = d.binding_limit
         res.warnings.insert(0, safety.unstable_line(
             f"Kp = {res.kp:.4g} V/m for {res.primary} breaks the {', '.join(bad)} limit",
-            [f"use Kp below {top:.4g} V/m ({safety.LIMIT_NAMES.get(name, name)} limit), "
-             "e.g. leave out --kp to get a fraction of it"]))
+            [Advice(f"use Kp below {top:.4g} V/m ({safety.LIMIT_NAMES.get(name, name)} limit), "
+                    "e.g. leave out ", Fix("kp", text=""), " to get a fraction of it")]))
 
 
 def _physical_spring(structure: Structure, where: str) -> float:
@@ -866,10 +866,10 @@ def _hybrid_unstable(res: DesignResult, hb: HybridBounds) -> str:
     todo = []
     lo, hi = hb.ki_bounds
     if np.isfinite(lo):
-        todo.append(f"apply an I-modification K_I in [{lo:.4g}, {hi:.4g}] N/m (--k-i in hid "
-                    "simulate), or give --stiffness-error <= "
-                    f"{WELL_KNOWN_PERCENT:g} % (the stiffness known that well) so hid "
-                    "applies it")
+        todo.append(Advice(f"apply an I-modification K_I in [{lo:.4g}, {hi:.4g}] N/m (",
+                           Fix("k_i", "K_I", text="", command="simulate"), "), or ",
+                           STIFFNESS_ERROR, " (percent) or less (the stiffness known that "
+                           "well) so hid applies it"))
     good = [(a, b) for (a, b), s in zip(hb.kp_intervals, hb.kp_slivers(), strict=True)
             if not s]
     if good:

@@ -17,13 +17,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from hid.errors import Advice, Fix
+
 #: a stiffness known to within this many percent counts as "known well" (section 7.6)
 WELL_KNOWN_PERCENT = 20.0
+#: the argument that tells hid the stiffness is known that well (in percent)
+STIFFNESS_ERROR = Fix("stiffness_error", f"{WELL_KNOWN_PERCENT:g}", text="give")
 #: true/estimated stiffness ratios scanned for the range a K_I stays stable over
 TRUE_STIFFNESS_FACTORS = np.geomspace(0.1, 10.0, 81)
 
@@ -45,11 +50,13 @@ class Recommendation:
     assumption: str = ""
     valid_stiffness: tuple[float, float] | None = None
 
-    def text(self) -> str:
-        lines = [f"{i}. {r}" for i, r in enumerate(self.reasons, 1)]
+    def text(self, words: Callable[[str], str] = str) -> str:
+        """The reasons, numbered, then the assumption and the warnings, one a line
+        (``words``: how each is worded; the CLI names flags where they name arguments)."""
+        lines = [f"{i}. {words(r)}" for i, r in enumerate(self.reasons, 1)]
         if self.assumption:
             lines.append(f"assumption: {self.assumption}")
-        lines += [f"warning: {w}" for w in self.warnings]
+        lines += [f"warning: {words(w)}" for w in self.warnings]
         return "\n".join(lines)
 
     def summary(self) -> dict[str, Any]:
@@ -98,10 +105,10 @@ def assess_imod(rec: Recommendation, k_est: float, stiffness_error: float | None
             return
         rec.reasons.pop()   # the band test failed, but the loop needs K_I: see below
     elif stable_fn(0.0, k_true):
-        rec.reasons.append(
+        rec.reasons.append(Advice(
             "I-modification left off: the hybrid loop is stable without it and the physical "
-            "stiffness is not known well (give --stiffness-error <= "
-            f"{WELL_KNOWN_PERCENT:g} % to assess it); over-compensation can destabilise it.")
+            "stiffness is not known well (", STIFFNESS_ERROR, " (percent) or less to assess it); "
+            "over-compensation can destabilise it."))
         return
     rec.k_i_bounds = ki_bounds_fn(rec.kp, k_true)
     lo, hi = rec.k_i_bounds

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+from hid.errors import Advice, joined
+
 #: the sampled limit with the delay is computed exactly up to this many whole steps
 MAX_DELAY_STEPS = 1
 #: words for the limits in messages
@@ -70,5 +72,5 @@ def violated(kp: float, limits: dict[str, float], lower: float) -> list[str]:
 
 def unstable_line(what: str, todo: list[str]) -> str:
     """``UNSTABLE: <what>. What to do: a; b; c.``"""
-    tail = f" What to do: {'; '.join(todo)}." if todo else ""
-    return f"{UNSTABLE}: {what}.{tail}"
+    tail = [" What to do: ", joined("; ", todo), "."] if todo else []
+    return Advice(f"{UNSTABLE}: {what}.", *tail)

@@ -32,6 +32,7 @@ from hid.errors import DataFormatError
 from hid.identification import damped_sine as ds
 from hid.identification import release
 from hid.identification.decay_checks import (
+    BAND,
     check_clipping,
     check_motion,
     misfit,
@@ -473,8 +474,8 @@ def _analyse(q: np.ndarray, sigma: float, band, settle: int, ctx) -> DecayAnalys
         if len(several) > 1:
             raise DataFormatError(
                 f"{where}: no single free decay: the {role} rings in several modes "
-                f"({', '.join(f'{f:.4g} Hz' for f in several[:4])}); give --band LO:HI "
-                "around the mode of interest")
+                f"({', '.join(f'{f:.4g} Hz' for f in several[:4])}); give ", BAND,
+                " around the mode of interest")
         raise first_error or no_decay(where, role, band)
     return out
 

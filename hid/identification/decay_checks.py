@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hid.errors import DataFormatError
+from hid.errors import Advice, DataFormatError, Fix
 from hid.identification import release
 
 if TYPE_CHECKING:
@@ -23,6 +23,8 @@ RESIDUAL_RATIO = 3.0
 #: a record counts as clipped if its extreme value is held over this fraction of a period
 CLIP_PERIODS = 0.75
 UNIT = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2"}
+#: the argument that picks one mode out of several
+BAND = Fix("band", "(LO, HI)", "LO:HI", "")
 
 
 def too_short(where: str, duration: float, period: float) -> DataFormatError:
@@ -57,10 +59,10 @@ def misfit(d: DecayFit, where: str) -> list[str]:
         if abs(harm - round(harm)) < 0.05 and round(harm) >= 2:
             cause = f"nonlinearity (residual at {round(harm)} x f_d = {fr:.4g} Hz)"
         else:
-            cause = (f"another mode (residual at {fr:.4g} Hz, fitted f_d = {d.f_d:.4g} Hz); "
-                     "give --band LO:HI around the mode of interest")
-    return [f"{where}: the decay residual is {ratio:.3g} x the noise: likely {cause}; this "
-            "decay is not used"]
+            cause = Advice(f"another mode (residual at {fr:.4g} Hz, fitted f_d = {d.f_d:.4g} "
+                           "Hz); give ", BAND, " around the mode of interest")
+    return [Advice(f"{where}: the decay residual is {ratio:.3g} x the noise: likely ", cause,
+                   "; this decay is not used")]
 
 
 def clipped(x: np.ndarray, period_n: float) -> bool:

@@ -4,7 +4,7 @@ A current-off decay measures the poles ``-a +- j w_d`` of ``m s^2 + c_m s + k``,
 ``f_d``, ``f_n``, ``zeta``, ``k/m = w_n^2`` and ``c_m/m = 2a`` -- never ``m``, ``c_m`` or
 ``k`` on their own. :func:`decay_only` reports those five with their standard errors and
 marks ``m``, ``c_m`` and ``k`` unidentifiable, naming the measurement that pins them: the
-moving mass (``--known m=``) or a second decay with a known added mass.
+moving mass (``known={'m': ...}``) or a second decay with a known added mass.
 """
 
 from __future__ import annotations
@@ -12,12 +12,14 @@ from __future__ import annotations
 import datetime as _dt
 from typing import Any
 
+from hid.errors import Advice, Fix
 from hid.identification.identifiability import Identifiability
 from hid.models.params import ParameterSet, parameter_table, thesis_parameters
 
 #: what pins m (and with it c_m and k) when only decays are given
-PIN = ("give the moving mass (--known m=2.275, or weigh it) or a second decay with a known "
-       "added mass (--added-mass FILE=MASS)")
+PIN = Advice("give the moving mass (", Fix("known", "{'m': 2.275}", "m=2.275", ""),
+             ", or weigh it) or a second decay with a known added mass (",
+             Fix("added_mass", "{FILE: MASS}", "FILE=MASS", ""), ")")
 MECH = ("m", "c_m", "k")
 #: display names of what a decay determines
 LABEL = {"f_d": "f_d", "f_n": "f_n", "zeta": "zeta", "k_over_m": "k/m", "c_over_m": "c_m/m"}
@@ -44,14 +46,14 @@ def decay_only(g, kn: dict[str, float], params_in: ParameterSet | None, actuator
             ps.set(n, kn[n], status="known")
             continue
         value = params_in[n] if params_in is not None and n in params_in else base[n]
-        why = (f"a decay fixes only k/m and c_m/m; {PIN}" if n in MECH else
+        why = ("a decay fixes only k/m and c_m/m; " + PIN if n in MECH else
                "no supplied measurement depends on it")
         ps.set(n, value, status="unidentifiable",
-               note=f"{why}; the value is a placeholder, not an estimate")
+               note=why + "; the value is a placeholder, not an estimate")
     combos = [{"name": LABEL[n], "value": v["value"], "std": v["std"], "unit": v["unit"],
                "spread": v["spread"], "n": v["n"]} for n, v in det.items()]
     text = (f"the decays determine {', '.join(LABEL[n] for n in det)} but not m, c_m or k; "
-            f"{PIN}")
+            + PIN)
     ident = Identifiability(names, 0, [], [], [n for n in MECH if n not in kn], unmeasured,
                             [], combos, [PIN], [text])
     ps.identifiability = ident.summary()

@@ -20,11 +20,13 @@ import numpy as np
 
 from hid.datasets.recording import FRF
 from hid.errors import (
+    Advice,
     ConvergenceError,
     DataFormatError,
     Fix,
     IdentifiabilityError,
     SchemaError,
+    joined,
 )
 from hid.identification.coil_models import (
     COILS,
@@ -282,13 +284,15 @@ def _known(known: dict[str, Any] | None, params_in: ParameterSet | None,
                     and (n in table or is_delay(n))})
     for name, value in (known or {}).items():
         if name not in table and not is_delay(name):
-            raise SchemaError(f"known['{name}']: unknown parameter; known: "
+            raise SchemaError(Fix("known", f"['{name}']", name, "", sep=""),
+                              ": unknown parameter; known: "
                               f"{', '.join(table)} and tau_<path> delays")
         try:
             out[name] = float(value)
         except (TypeError, ValueError):
-            raise SchemaError(f"known['{name}'] = {value!r}: not a number (SI units, e.g. "
-                              "known={'R': 3.58})") from None
+            raise SchemaError(Fix("known", f"['{name}']", name, "", sep=""),
+                              f" = {value!r}: not a number (SI units, e.g. ",
+                              Fix("known", "{'R': 3.58}", "R=3.58", ""), ")") from None
     return out
 
 
@@ -396,14 +400,14 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     if not items and not decays:
         if g.decays.decays:
             raise DataFormatError("no decay is explained by the free-decay model (see the "
-                                  f"warnings: {'; '.join(problems)})")
+                                  "warnings: ", joined("; ", problems), ")")
         raise DataFormatError("nothing left to fit (no FRF in the band, no decay)")
     if not items and "m" not in kn and len({d.added_mass for d in decays}) < 2:
         from hid.identification.decay_result import PIN, decay_only
 
         if strict:
-            raise IdentifiabilityError(f"singular Jacobian: decays alone fix only k/m and "
-                                       f"c_m/m, not m, c_m or k; {PIN}")
+            raise IdentifiabilityError("singular Jacobian: decays alone fix only k/m and "
+                                       "c_m/m, not m, c_m or k; " + PIN)
         return decay_only(g, kn, params_in, actuator, problems, band, FitResult, mapping)
     say(0.3, "initial guess and identifiability")
     start = initial_guess(actuator, items, decays, _base(actuator, params_in), kn)
@@ -434,7 +438,7 @@ def _coil_option(coil: str, extended_coil: bool) -> str:
     if extended_coil and coil in ("auto", "L2R2"):
         return "L2R2"
     if coil not in ("auto",) + COILS:
-        raise SchemaError(f"coil='{coil}': use auto, {', '.join(COILS)}")
+        raise SchemaError(Fix("coil", f"'{coil}'", text=""), f": use auto, {', '.join(COILS)}")
     return coil
 
 
@@ -569,10 +573,11 @@ def _explain_damping(post: Identifiability, prob: Problem) -> None:
 
 
 #: why a lone impedance cannot give Bl (or Mms, Cms, Vas), and what to measure
-NEED_MASS_SPLIT = ("impedance curves without an added mass determine only Bl^2/m, not the "
-                   "force factor Bl and the moving mass m on their own: add an impedance "
-                   "run with a known added mass (added_mass={file: kg}) or a cone velocity "
-                   "measurement (velocity per coil current, e.g. from a laser)")
+NEED_MASS_SPLIT = Advice("impedance curves without an added mass determine only Bl^2/m, not "
+                         "the force factor Bl and the moving mass m on their own: add an "
+                         "impedance run with a known added mass (",
+                         Fix("added_mass", "{FILE: MASS}", "FILE=MASS", ""), ") or a cone "
+                         "velocity measurement (velocity per coil current, e.g. from a laser)")
 
 
 def _impedance_only(prob: Problem) -> bool:
@@ -583,7 +588,8 @@ def _impedance_only(prob: Problem) -> bool:
 def _check_mass_for_vas(post: Identifiability, prob: Problem, kn: dict[str, float],
                         sd: float | None) -> None:
     if sd is not None and "m" not in kn and "m" not in post.identifiable:
-        raise IdentifiabilityError(f"Vas (sd={sd:g} m^2) needs Cms: {NEED_MASS_SPLIT}")
+        raise IdentifiabilityError("Vas (", Fix("sd", f"{sd:g}", text=""), " m^2) needs Cms: ",
+                                   NEED_MASS_SPLIT)
 
 
 def _check_identifiable(res: Identifiability, prob: Problem, names: list[str],
@@ -596,11 +602,10 @@ def _check_identifiable(res: Identifiability, prob: Problem, names: list[str],
             f"its own{only} (a decay needs the moving mass); add FRFs with a stimulus and a "
             "response", fix=Fix("known", "{'m': 2.275}", "m=2.275", "or fix one, e.g."))
     if strict and {"m", "Bl"} & set(res.unidentifiable) and _impedance_only(prob):
-        raise IdentifiabilityError(f"singular Jacobian: {NEED_MASS_SPLIT}")
+        raise IdentifiabilityError("singular Jacobian: ", NEED_MASS_SPLIT)
     if strict and (res.unidentifiable or res.unmeasured):
         full = analyse(prob, names, suggest=True)
-        hint = "; ".join(full.explanations)
-        raise IdentifiabilityError(f"singular Jacobian: {hint}")
+        raise IdentifiabilityError("singular Jacobian: ", joined("; ", full.explanations))
 
 
 def _check_singular(sol: Solution, prob: Problem) -> None:

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from hid.datasets.recording import FRF
+from hid.errors import Advice, Fix
 from hid.identification.joint_fit import jacobian
 from hid.identification.problem import DecayItem, FRFItem, Problem, predict_path
 
@@ -217,7 +218,8 @@ def _candidates(prob: Problem, names: list[str]):
         p2, n2 = _with_item(prob, names, path)
         yield label, p2, n2
     p2, n2 = _with_item(prob, names, "ui_v", 0.25 * m)
-    yield "an impedance run with a known added mass (--added-mass)", p2, n2
+    yield Advice("an impedance run with a known added mass (", Fix("added_mass", text=""),
+                 ")"), p2, n2
     a, wd = prob.predict_decay(prob.values, DecayItem(0, 0, 1, 1))
     d = DecayItem(a, wd, abs(a), abs(wd))
     yield "a CURRENT OFF decay", replace(prob, decays=prob.decays + [d]), names
@@ -246,7 +248,7 @@ def explain(res: Identifiability) -> list[str]:
         out.append(f"the data cannot separate {', '.join(res.unidentifiable)}"
                    + (f"; they determine only {', '.join(combos)}" if combos else ""))
     for s in res.suggestions[:4]:
-        out.append(f"{s['measurement']} would pin {', '.join(s['pins'])}")
+        out.append(s["measurement"] + f" would pin {', '.join(s['pins'])}")
     if not out:
         out.append("every fitted parameter is determined by the data")
     return out

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from hid.datasets.recording import FRF, Recording, Session
-from hid.errors import DataFormatError
+from hid.errors import DataFormatError, Fix
 from hid.identification.decay import DecayAnalysis, analyse_recording
 from hid.identification.frf_estimation import FRFEstimate, estimate_frfs, estimate_from_blocks
 from hid.io.fileio import sha256_file
@@ -181,8 +181,9 @@ def gather(data, added_mass: dict[str, float] | None = None, progress=None,
     unused = sorted(set(added) - added.used)
     if unused:
         raise DataFormatError(
-            f"--added-mass {unused[0]}=...: '{unused[0]}' matches no input file, recording or "
-            "FRF; use a file name given to hid fit or a name shown by 'hid info'")
+            Fix("added_mass", f"{{'{unused[0]}': ...}}", f"{unused[0]}=...", ""),
+            f": '{unused[0]}' matches no input file, recording or FRF; use a file name given "
+            "to hid fit or a name shown by 'hid info'")
     if not g.fit_frfs and not g.decays.decays:
         raise DataFormatError("the inputs hold no FRF and no decay to fit; give recordings "
                               "with a stimulus and a response, FRF tables or CURRENT OFF decays")

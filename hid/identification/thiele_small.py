@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from hid.errors import Advice, Fix
 from hid.identification.problem import Problem, em_actuator
 
 #: air density (kg/m^3) and speed of sound (m/s) at 20 degC, 101.325 kPa (for Vas)
@@ -96,7 +97,8 @@ def thiele_small(prob: Problem, post, known: dict[str, float], cov: np.ndarray,
         notes.append("Bl, Mms, Cms and Vas need the moving mass: add an impedance run with a "
                      "known added mass, or a cone velocity measurement")
     if sd is None:
-        notes.append("Vas needs the cone area Sd (argument sd, m^2; hid fit --sd)")
+        notes.append(Advice("Vas needs the cone area Sd (", Fix("sd", "AREA", text="give"),
+                            " in m^2)"))
     if prob.creep:
         notes.append("Cms is the real compliance at f_s (LOG creep model)")
     out["notes"] = notes

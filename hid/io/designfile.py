@@ -73,6 +73,7 @@ import tomli_w
 
 from hid.errors import SchemaError
 from hid.io.fileio import sha256_file, write_text_atomic
+from hid.io.finite import clean
 from hid.io.tomldoc import check_keys, check_schema, load_toml
 from hid.models.control import SCHEMES
 
@@ -135,25 +136,6 @@ class DesignFile:
         return self.controller.get("dt")
 
 
-def _clean(obj: Any) -> Any:
-    """Drop None and non-finite numbers; numpy to Python."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items() if _keep(v)}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
-def _keep(v: Any) -> bool:
-    if v is None:
-        return False
-    if isinstance(v, float | np.floating) and not np.isfinite(v):
-        return False
-    return True
-
-
 def design_to_dict(result) -> dict[str, Any]:
     """The design-file document of a :class:`hid.design.design.DesignResult`."""
     from hid import __version__
@@ -185,7 +167,7 @@ def design_to_dict(result) -> dict[str, Any]:
                                               "partition")} if hyb else {},
            "recommendation": {"text": (s["recommendation"] or {}).get("text", ""),
                               "warnings": list(s["warnings"])}}
-    return _clean(doc)
+    return clean(doc, "drop")
 
 
 def write_design(result, path: str | os.PathLike, force: bool = False) -> Path:

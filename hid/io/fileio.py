@@ -4,7 +4,7 @@ Every writer in hid goes through :func:`atomic_output`: it writes to a temporary
 beside the target and renames it into place only when writing succeeded, so a failed
 or interrupted run (Ctrl-C, SIGTERM, a full disk) never leaves a partial file, and an
 existing file is replaced only with ``force=True``. :func:`atomic_dir` does the same for
-a folder of outputs (``--csv DIR``): the files are written into a temporary folder and
+a folder of outputs (``csv_dir``): the files are written into a temporary folder and
 moved in together, under a lock, so concurrent runs never leave a mix.
 :func:`check_not_input` refuses an output that is one of the inputs (by real path or
 hard link), with or without ``force``.
@@ -34,18 +34,25 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return False
 
 
-def check_not_input(output: str | os.PathLike, inputs: Iterable, option: str = "-o") -> None:
-    """Refuse an output that is one of ``inputs`` (``--force`` never overwrites an input)."""
+#: the output argument (``-o`` on the command line) and the output folder (``--csv``)
+OUTPUT = Fix("output", text="")
+CSV_DIR = Fix("csv_dir", text="")
+
+
+def check_not_input(output: str | os.PathLike, inputs: Iterable,
+                    option: str | Fix = OUTPUT) -> None:
+    """Refuse an output that is one of ``inputs`` (``force`` never overwrites an input)."""
     for inp in inputs:
         if inp is not None and same_file(output, inp):
             how = "" if os.path.realpath(output) == os.path.realpath(inp) else \
                 " (the same file by a link)"
-            raise HidError(f"{option} {output}: is the input {inp}{how}; hid never "
-                           "overwrites an input, even with --force; give another output path")
+            raise HidError(option, f" {output}: is the input {inp}{how}; hid never overwrites "
+                           "an input, even with ", Fix("force", "True", text=""),
+                           "; give another output path")
 
 
 def check_dir_not_input(directory: str | os.PathLike, inputs: Iterable,
-                        option: str = "--csv") -> None:
+                        option: str | Fix = CSV_DIR) -> None:
     """Refuse an output folder that holds (or is) one of ``inputs``."""
     root = os.path.realpath(directory)
     for inp in inputs:
@@ -53,7 +60,7 @@ def check_dir_not_input(directory: str | os.PathLike, inputs: Iterable,
             continue
         real = os.path.realpath(inp)
         if real == root or real.startswith(root.rstrip(os.sep) + os.sep):
-            raise HidError(f"{option} {directory}: holds the input {inp}; hid never "
+            raise HidError(option, f" {directory}: holds the input {inp}; hid never "
                            "overwrites an input; give another folder")
 
 

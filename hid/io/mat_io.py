@@ -28,12 +28,18 @@ from typing import Any
 import numpy as np
 
 from hid.datasets.recording import MODES, ROLES, STIMULI, Channel, Recording, Session
-from hid.errors import DataFormatError
+from hid.errors import Advice, DataFormatError, Fix
 from hid.units import to_si
 
 META_KEYS = ("time", "fs", "mode", "stimulus", "name")
 _VAR = re.compile(r"^([A-Za-z_][\w.]*)(?:\[(\d+)\])?$")
-EXAMPLE = "--map Fe.Out.Acc[1]=acceleration:m/s^2 --map time=Fe.t --map mode=current-off"
+#: the argument that maps variables to roles (``--map`` on the command line)
+MAP = Fix("mapping", text="")
+#: an example of it
+EXAMPLE = Fix("mapping", "{'channels': {'Fe.Out.Acc[1]': ('acceleration', 'm/s^2')}, "
+              "'time': 'Fe.t', 'mode': 'current-off'}",
+              "Fe.Out.Acc[1]=acceleration:m/s^2 --map time=Fe.t --map mode=current-off", "")
+FS = Fix("mapping", "{'fs': HZ}", "fs=HZ", "")
 
 
 def parse_map(items: list[str] | str) -> dict[str, Any]:
@@ -46,8 +52,8 @@ def parse_map(items: list[str] | str) -> dict[str, Any]:
         key, sep, value = it.partition("=")
         key, value = key.strip(), value.strip()
         if not sep or not key or not value:
-            raise DataFormatError(f"--map {it}: write VAR=ROLE:UNIT, e.g. {EXAMPLE}")
-        _put(out, key, value, f"--map {it}")
+            raise DataFormatError(MAP, f" {it}: write VAR=ROLE:UNIT, e.g. ", EXAMPLE)
+        _put(out, key, value, Advice(MAP, f" {it}"))
     return out
 
 
@@ -55,7 +61,8 @@ def _map_toml(path: Path) -> dict[str, Any]:
     import tomllib
 
     if not path.exists():
-        raise DataFormatError(f"--map {path}: no such file; give a TOML mapping or VAR=ROLE:UNIT")
+        raise DataFormatError(MAP, f" {path}: no such file; give a TOML mapping or "
+                              "VAR=ROLE:UNIT")
     try:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -76,19 +83,19 @@ def _put(out: dict[str, Any], key: str, value: str, where: str) -> None:
             try:
                 out["fs"] = float(value)
             except ValueError:
-                raise DataFormatError(f"{where}: fs must be a number in Hz") from None
+                raise DataFormatError(where + ": fs must be a number in Hz") from None
         elif key == "mode" and value not in MODES:
-            raise DataFormatError(f"{where}: mode must be one of {', '.join(MODES)}")
+            raise DataFormatError(where + f": mode must be one of {', '.join(MODES)}")
         elif key == "stimulus" and value not in STIMULI:
-            raise DataFormatError(f"{where}: stimulus must be one of {', '.join(STIMULI)}")
+            raise DataFormatError(where + f": stimulus must be one of {', '.join(STIMULI)}")
         else:
             out[key] = value
         return
     role, _, unit = value.partition(":")
     if role not in ROLES:
-        raise DataFormatError(f"{where}: role '{role}' is not one of {', '.join(ROLES)}")
+        raise DataFormatError(where + f": role '{role}' is not one of {', '.join(ROLES)}")
     if not _VAR.match(key):
-        raise DataFormatError(f"{where}: '{key}' is not a variable path (e.g. Fe.Out.Acc[1])")
+        raise DataFormatError(where + f": '{key}' is not a variable path (e.g. Fe.Out.Acc[1])")
     out["channels"][key] = (role, unit.strip() or _SI[role])
 
 
@@ -152,21 +159,21 @@ def _column(flat: dict[str, np.ndarray], spec: str, where: str) -> np.ndarray:
     m = _VAR.match(spec)
     name, idx = (m.group(1), m.group(2)) if m else (spec, None)
     if name not in flat:
-        raise DataFormatError(f"{where}: no variable '{name}' (the file holds: "
+        raise DataFormatError(where + f": no variable '{name}' (the file holds: "
                               f"{', '.join(sorted(flat)) or 'none'}); see hid info")
     a = np.atleast_1d(np.squeeze(flat[name])).astype(float)
     if idx is None:
         if a.ndim != 1:
-            raise DataFormatError(f"{where}: '{name}' is a {a.shape} matrix; pick a column, "
+            raise DataFormatError(where + f": '{name}' is a {a.shape} matrix; pick a column, "
                                   f"e.g. {name}[1]")
         return a
     i = int(idx) - 1
     if a.ndim != 2:
-        raise DataFormatError(f"{where}: '{name}' is not a matrix; drop the [{idx}]")
+        raise DataFormatError(where + f": '{name}' is not a matrix; drop the [{idx}]")
     long_axis = 0 if a.shape[0] >= a.shape[1] else 1
     n = a.shape[1 - long_axis]
     if not 0 <= i < n:
-        raise DataFormatError(f"{where}: '{name}' has {n} columns; [{idx}] is out of range "
+        raise DataFormatError(where + f": '{name}' has {n} columns; [{idx}] is out of range "
                               "(counted from 1)")
     return a[:, i] if long_axis == 0 else a[i, :]
 
@@ -176,13 +183,14 @@ def read_mat(path: str | os.PathLike, mapping: dict[str, Any] | None = None) -> 
     p = Path(path)
     if not mapping or not mapping.get("channels"):
         names = ", ".join(v["name"] for v in variables(p)) or "none"
-        raise DataFormatError(f"{p}: a MATLAB file names no roles; give them with --map "
-                              f"(the file holds: {names}), e.g. {EXAMPLE}")
+        raise DataFormatError(f"{p}: a MATLAB file names no roles; give them with ", MAP,
+                              f" (the file holds: {names}), e.g. ", EXAMPLE)
     flat = _flat(load(p))
     chans = []
     for spec, (role, unit) in mapping["channels"].items():
-        data = _column(flat, spec, f"{p}: --map {spec}")
-        values, si = to_si(data, unit, role, f"{p}: --map {spec}")
+        where = Advice(f"{p}: ", MAP, f" {spec}")
+        data = _column(flat, spec, where)
+        values, si = to_si(data, unit, role, where)
         chans.append(Channel(spec, role, values, si, unit))
     lengths = {len(c.data) for c in chans}
     if len(lengths) > 1:
@@ -202,9 +210,10 @@ def _rate(flat, mapping, p: Path, n: int) -> tuple[float, float]:
     tname = mapping.get("time") or next((k for k in ("t", "time", "Time", "T")
                                          if k in flat), None)
     if tname is None:
-        raise DataFormatError(f"{p}: no time vector; name it with --map time=VAR or give "
-                              "--map fs=HZ")
-    t = _column(flat, tname, f"{p}: --map time={tname}")
+        raise DataFormatError(f"{p}: no time vector; name it with ",
+                              Fix("mapping", "{'time': VAR}", "time=VAR", ""), " or give ", FS)
+    t = _column(flat, tname, Advice(f"{p}: ", Fix("mapping", f"{{'time': '{tname}'}}",
+                                                  f"time={tname}", "")))
     if len(t) != n:
         raise DataFormatError(f"{p}: time '{tname}' has {len(t)} samples, the channels {n}")
     dt = np.diff(t)
@@ -212,5 +221,5 @@ def _rate(flat, mapping, p: Path, n: int) -> tuple[float, float]:
         raise DataFormatError(f"{p}: time '{tname}' is not increasing")
     if np.ptp(dt) > 1e-6 * np.mean(dt) + 1e-12:
         raise DataFormatError(f"{p}: time '{tname}' is not uniformly sampled; resample it "
-                              "or give --map fs=HZ")
+                              "or give ", FS)
     return 1.0 / float(np.mean(dt)), float(t[0])

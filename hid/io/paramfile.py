@@ -32,6 +32,7 @@ import numpy as np
 
 from hid.errors import SchemaError
 from hid.io.fileio import write_text_atomic
+from hid.io.finite import clean
 from hid.io.tomldoc import check_keys, check_schema, load_toml
 from hid.models.params import (
     DELAY_PREFIX,
@@ -179,7 +180,7 @@ def params_to_toml(ps: ParameterSet) -> str:
     import tomli_w
 
     doc: dict[str, Any] = {"schema": SCHEMA}
-    doc.update(_clean(ps.summary()))
+    doc.update(clean(ps.summary(), "text"))
     return tomli_w.dumps(doc)
 
 
@@ -206,18 +207,3 @@ def write_params(ps: ParameterSet, path: str | os.PathLike, force: bool = False)
     text = params_to_toml(ps)
     params_from_dict(tomllib.loads(text), str(path))  # never write what we cannot read
     return write_text_atomic(path, text, force)
-
-
-def _clean(obj: Any) -> Any:
-    """Make a summary TOML-safe: numpy to Python, drop None (TOML has no null)."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items() if v is not None}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj if v is not None]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return str(obj)
-    return obj

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.errors import Fix, SchemaError, SimulationError
+from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.models.control import feedforward_stiffness
 from hid.models.electromagnetic import EMActuator
 from hid.models.nonlinear import LinearSpecimen, make_specimen
@@ -61,8 +61,8 @@ def _load_params(params) -> tuple[ParameterSet, str | None]:
         where = "parameter set" if sha is None else str(params)
         raise SimulationError(f"{where}: is for a {ps.actuator} actuator; the simulation "
                               "models electromagnetic actuators only; run a hydraulic "
-                              "one as a transfer system (transfer_system, --transfer-system: "
-                              "a hid.transfer/1 file, kind = \"hydraulic\")")
+                              "one as a transfer system (", Fix("transfer_system", "FILE", text=""),
+                              ": a hid.transfer/1 file, kind = \"hydraulic\")")
     return ps, sha
 
 
@@ -161,10 +161,12 @@ def _stiffness_warning(design: dict, K: float) -> str | None:
     tol = STIFFNESS_MATCH_RTOL * max(abs(lo), abs(hi), abs(K), 1e-300)
     if lo - tol <= K <= hi + tol:
         return None
-    return (f"the design was made for a specimen stiffness of {design['stiffness']:.6g} N/m"
-            + (f" (range {lo:.6g}..{hi:.6g} N/m)" if lo != hi else "")
-            + f", but this run's physical spring is {K:.6g} N/m; its gain limits do not hold "
-            f"here (redesign with hid design --stiffness {K:.6g} or --structure)")
+    return Advice(f"the design was made for a specimen stiffness of {design['stiffness']:.6g} N/m"
+                  + (f" (range {lo:.6g}..{hi:.6g} N/m)" if lo != hi else "")
+                  + f", but this run's physical spring is {K:.6g} N/m; its gain limits do not "
+                  "hold here (redesign with ", Fix("stiffness", f"{K:.6g}", text="",
+                                                   command="design"),
+                  " or ", Fix("structure", "FILE", text="", command="design"), ")")
 
 
 def _omega_warning(spec, structure: Structure, dt: float) -> str | None:
@@ -347,7 +349,8 @@ def simulate(params=None, design=None, structure=None, ground_motion_spec="elcen
         return dispatch(params, transfer_system, controller, dict(locals()), aliases)
     if params is None:
         raise SimulationError("params: give a parameter file (the electromagnetic actuator) "
-                              "or transfer_system (--transfer-system) with a controller")
+                              "or ", Fix("transfer_system", "FILE", text=""),
+                              " with a controller")
     dt = 1e-3 if dt is None else dt
     ground_motion_spec = aliases.pop("ground_motion", ground_motion_spec)
     integrator_name = aliases.pop("integrator", integrator_name) or "caa"
@@ -484,8 +487,10 @@ def _unstable_hint(ctrl: ControllerSpec, actuator: str, numerical, k: int | None
     """What to try when the hybrid loop (but not the numerical solution) is unstable."""
     if actuator != "model" or ctrl.k_i != 0.0 or numerical is None:
         return ""
-    return ("; without I-modification the actuator's lag feeds energy into the structure: "
-            "give --k-i (hid design --structure gives its stable range) or use --design")
+    return Advice("; without I-modification the actuator's lag feeds energy into the "
+                  "structure: give ", Fix("k_i", "K_I", text=""), " (",
+                  Fix("structure", "FILE", text="", command="design"),
+                  " gives its stable range) or use ", Fix("design", "FILE", text=""))
 
 
 def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: float,
@@ -494,14 +499,15 @@ def _verdict(res: SimulationResult, k: int | None, radius: float | None, limit: 
         res.stable, res.diverged_at = False, float(k * res.h)
         res.message = (f"UNSTABLE: the hybrid loop diverged at t = {k * res.h:.4f} s (a "
                        "displacement "
-                       f"exceeded {limit:.3g} m); the run was stopped there{hint}")
+                       f"exceeded {limit:.3g} m); the run was stopped there" + hint)
         if res.numerical is not None:
             res.numerical = {n: v[:k + 1] for n, v in res.numerical.items()}
     elif radius is not None and radius > 1 + RADIUS_TOL:
         res.stable = False
         res.message = (f"UNSTABLE: the hybrid loop is unstable (spectral radius "
                        f"{radius:.8f} > 1) although "
-                       f"the response stayed below the divergence limit within the record{hint}")
+                       "the response stayed below the divergence limit within the record"
+                       + hint)
     if res.message:
         res.warnings.insert(0, res.message)
 

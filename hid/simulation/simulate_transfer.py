@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from hid.errors import SchemaError, SimulationError
+from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.models.structure import Structure
 from hid.models.transfer_system import TransferSystem, read_transfer
 from hid.simulation import vrths_criteria as crit
@@ -136,9 +136,9 @@ def _controller(ctrl, ideal: bool, warnings: list[str]) -> TFController | None:
     if ctrl is None:
         if ideal:
             return None
-        raise SimulationError("transfer_system needs a tracking controller: give controller "
-                              "(--controller FILE, a hid.controller/1 file such as "
-                              "hid/datasets/benchmarks/vrths/sample_controller.toml)")
+        raise SimulationError("transfer_system needs a tracking controller: give ",
+                              Fix("controller", "FILE", text=""), " (a hid.controller/1 file "
+                              "such as hid/datasets/benchmarks/vrths/sample_controller.toml)")
     if ideal:
         warnings.append("transfer_system = ideal tracks perfectly: the controller is not used")
         return None
@@ -275,9 +275,10 @@ def _run_loop(ts, ctrl, A, B, b, ag, dt, lab: Lab, seed: int, late: list[str]):
     lr = run_loop(setup, x_ag[:, 0], nx, nf)
     for channel, count in saturation_counts(lr, setup).items():
         if count:
-            late.append(f"the {channel} converter saturated at +-{lab.converters.range_v:g}"
-                        f" V on {count} samples (raise its m/V or N/V factor, or pass "
-                        "converters=False, --no-converters)")
+            late.append(Advice(f"the {channel} converter saturated at "
+                               f"+-{lab.converters.range_v:g} V on {count} samples (raise its "
+                               "m/V or N/V factor, or ", Fix("converters", "False", text="pass"),
+                               ")"))
     stop = lr.stopped_at
     if stop < len(ag):   # the loop checks every CHECK_EVERY samples: stop at the first > 1 m
         over = np.flatnonzero(~(np.abs(lr.xm_meas[:stop]) < DIVERGED))
@@ -394,12 +395,13 @@ def dispatch(params, transfer_system, controller, options: dict[str, Any],
     """:func:`hid.simulation.simulate.simulate` with ``transfer_system``: refuse the
     electromagnetic path's inputs and options, then :func:`simulate_transfer`."""
     if transfer_system is None:
-        raise SimulationError("controller applies with transfer_system (--transfer-system "
-                              "FILE); the electromagnetic path takes design or kp")
+        raise SimulationError("controller applies with ",
+                              Fix("transfer_system", "FILE", text=""),
+                              "; the electromagnetic path takes design or kp")
     if params is not None:
         where = os.fspath(params) if isinstance(params, str | os.PathLike) else "params"
         raise SimulationError(f"{where}: a parameter file of the electromagnetic path cannot "
-                              "be combined with transfer_system (--transfer-system), which "
+                              "be combined with ", Fix("transfer_system", text=""), ", which "
                               "replaces it: give one or the other")
     used = [k for k, default in EM_ONLY.items() if options.get(k) not in default]
     if used:

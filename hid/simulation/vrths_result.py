@@ -37,8 +37,9 @@ class BenchmarkResult:
         import json
 
         from hid.io.fileio import write_text_atomic
+        from hid.io.finite import clean
 
-        text = json.dumps(_finite(self.to_dict()), indent=1)
+        text = json.dumps(clean(self.to_dict(), "null"), indent=1)
         return write_text_atomic(path, text + "\n", force)
 
     def table(self) -> list[list[str]]:
@@ -65,16 +66,6 @@ def _fmt_j(d: dict[str, Any]) -> list[str]:
     J = d.get("J", d)
     vals = [J.get(f"J{i}") for i in range(1, 10)] + [d.get("PSI")]
     return ["–" if v is None or not np.isfinite(v) else f"{v:.3g}" for v in vals]
-
-
-def _finite(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def summary_stats(runs: list[dict[str, Any]]) -> tuple[dict[str, float], dict[str, float]]:

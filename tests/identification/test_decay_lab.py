@@ -130,8 +130,9 @@ def _impact(fs=10000.0):
 def test_two_mode_ring_down_is_never_a_confident_number(tmp_path):
     """Was: 556 Hz returned with a residual 250x the noise, no warning; --band ignored."""
     t, acc = _impact()
-    with pytest.raises(DataFormatError, match="several modes.*--band"):
+    with pytest.raises(DataFormatError, match=r"several modes.*band=\(LO, HI\)") as err:
         analyse_recording(_rec(acc, "acceleration", 10000.0))
+    assert "--band" not in str(err.value) and "--band LO:HI" in err.value.cli_message()
     f = _csv(tmp_path / "impact.csv", t, acc, "acceleration [m/s^2]")
     res, out = _cli("fit", f, "-o", tmp_path / "p.toml")
     assert res.exit_code == 2 and "551" in out or "556" in out, out

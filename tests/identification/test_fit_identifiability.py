@@ -55,7 +55,7 @@ def test_impedance_alone_cannot_separate_bl_from_m():
     combos = {c["name"] for c in res.combinations}
     assert {"Bl^2/m", "k/m", "(c_m+K_d)/m"} <= combos
     pins = {s["measurement"]: s["pins"] for s in res.suggestions}
-    added = pins["an impedance run with a known added mass (--added-mass)"]
+    added = pins["an impedance run with a known added mass (added_mass)"]
     assert {"m", "Bl", "k"} <= set(added)
     assert "m" in pins["a known moving mass m (weigh it)"] or \
         "Bl" in pins["a known moving mass m (weigh it)"]
@@ -90,7 +90,7 @@ def test_xs_v_alone_determines_ratios_and_an_added_mass_run_pins_the_scale():
     # three poles fix three symmetric functions of c/m, R/L, k/m, Bl^2/(mL): not each one
     assert "G_v*Bl/(m*L)" in combos and not {"k/m", "R/L"} & combos
     pins = {s["measurement"]: set(s["pins"]) for s in res.suggestions}
-    assert {"m", "Bl", "G_v"} <= pins["an impedance run with a known added mass (--added-mass)"]
+    assert {"m", "Bl", "G_v"} <= pins["an impedance run with a known added mass (added_mass)"]
 
 
 def _mc_once(seed):

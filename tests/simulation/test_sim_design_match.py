@@ -59,14 +59,18 @@ def test_progress_is_monotone_and_covers_both_runs(params, specimen):
 
 def test_unstable_without_i_modification_says_what_to_try(params):
     """The default 3-DOF chain diverges without K_I (the actuator lag adds energy, so the
-    energy error is positive); the hint names --k-i, and with K_I the same run is stable."""
+    energy error is positive); the hint names k_i (the CLI: --k-i), and with K_I the same
+    run is stable."""
     bare = simulate(params, kp=925.0, duration=10.0)
     assert bare.stable is False and bare.energy_error() > 0
-    assert "--k-i" in bare.message and "hid design --structure" in bare.message
+    assert "give k_i=" in bare.message and "design(structure=" in bare.message
+    assert "--" not in bare.message                    # Python words from Python
+    cli = bare.message.cli_message()
+    assert "--k-i" in cli and "hid design --structure" in cli
     fixed = simulate(params, kp=925.0, k_i=4900.0, duration=10.0)
     assert fixed.stable is True and fixed.message in ("", None)
     ideal = simulate(params, kp=925.0, actuator="ideal", duration=10.0)
-    assert "--k-i" not in (ideal.message or "")       # no actuator lag: no such hint
+    assert "k_i" not in (ideal.message or "")         # no actuator lag: no such hint
 
 
 def test_a_design_result_in_memory_is_run_and_an_unstable_one_refused(params):

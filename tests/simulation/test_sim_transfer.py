@@ -141,7 +141,7 @@ def test_unstable_run_says_unstable_first(tmp_path):
     (["--transfer-system", TS, "--controller", CTRL, "--kp", "1"], "kp"),
     (["--transfer-system", TS, "--controller", CTRL, "--integrator", "newmark"], "rk4"),
     ([PARAMS, "--pad", "5"], "--transfer-system"),
-    ([], "transfer_system"),
+    ([], "--transfer-system FILE"),        # the CLI names the flag, not transfer_system
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, argv, words):
     out = tmp_path / "run.mcap"
