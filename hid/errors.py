@@ -64,7 +64,7 @@ def _python(part: object) -> str:
 def _cli(part: object, flags: dict[str, str] | None) -> str:
     if isinstance(part, Fix):
         return part.cli(flags)
-    if isinstance(part, Advice):
+    if isinstance(part, Advice | HidError):
         return part.cli_message(flags)
     return str(part)
 
@@ -84,9 +84,10 @@ class Advice(str):
 
     Parameters
     ----------
-    *parts : str, Fix or Advice
-        The message, in pieces: text, and :class:`Fix` objects written inline where they
-        stand (``Advice("give the mass (", Fix("known", "{'m': 2.3}", "m=2.3", ""), ")")``).
+    *parts : str, Fix, Advice or HidError
+        The message, in pieces: text (an error keeps its two wordings too), and
+        :class:`Fix` objects written inline where they stand
+        (``Advice("give the mass (", Fix("known", "{'m': 2.3}", "m=2.3", ""), ")")``).
     fix : Fix, optional
         One fix appended after the message (``"...; give band=(LO, HI)"``).
     fixes : sequence of Fix, optional

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hid.errors import HidError
+from hid.errors import Advice, HidError
 from hid.io.fileio import check_writable
 
 #: the specimen's stiffness is taken as known within this percentage (a calibrated
@@ -109,7 +109,7 @@ class _State:
         try:
             value = func()
         except HidError as exc:
-            self.result.skipped[step] = f"{type(exc).__name__}: {exc}"
+            self.result.skipped[step] = Advice(f"{type(exc).__name__}: ", exc)
             value = None
         self.result.timings[step] = time.perf_counter() - t0
         self.objects[step] = value

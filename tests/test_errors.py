@@ -1,11 +1,14 @@
 """Errors keep what is wrong apart from the argument that fixes it: the library's message
 names the Python argument, the CLI's the flag."""
 
+import json
+
+import pytest
 import typer
 from typer.testing import CliRunner
 
-from hid.cli.common import handle_errors
-from hid.errors import DesignError, Fix, HidError
+from hid.cli.common import handle_errors, print_json, warn
+from hid.errors import Advice, DesignError, Fix, HidError, joined
 
 KNOWN = Fix("known", "{'K_d': VALUE}", "K_d=VALUE", "give it with")
 
@@ -46,3 +49,70 @@ def test_a_boolean_switch_is_the_bare_flag():
     exc = HidError("flagged UNSTABLE", fix=Fix("allow_unstable", "True", text="or pass"))
     assert str(exc) == "flagged UNSTABLE; or pass allow_unstable=True"
     assert exc.cli_message() == "flagged UNSTABLE; or pass --allow-unstable"
+
+
+# -- warnings carry fixes too (hid.errors.Advice) ------------------------------------------
+BAND = Fix("band", "(LO, HI)", "LO:HI", "")
+
+
+def test_advice_is_a_string_in_python_words_and_has_cli_words():
+    a = Advice("two modes; give ", BAND, " around one")
+    assert isinstance(a, str) and a == "two modes; give band=(LO, HI) around one"
+    assert a.cli_message() == "two modes; give --band LO:HI around one"
+    assert "band" in a and a.startswith("two")              # used as a string elsewhere
+
+
+def test_joining_advice_keeps_both_wordings():
+    a = "decay 1: " + Advice("give ", BAND) + "; not used"
+    assert type(a) is Advice and a == "decay 1: give band=(LO, HI); not used"
+    assert a.cli_message() == "decay 1: give --band LO:HI; not used"
+    j = joined("; ", ["plain", a])
+    assert j == "plain; " + str(a) and j.cli_message() == "plain; " + a.cli_message()
+    err = HidError("see the warnings: ", j)
+    assert str(err) == "see the warnings: " + str(j)
+    assert err.cli_message() == "see the warnings: " + j.cli_message()
+
+
+def test_fix_wordings_switches_subscripts_other_commands_and_own_flags():
+    off = Fix("converters", "False", text="pass")
+    assert (off.python(), off.cli()) == ("pass converters=False", "pass --no-converters")
+    sub = Fix("known", "['R']", "R", "", sep="")
+    assert (sub.python(), sub.cli()) == ("known['R']", "--known R")
+    other = Fix("stiffness", "4028", text="redesign with", command="design")
+    assert other.python() == "redesign with design(stiffness=4028)"
+    assert other.cli() == "redesign with hid design --stiffness 4028"
+    own = Fix("steps", "N", text="", command="hid.limits.raised", flag="--max-steps")
+    assert (own.python(), own.cli()) == ("hid.limits.raised(steps=N)", "--max-steps N")
+
+
+def test_advice_survives_copies_and_pickling():
+    import copy
+    import pickle
+
+    a = Advice("give ", BAND)
+    for b in (copy.deepcopy(a), pickle.loads(pickle.dumps(a))):
+        assert b == a and b.cli_message() == a.cli_message()
+
+
+def test_cli_prints_a_library_warning_and_its_json_in_flag_words():
+    app = typer.Typer()
+
+    @app.command()
+    @handle_errors
+    def run() -> None:
+        warn(Advice("two modes; give ", BAND))
+        print_json({"warnings": [Advice("give ", BAND)]})
+
+    res = CliRunner().invoke(app, [])
+    assert res.exit_code == 0
+    assert "warning: two modes; give --band LO:HI" in res.stderr
+    assert json.loads(res.stdout) == {"warnings": ["give --band LO:HI"]}
+
+
+def test_a_library_limit_names_the_python_call_and_the_cli_the_flag():
+    from hid.limits import check_count
+
+    with pytest.raises(HidError) as err:
+        check_count("steps", 1e12, "the run")
+    assert "hid.limits.raised(steps=N)" in str(err.value) and "--" not in str(err.value)
+    assert err.value.cli_message().endswith("raise the limit with --max-steps N")

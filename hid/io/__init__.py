@@ -7,7 +7,8 @@ ZMA) and :mod:`~hid.io.mcap` (the native ``hid.session/1`` MCAP), all reached th
 :mod:`~hid.io.paramfile` (parameters), :mod:`~hid.io.structfile` (structures),
 :mod:`~hid.io.designfile` (designs), with the shared helpers in :mod:`~hid.io.tomldoc`.
 Run files: :mod:`~hid.io.runfile` (a simulation result as MCAP/CSV). Safe output:
-:mod:`~hid.io.fileio` (atomic writes, no overwrite without ``force``).
+:mod:`~hid.io.fileio` (atomic writes, no overwrite without ``force``;
+:func:`~hid.io.fileio.check_output` refuses a bad output path before any work).
 
 One helper each: every file hid writes goes through :mod:`~hid.io.fileio`
 (:func:`~hid.io.fileio.atomic_output`, :func:`~hid.io.fileio.write_text_atomic`,
@@ -21,20 +22,19 @@ map (:mod:`~hid.io.mat_io`), the vRTHS and transfer-system case files
 (:mod:`hid.simulation.tfcontroller`) and the report's input check
 (:mod:`hid.reports.inputs`).
 
-Non-finite numbers are written three ways, on purpose, because the formats differ:
+Non-finite numbers go through one sanitiser, :func:`hid.io.finite.clean` (numpy to
+Python, keys to text), with one policy per format because the formats differ:
 
-* parameter files (:func:`hid.io.paramfile.params_to_toml`, its ``_clean``): a NaN or
+* parameter files (:func:`hid.io.paramfile.params_to_toml`, policy ``"text"``): a NaN or
   infinite *summary* value becomes the text ``"nan"``/``"inf"`` (the summary is free
   diagnostics, kept readable; parameter values themselves must be finite);
-* design files (:func:`hid.io.designfile.design_to_dict`, ``_clean``/``_keep``): a
-  non-finite entry is dropped, because an absent key means "not available" to the
-  reader (``DesignFile.limits.get``) and TOML has no null;
-* vRTHS results (JSON, :mod:`hid.simulation.vrths_result`, ``_finite``): ``null``,
-  because JSON has null but no NaN, and the tables print it as a dash.
-
-Metadata stored in CSV/MCAP recordings goes through :func:`hid.datasets.recording.plain`
-(numpy to Python; non-finite floats kept, as JSON ``NaN``). Making these one function
-would change what existing files contain, so they stay separate (issue 13, item 5).
+* design files (:func:`hid.io.designfile.design_to_dict`, ``"drop"``): a non-finite
+  entry is dropped, because an absent key means "not available" to the reader
+  (``DesignFile.limits.get``) and TOML has no null;
+* vRTHS results (JSON, :mod:`hid.simulation.vrths_result`, ``"null"``): ``null``,
+  because JSON has null but no NaN, and the tables print it as a dash;
+* metadata stored in CSV/MCAP recordings (:func:`hid.datasets.recording.plain`,
+  ``"keep"``): non-finite floats kept, as JSON ``NaN``; other objects as text.
 
 The submodules are imported on first use (PEP 562), so ``import hid.io`` stays light.
 Module names keep their ``_io`` suffix so none shadows a standard-library module

@@ -34,8 +34,8 @@ def clean(value: Any, nonfinite: Policy = "keep", other: Literal["keep", "str"] 
         * ``"text"``: the text ``"nan"``, ``"inf"`` or ``"-inf"``; None is dropped from
           tables and arrays (TOML has no null) -- parameter files;
         * ``"drop"``: a table entry that is None or non-finite is dropped (an absent key
-          means "not available"); inside an array a non-finite number stays, so positions
-          keep their meaning -- design files;
+          means "not available"); inside an array the item stays, so positions keep their
+          meaning -- design files;
         * ``"null"``: None -- JSON results;
         * ``"keep"``: the number itself (JSON ``NaN``) -- recording metadata.
     other : {"keep", "str"}, optional

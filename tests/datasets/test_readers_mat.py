@@ -116,3 +116,16 @@ def test_cli_fit_a_mat_decay(tmp_path):
     assert abs(det["f_n"]["value"] - 4.0) < 4 * det["f_n"]["std"]
     res = runner.invoke(app, ["fit", str(p), "-o", str(tmp_path / "q.toml")])
     assert res.exit_code == 2 and "--map" in (res.stdout + (res.stderr or ""))
+
+
+def test_a_mat_file_without_roles_names_mapping_from_python_and_map_from_the_cli(tmp_path):
+    p = _v73(tmp_path / "rig.mat")
+    with pytest.raises(DataFormatError) as err:
+        read_mat(p)
+    msg = str(err.value)
+    assert "give them with mapping" in msg and "mapping={'channels':" in msg
+    assert "--" not in msg
+    res = runner.invoke(app, ["fit", str(p), "-o", str(tmp_path / "p.toml")])
+    assert res.exit_code == 2
+    assert "give them with --map" in res.stderr and "--map time=Fe.t" in res.stderr
+    assert "mapping" not in res.stderr

@@ -178,6 +178,36 @@ def test_decays_with_known_mass_give_c_m_and_k(tmp_path):
     assert s["parameters"]["Bl"]["status"] == "unidentifiable"
 
 
+def test_a_decay_without_mass_names_known_from_python_and_the_flag_from_the_cli(tmp_path):
+    """What pins m: the library's explanation names known={'m': ...} and added_mass, never a
+    flag; the same fit through the CLI prints --known m=2.275 and --added-mass FILE=MASS."""
+    from hid.identification.fit import fit
+
+    t = np.arange(0, 8, 1e-3)
+    x = decay_signal(t, 3e-3, np.sqrt(210.0 / 2.275), 5.0 / (2 * np.sqrt(210.0 * 2.275)))
+    x = x + np.random.default_rng(4).normal(0, 2e-6, len(t))
+    f = _csv(tmp_path / "decay.csv", ["time [s]", "displacement [m]"], np.c_[t, x],
+             {"mode": "current-off", "stimulus": "decay"})
+    text = "; ".join(fit([str(f)]).identifiability.explanations)
+    assert "known={'m': 2.275}" in text and "added_mass={FILE: MASS}" in text, text
+    assert "--" not in text
+    res, out = _run(f, "-o", tmp_path / "p.toml")
+    assert res.exit_code == 0, out
+    assert "--known m=2.275" in out and "--added-mass FILE=MASS" in out
+    assert "known={" not in out
+
+
+def test_an_unknown_coil_names_the_argument_from_python_and_the_flag_from_the_cli(tmp_path):
+    from hid.errors import SchemaError
+    from hid.identification.fit import fit
+
+    with pytest.raises(SchemaError) as err:
+        fit([str(example_session_path())], coil="LR3")
+    assert str(err.value).startswith("coil='LR3': use auto") and "--" not in str(err.value)
+    _bad([example_session_path(), "-o", tmp_path / "p.toml", "--coil", "LR3"],
+         "--coil 'LR3': use auto")
+
+
 def test_a_decay_band_above_nyquist_is_one_line_naming_the_limit(tmp_path):
     """--band 5000:6000 on 1 kHz decays was an internal error from the band-pass design."""
     out = tmp_path / "p.toml"
