@@ -14,6 +14,7 @@ from hid.cli.common import (
     handle_errors,
     print_json,
     progress_bar,
+    warn,
 )
 from hid.errors import HidError
 from hid.limits import MAX_SAMPLES, MAX_STEPS
@@ -127,12 +128,12 @@ def command(
                                           no_force_delay)}
     with progress_bar("simulating") as update, raised(max_samples, max_steps):
         res = simulate(params, design=design, structure=structure, ground_motion=ground_motion,
-                       specimen=specimen, on_warning=lambda w: err(f"warning: {w}"),
+                       specimen=specimen, on_warning=warn,
                        progress=update, allow_unstable=allow_unstable, **opts)
     if res.message:
-        err(res.message if res.message.startswith("UNSTABLE") else f"warning: {res.message}")
+        warn(res.message, "" if res.message.startswith("UNSTABLE") else "warning")
     for w in getattr(res, "late_warnings", ()):
-        err(f"warning: {w}")
+        warn(w)
     res.write(output, force=force, csv_dir=csv)
     if json_out:
         print_json(res.summary())

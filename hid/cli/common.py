@@ -19,7 +19,8 @@ from typing import Any
 
 import typer
 
-from hid.errors import HidError, HidNote, OutputExistsError
+from hid.errors import Advice, HidError, HidNote, cli_words
+from hid.io.fileio import check_output  # noqa: F401 - the commands import it from here
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 1
@@ -85,10 +86,24 @@ def handle_errors(func: Callable) -> Callable:
     return wrapper
 
 
+def words(message: object) -> str:
+    """A library message (warning, problem, note, error) in the command line's words: each
+    Python argument it names (an :class:`hid.errors.Advice` or HidError fix) as its flag."""
+    return cli_words(message, FLAGS)
+
+
+def warn(message: object, kind: str = "warning") -> None:
+    """Print a library warning, problem or note as one ``kind: ...`` line on stderr, in
+    :func:`words` (``kind=""``: the message alone, e.g. an ``UNSTABLE:`` line)."""
+    text = words(message)
+    err(f"{kind}: {text}" if kind else text)
+
+
 def _show_note(default: Callable, message, category, *args: Any, **kwargs: Any) -> None:
     """A HidNote as one ``note:`` line; other warnings as Python shows them."""
     if issubclass(category, HidNote):
-        err(f"note: {' '.join(str(message).split())}")
+        text = message.args[0] if isinstance(message, Warning) and message.args else message
+        warn(" ".join(words(text).split()), "note")
     else:
         default(message, category, *args, **kwargs)
 
@@ -126,28 +141,6 @@ def _quiet_stdout() -> None:
         pass
 
 
-def check_output(path: Path, force: bool, suffixes: tuple[str, ...] = (),
-                 example: str = "", inputs: Iterable = ()) -> Path:
-    """Refuse an output path before any work: a directory, a missing folder, a wrong suffix,
-    one of the ``inputs`` (even with ``--force``) or an existing file without ``--force`` is
-    a HidError naming the path and the fix."""
-    from hid.io.fileio import check_not_input, check_writable
-
-    path = Path(path)
-    check_not_input(path, inputs)
-    hint = f" (for example {example})" if example else ""
-    if path.is_dir():
-        raise OutputExistsError(f"{path}: is a directory; give a file name{hint}")
-    if not path.parent.is_dir():
-        raise HidError(f"{path}: folder {path.parent} does not exist; create it or give "
-                       f"another path{hint}")
-    if suffixes and path.suffix.lower() not in suffixes:
-        raise HidError(f"{path}: the output must end in {' or '.join(suffixes)}{hint}")
-    if path.exists() and not force:
-        raise OutputExistsError(f"{path}: exists; pass --force to overwrite it")
-    return check_writable(path, force)
-
-
 def check_output_dir(path: Path | None, option: str, inputs: Iterable = ()) -> None:
     """An output folder (``--csv DIR``) must not be an existing file nor hold an input."""
     from hid.io.fileio import check_dir_not_input
@@ -160,7 +153,9 @@ def check_output_dir(path: Path | None, option: str, inputs: Iterable = ()) -> N
 
 
 #: Python arguments whose flag is not ``--`` + the argument with dashes
-FLAGS = {"params_in": "--params"}
+FLAGS = {"params_in": "--params", "mapping": "--map", "output": "-o", "csv_dir": "--csv",
+         "transfer": "--transfer-system", "noise.x": "--noise-x", "noise.F": "--noise-f",
+         "actuator.kind": "--actuator", "transfer.system": "--transfer-system"}
 _NP_REPR = re.compile(r"np\.(?:float|int|uint|complex|bool_?)\d*\(([^()]*)\)")
 
 
@@ -172,6 +167,8 @@ def _one_line(exc: BaseException | str) -> str:
 
 def _jsonable(obj: Any) -> Any:
     np = sys.modules.get("numpy")  # numpy values can only exist if numpy was imported
+    if isinstance(obj, Advice):
+        return words(obj)
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):

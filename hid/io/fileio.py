@@ -4,7 +4,7 @@ Every writer in hid goes through :func:`atomic_output`: it writes to a temporary
 beside the target and renames it into place only when writing succeeded, so a failed
 or interrupted run (Ctrl-C, SIGTERM, a full disk) never leaves a partial file, and an
 existing file is replaced only with ``force=True``. :func:`atomic_dir` does the same for
-a folder of outputs (``--csv DIR``): the files are written into a temporary folder and
+a folder of outputs (``csv_dir``): the files are written into a temporary folder and
 moved in together, under a lock, so concurrent runs never leave a mix.
 :func:`check_not_input` refuses an output that is one of the inputs (by real path or
 hard link), with or without ``force``.
@@ -34,18 +34,25 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return False
 
 
-def check_not_input(output: str | os.PathLike, inputs: Iterable, option: str = "-o") -> None:
-    """Refuse an output that is one of ``inputs`` (``--force`` never overwrites an input)."""
+#: the output argument (``-o`` on the command line) and the output folder (``--csv``)
+OUTPUT = Fix("output", text="")
+CSV_DIR = Fix("csv_dir", text="")
+
+
+def check_not_input(output: str | os.PathLike, inputs: Iterable,
+                    option: str | Fix = OUTPUT) -> None:
+    """Refuse an output that is one of ``inputs`` (``force`` never overwrites an input)."""
     for inp in inputs:
         if inp is not None and same_file(output, inp):
             how = "" if os.path.realpath(output) == os.path.realpath(inp) else \
                 " (the same file by a link)"
-            raise HidError(f"{option} {output}: is the input {inp}{how}; hid never "
-                           "overwrites an input, even with --force; give another output path")
+            raise HidError(option, f" {output}: is the input {inp}{how}; hid never overwrites "
+                           "an input, even with ", Fix("force", "True", text=""),
+                           "; give another output path")
 
 
 def check_dir_not_input(directory: str | os.PathLike, inputs: Iterable,
-                        option: str = "--csv") -> None:
+                        option: str | Fix = CSV_DIR) -> None:
     """Refuse an output folder that holds (or is) one of ``inputs``."""
     root = os.path.realpath(directory)
     for inp in inputs:
@@ -53,7 +60,7 @@ def check_dir_not_input(directory: str | os.PathLike, inputs: Iterable,
             continue
         real = os.path.realpath(inp)
         if real == root or real.startswith(root.rstrip(os.sep) + os.sep):
-            raise HidError(f"{option} {directory}: holds the input {inp}; hid never "
+            raise HidError(option, f" {directory}: holds the input {inp}; hid never "
                            "overwrites an input; give another folder")
 
 
@@ -64,6 +71,49 @@ def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
         raise OutputExistsError(f"{p}: exists",
                                 fix=Fix("force", "True", text="to overwrite it, pass"))
     return p
+
+
+def check_output(path: str | os.PathLike, force: bool = False, suffixes: tuple[str, ...] = (),
+                 example: str = "", inputs: Iterable = ()) -> Path:
+    """Refuse an output path before any work, with a HidError naming the path and the fix.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    force : bool, optional
+        Overwrite an existing file (never one of ``inputs``).
+    suffixes : tuple of str, optional
+        The allowed suffixes, lower case with the dot (``(".mcap",)``); empty: any.
+    example : str, optional
+        An example output named in the messages (``-o run.mcap``).
+    inputs : iterable, optional
+        The inputs of the run (None entries are skipped); the output may be none of them.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    HidError
+        ``path`` is one of ``inputs``, its folder does not exist or its suffix is not one
+        of ``suffixes``.
+    OutputExistsError
+        ``path`` is a folder, or exists and ``force`` is false.
+    """
+    path = Path(path)
+    check_not_input(path, inputs)
+    hint = f" (for example {example})" if example else ""
+    if path.is_dir():
+        raise OutputExistsError(f"{path}: is a directory; give a file name{hint}")
+    if not path.parent.is_dir():
+        raise HidError(f"{path}: folder {path.parent} does not exist; create it or give "
+                       f"another path{hint}")
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise HidError(f"{path}: the output must end in {' or '.join(suffixes)}{hint}")
+    return check_writable(path, force)
 
 
 @contextlib.contextmanager

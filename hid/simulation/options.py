@@ -24,7 +24,7 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, fields
 from typing import Any, TypeVar
 
-from hid.errors import SimulationError
+from hid.errors import Fix, SimulationError
 
 #: the actuator kinds of the electromagnetic path
 ACTUATOR_KINDS = ("model", "ideal")
@@ -283,9 +283,9 @@ class TransferOptions:
         from hid.simulation.tfcontroller import TFController
 
         if self.system is None:
-            raise SimulationError("transfer.controller applies with transfer.system "
-                                  "(--transfer-system FILE); the electromagnetic path takes "
-                                  "design or gains.kp")
+            raise SimulationError("transfer.controller applies with a transfer system (",
+                                  Fix("transfer", "FILE", text=""), "); the electromagnetic "
+                                  "path takes design or gains.kp")
         _kind("transfer.system", self.system, (str, os.PathLike, TransferSystem),
               "a hid.transfer/1 file, a TransferSystem or 'ideal'")
         if self.controller is not None:

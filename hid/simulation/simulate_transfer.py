@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from hid.errors import SchemaError, SimulationError
+from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.models.structure import Structure
 from hid.models.transfer_system import TransferSystem, read_transfer
 from hid.simulation import vrths_criteria as crit
@@ -60,7 +60,7 @@ from hid.simulation.rths_loop import (
     run_loop,
     zoh,
 )
-from hid.simulation.rths_stability import spectral_radius
+from hid.simulation.rths_stability import loop_setup_radius
 from hid.simulation.runconfig import LabSpecimen, TransferRunConfig
 from hid.simulation.tfcontroller import TFController, read_controller
 
@@ -153,9 +153,9 @@ def _controller(ctrl, ideal: bool, warnings: list[str]) -> TFController | None:
     if ctrl is None:
         if ideal:
             return None
-        raise SimulationError("transfer_system needs a tracking controller: give controller "
-                              "(--controller FILE, a hid.controller/1 file such as "
-                              "hid/datasets/benchmarks/vrths/sample_controller.toml)")
+        raise SimulationError("transfer_system needs a tracking controller: give ",
+                              Fix("controller", "FILE", text=""), " (a hid.controller/1 file "
+                              "such as hid/datasets/benchmarks/vrths/sample_controller.toml)")
     if ideal:
         warnings.append("transfer_system = ideal tracks perfectly: the controller is not used")
         return None
@@ -292,9 +292,10 @@ def _run_loop(ts, ctrl, A, B, b, ag, dt, lab: Lab, seed: int, late: list[str]):
     lr = run_loop(setup, x_ag[:, 0], nx, nf)
     for channel, count in saturation_counts(lr, setup).items():
         if count:
-            late.append(f"the {channel} converter saturated at +-{lab.converters.range_v:g}"
-                        f" V on {count} samples (raise its m/V or N/V factor, or pass "
-                        "converters=False, --no-converters)")
+            late.append(Advice(f"the {channel} converter saturated at "
+                               f"+-{lab.converters.range_v:g} V on {count} samples (raise its "
+                               "m/V or N/V factor, or ", Fix("converters", "False", text="pass"),
+                               ")"))
     stop = lr.stopped_at
     if stop < len(ag):   # the loop checks every CHECK_EVERY samples: stop at the first > 1 m
         over = np.flatnonzero(~(np.abs(lr.xm_meas[:stop]) < DIVERGED))
@@ -305,7 +306,7 @@ def _run_loop(ts, ctrl, A, B, b, ag, dt, lab: Lab, seed: int, late: list[str]):
         states[:stop] += numerical_fe_response(num, fe_in)[:, 1:]
     hist = {"r": lr.target, "x_meas": lr.xm_meas, "F": lr.fe_meas, "F_fb": lr.fe_in,
             "command": lr.command, "states": states}
-    return hist, spectral_radius(setup), stop
+    return hist, loop_setup_radius(setup), stop
 
 
 def _run_ideal(st: Structure, ag: np.ndarray, dt: float):
@@ -412,7 +413,7 @@ def dispatch(params, transfer: TransferOptions, *, design, structure, ground_mot
     if params is not None:
         where = os.fspath(params) if isinstance(params, str | os.PathLike) else "params"
         raise SimulationError(f"{where}: a parameter file of the electromagnetic path cannot "
-                              "be combined with transfer (--transfer-system), which "
+                              "be combined with ", Fix("transfer", text=""), ", which "
                               "replaces it: give one or the other")
     given = {"design": design, "specimen": specimen, "specimen_options": specimen_options,
              "allow_unstable": allow_unstable, "gains": gains, "actuator": actuator,
