@@ -15,12 +15,11 @@ One helper each: every file hid writes goes through :mod:`~hid.io.fileio`
 :func:`~hid.io.fileio.atomic_dir`: a temporary file moved into place, no overwrite
 without ``force``), and the TOML documents are loaded and checked by
 :mod:`~hid.io.tomldoc` (:func:`~hid.io.tomldoc.load_toml`,
-:func:`~hid.io.tomldoc.check_schema`, :func:`~hid.io.tomldoc.check_keys`). Still
-loading TOML on their own (with their own messages, pinned by tests): the MAT channel
-map (:mod:`~hid.io.mat_io`), the vRTHS and transfer-system case files
-(:mod:`hid.simulation.vrths`, :mod:`hid.models.transfer_system`), the controller file
-(:mod:`hid.simulation.tfcontroller`) and the report's input check
-(:mod:`hid.reports.inputs`).
+:func:`~hid.io.tomldoc.check_schema`, :func:`~hid.io.tomldoc.check_keys`); the
+other TOML files hid reads (the MAT channel map, the vRTHS benchmark definition and its
+transfer-system and controller files, the report's input check) are parsed by the same
+:func:`~hid.io.tomldoc.load_toml`, so a BOM, a Latin-1 file or broken TOML is handled
+alike everywhere.
 
 Non-finite numbers go through one sanitiser, :func:`hid.io.finite.clean` (numpy to
 Python, keys to text), with one policy per format because the formats differ:

@@ -58,15 +58,12 @@ def parse_map(items: list[str] | str) -> dict[str, Any]:
 
 
 def _map_toml(path: Path) -> dict[str, Any]:
-    import tomllib
+    from hid.io.tomldoc import load_toml
 
     if not path.exists():
         raise DataFormatError(MAP, f" {path}: no such file; give a TOML mapping or "
                               "VAR=ROLE:UNIT")
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise DataFormatError(f"{path}: not valid TOML ({exc})") from None
+    doc = load_toml(path, "MAT channel map", DataFormatError)
     out: dict[str, Any] = {"channels": {}}
     for key, value in doc.items():
         if key == "channels" and isinstance(value, dict):

@@ -15,21 +15,42 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from hid.errors import HidNote, SchemaError
+from hid.errors import HidError, HidNote, SchemaError
 
 
-def load_toml(path: str | os.PathLike, kind: str) -> dict[str, Any]:
-    """Parse the TOML file ``path``; ``kind`` names it in errors ("parameter file")."""
+def load_toml(path: str | os.PathLike, kind: str,
+              error: type[HidError] = SchemaError) -> dict[str, Any]:
+    """Parse the TOML file ``path``; ``kind`` names it in errors ("parameter file").
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    kind : str
+        What the file is, for the messages ("parameter file", "MAT channel map").
+    error : type of HidError, default SchemaError
+        The error raised for a missing, binary or malformed file (a recording's side
+        file raises :class:`~hid.errors.DataFormatError`).
+
+    Returns
+    -------
+    dict
+        The parsed document.
+    """
     p = Path(path)
     try:
         if p.exists() and not p.is_file():
-            raise SchemaError(f"{p}: is not a regular file; give a {kind} (a TOML text file)")
+            raise error(f"{p}: is not a regular file; give a {kind} (a TOML text file)")
         text = decode_text(p.read_bytes(), p, kind)
         return tomllib.loads(text)
     except FileNotFoundError:
-        raise SchemaError(f"{p}: no such {kind}") from None
+        raise error(f"{p}: no such {kind}") from None
+    except SchemaError as exc:   # decode_text's binary-file message, in this error class
+        if error is SchemaError:
+            raise
+        raise error(str(exc)) from None
     except tomllib.TOMLDecodeError as exc:
-        raise SchemaError(f"{p}: not valid TOML ({exc}); fix the syntax") from None
+        raise error(f"{p}: not valid TOML ({exc}); fix the syntax") from None
 
 
 def decode_text(raw: bytes, p: Path, kind: str = "text file") -> str:

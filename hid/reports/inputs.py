@@ -8,7 +8,6 @@ those files (when they still exist), says so when a hash changed, and never refi
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,11 +28,9 @@ class InputFile:
 
 
 def _toml_schema(p: Path) -> str:
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise DataFormatError(f"{p}: not valid TOML ({exc}); fix the syntax") from None
-    return str(doc.get("schema", ""))
+    from hid.io.tomldoc import load_toml
+
+    return str(load_toml(p, "TOML file", DataFormatError).get("schema", ""))
 
 
 def _mcap_is_run(p: Path) -> bool:

@@ -12,7 +12,6 @@ limits) is data: ``hid/datasets/benchmarks/vrths/benchmark.toml`` (provenance in
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -49,13 +48,11 @@ BATCH_FROM = 24
 
 
 def load_definition(path: str | os.PathLike | None = None) -> dict[str, Any]:
+    from hid.io.tomldoc import check_schema, load_toml
+
     p = Path(path) if path else DEFINITION
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SchemaError(f"{p}: no such benchmark definition") from None
-    if doc.get("schema") != "hid.benchmark/1":
-        raise SchemaError(f"{p}: schema must be 'hid.benchmark/1'")
+    doc = load_toml(p, "benchmark definition")
+    check_schema(doc, "hid.benchmark/1", str(p))
     return doc
 
 
