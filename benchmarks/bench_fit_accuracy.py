@@ -80,10 +80,11 @@ def crb(ps, truth_values: dict[str, float], free: list[str]) -> dict[str, float]
             var = p * (sig[role] + np.abs(h) ** 2 * noise.stimulus ** 2) / (
                 N_PERIODS * np.abs(X[k]) ** 2)
             items.append(FRF(k * FS / p, h, "stimulus", role, rec.mode, None, var, role))
+    timed = {id(f) for f in items}   # estimated from recordings: their path delays count
     for z, imp in zip(clean.frfs, plan().impedances, strict=True):  # noise-free curves
         z.variance = (imp.rel_noise * np.abs(z.response)) ** 2       # + their true noise
         items.append(z)
-    prob = Problem("electromagnetic", frf_items(items, None, []), decays,
+    prob = Problem("electromagnetic", frf_items(items, None, [], timed=timed), decays,
                    dict(truth_values), list(free))
     jac = jacobian(prob, prob.theta())
     cov = np.linalg.inv(jac.T @ jac)

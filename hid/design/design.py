@@ -682,7 +682,7 @@ def _validate_estimate(stiffness_estimate: float | None) -> None:
 
 
 def _loop_warnings(res: DesignResult) -> None:
-    """UNSTABLE lines for a recommended loop beyond a limit (the given --kp)."""
+    """UNSTABLE lines for a recommended loop beyond a limit (a given ``kp``)."""
     d = res.schemes[res.primary]
     bad = safety.violated(res.kp, d.limits, d.kp_min_robust)
     if res.delay is not None and d.delay_margin <= res.delay:
