@@ -379,7 +379,7 @@ def synth(params_path: str | os.PathLike, output: str | os.PathLike,
         plan.cubic_stiffness, plan.coulomb_friction = cubic_stiffness, coulomb_friction
         plan.noise = NoiseLevels() if noise else None
     from hid.io.csv_io import write_session_csv
-    from hid.io.fileio import check_writable
+    from hid.io.fileio import check_not_input, check_writable
     from hid.io.mcap import write_session
     from hid.io.paramfile import read_params
     from hid.limits import check_count
@@ -392,6 +392,7 @@ def synth(params_path: str | os.PathLike, output: str | os.PathLike,
                                          else r.duration for r in plan.runs),
                 f"the synthetic session at fs = {plan.fs:g} Hz")
     ps = read_params(params_path)
+    check_not_input(output, [params_path])
     check_writable(output, force)
     session = synthesize(ps, plan, seed, progress)
     session.metadata["parameter_file"] = str(params_path)

@@ -169,9 +169,12 @@ class FitResult(Result):
         return out
 
     def write(self, path: str | os.PathLike, force: bool = False):
-        """Write the parameter file (hid.params/1) atomically."""
+        """Write the parameter file (hid.params/1) atomically; never over an input file
+        of the fit, even with ``force``."""
+        from hid.io.fileio import check_not_input
         from hid.io.paramfile import write_params
 
+        check_not_input(path, [i.path for i in self.inputs])
         return write_params(self.params, path, force)
 
 

@@ -72,7 +72,7 @@ import numpy as np
 import tomli_w
 
 from hid.errors import SchemaError
-from hid.io.fileio import sha256_file, write_text_atomic
+from hid.io.fileio import check_not_input, sha256_file, write_text_atomic
 from hid.io.finite import clean
 from hid.io.tomldoc import check_keys, check_schema, load_toml
 from hid.models.control import SCHEMES
@@ -183,12 +183,15 @@ def write_design(result, path: str | os.PathLike, force: bool = False) -> Path:
         The destination file.
     force : bool, default False
         Overwrite an existing file; otherwise :class:`~hid.errors.OutputExistsError`.
+        The design's own parameter or structure file is never overwritten.
 
     Returns
     -------
     pathlib.Path
         The path written.
     """
+    inputs = result.inputs
+    check_not_input(path, [] if inputs is None else [inputs.params, inputs.structure])
     return write_text_atomic(path, tomli_w.dumps(design_to_dict(result)), force)
 
 
