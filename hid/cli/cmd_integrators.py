@@ -13,7 +13,8 @@ MAX_POINTS = 10_000
 
 NAME = "integrators"
 HELP = ("Amplification-matrix properties of every integrator (spectral radius, numerical "
-        "damping, period elongation) versus Omega = omega h.")
+        "damping, period elongation) versus Omega = omega h, including the RK4 of the "
+        "transfer-system path.")
 EPILOG = "Example: hid integrators --omega-h 0.01:3 --json"
 
 

@@ -14,10 +14,17 @@ From the principal eigenvalue ``lambda = a + ib`` (the complex pair)::
 
 Operator-splitting methods are evaluated with the stiffness estimate equal to the
 true stiffness, where they equal their parent implicit method.
+
+Classical RK4, the integrator of the transfer-system path (:mod:`hid.simulation.rk4`),
+is not of the Newmark family: one step of the SDOF's first-order form ``z' = S z``,
+``z = [u, v h]``, ``S = [[0, 1], [-Omega^2, -2 zeta Omega]]`` (h = 1), is the Taylor
+polynomial ``A = I + S + S^2/2 + S^3/6 + S^4/24``; its stability limit for zeta = 0 is
+Omega = 2 sqrt(2).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +51,54 @@ def amplification_matrix(spec: IntegratorSpec, omega_h: float, zeta: float = 0.0
         R = np.array([[1, h, 0.5 * h * h], [0, 1, 0.5 * h],
                       [al * k + rho * m / h ** 2, al * c, 0]])
     return np.linalg.solve(L, R)
+
+
+#: integrators outside the Newmark family (their own amplification matrix): RK4 of the
+#: transfer-system path
+ODE_METHODS = ("rk4",)
+
+
+def rk4_amplification(omega_h: float, zeta: float = 0.0) -> np.ndarray:
+    """A with z_{n+1} = A z_n, z = [u, v h]: one classical RK4 step of the free SDOF.
+
+    Parameters
+    ----------
+    omega_h : float
+        Omega = omega h.
+    zeta : float, default 0.0
+        Physical damping ratio of the SDOF.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 2 x 2 amplification matrix ``I + S + S^2/2 + S^3/6 + S^4/24``.
+    """
+    W = float(omega_h)
+    S = np.array([[0.0, 1.0], [-W * W, -2.0 * zeta * W]])
+    A, term = np.eye(2), np.eye(2)
+    for k in range(1, 5):
+        term = term @ S / k
+        A = A + term
+    return A
+
+
+def _amplification(name: str, zeta: float, **params) -> Callable[[float], np.ndarray]:
+    """Omega -> the amplification matrix of integrator ``name``."""
+    if name in ODE_METHODS:
+        if params:
+            from hid.errors import SimulationError
+
+            raise SimulationError(f"{name} takes no {', '.join(params)}")
+        return lambda w: rk4_amplification(w, zeta)
+    from hid.simulation.integrators import METHODS
+
+    if name not in METHODS:
+        from hid.errors import SimulationError
+
+        raise SimulationError(f"unknown integrator '{name}'; use one of "
+                              f"{', '.join([*METHODS, *ODE_METHODS])}")
+    spec = integrator(name, **params)
+    return lambda w: amplification_matrix(spec, w, zeta)
 
 
 @dataclass
@@ -116,16 +171,16 @@ def root_properties(lam: complex, omega_h: float, zeta: float) -> tuple[float, f
 
 def properties(name: str, omega_h, zeta: float = 0.0, **params) -> Properties:
     """Amplification properties of integrator ``name`` on the grid ``omega_h``."""
-    spec = integrator(name, **params)
+    amp = _amplification(name, zeta, **params)
     W = np.atleast_1d(np.asarray(omega_h, float))
     rad, damp, pe = (np.full(W.shape, np.nan) for _ in range(3))
     for j, w in enumerate(W):
-        A = amplification_matrix(spec, w, zeta)
+        A = amp(w)
         rad[j] = np.max(np.abs(np.linalg.eigvals(A)))
         lam = principal_root(A)
         if lam is not None:
             damp[j], pe[j] = root_properties(lam, w, zeta)
-    return Properties(name, W, rad, damp, pe, zeta, stability_limit(spec, zeta))
+    return Properties(name, W, rad, damp, pe, zeta, _limit(amp))
 
 
 def integrator_properties(names=None, omega_h=None, zeta: float = 0.0) -> list[Properties]:
@@ -134,8 +189,8 @@ def integrator_properties(names=None, omega_h=None, zeta: float = 0.0) -> list[P
     Parameters
     ----------
     names : sequence of str, optional
-        Integrator names (keys of :data:`hid.simulation.integrators.METHODS`); None or
-        empty for all.
+        Integrator names (keys of :data:`hid.simulation.integrators.METHODS`, or
+        ``"rk4"``, :data:`ODE_METHODS`); None or empty for all.
     omega_h : array_like, optional
         Grid of Omega = omega h; None for 60 log-spaced points from 0.01 to 3.
     zeta : float, default 0.0
@@ -148,7 +203,7 @@ def integrator_properties(names=None, omega_h=None, zeta: float = 0.0) -> list[P
     """
     from hid.simulation.integrators import METHODS
 
-    names = list(METHODS) if not names else list(names)
+    names = [*METHODS, *ODE_METHODS] if not names else list(names)
     W = np.geomspace(0.01, 3.0, 60) if omega_h is None else np.asarray(omega_h, float)
     return [properties(n, W, zeta) for n in names]
 
@@ -174,9 +229,17 @@ def stability_limit(spec: IntegratorSpec, zeta: float = 0.0, omega_max: float = 
         The stability limit in Omega (0.0 if unstable at the smallest grid point); None
         if stable on the whole grid.
     """
+    return _limit(lambda w: amplification_matrix(spec, w, zeta), omega_max, n)
+
+
+def _limit(amp: Callable[[float], np.ndarray], omega_max: float = 10.0,
+           n: int = 400) -> float | None:
+    """:func:`stability_limit` of the amplification matrices ``amp(Omega)``."""
+    def radius(w: float) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(amp(w)))))
+
     W = np.linspace(1e-3, omega_max, n)
-    rad = np.array([np.max(np.abs(np.linalg.eigvals(amplification_matrix(spec, w, zeta))))
-                    for w in W])
+    rad = np.array([radius(w) for w in W])
     bad = np.nonzero(rad > 1 + 1e-7)[0]
     if bad.size == 0:
         return None
@@ -185,6 +248,5 @@ def stability_limit(spec: IntegratorSpec, zeta: float = 0.0, omega_max: float = 
     lo, hi = W[bad[0] - 1], W[bad[0]]
     for _ in range(50):
         mid = 0.5 * (lo + hi)
-        r = np.max(np.abs(np.linalg.eigvals(amplification_matrix(spec, mid, zeta))))
-        lo, hi = (mid, hi) if r <= 1 + 1e-7 else (lo, mid)
+        lo, hi = (mid, hi) if radius(mid) <= 1 + 1e-7 else (lo, mid)
     return float(lo)

@@ -139,3 +139,58 @@ def test_alpha_and_rho_only_where_the_method_has_them():
     with pytest.raises(SimulationError, match="hht takes no rho"):
         integrator("hht", rho=0.5)
     assert integrator("hht", alpha=-0.2).alpha == -0.2
+
+
+# -- RK4, the transfer-system path's integrator ------------------------------------------
+
+RK4_SERIES_TOL = 0.02   # leading terms of the small-Omega series, relative, at Omega = 0.1
+
+
+def test_rk4_radius_and_limit_match_the_closed_form():
+    """|P(i W)|^2 = 1 - W^6/72 + W^8/576 for the undamped SDOF, so RK4 is stable up to
+    W = 2 sqrt(2); written here from the Taylor polynomial, apart from hid's matrix code."""
+    W = np.array([0.05, 0.5, 1.0, 2.0, 2.8])
+    p = properties("rk4", W)
+    np.testing.assert_allclose(p.spectral_radius, np.sqrt(1 - W**6 / 72 + W**8 / 576),
+                               rtol=EXACT)
+    assert p.limit == pytest.approx(2 * np.sqrt(2), abs=LIMIT_TOL)
+    assert properties("rk4", [2.9]).spectral_radius[0] > 1.0
+
+
+def test_rk4_small_step_damping_and_period_series():
+    """zeta_bar ~ W^5/144 and period elongation ~ W^4/120 as W -> 0 (ln|P| ~ -W^6/144,
+    arg P ~ W - W^5/120)."""
+    W = 0.1
+    p = properties("rk4", [W])
+    assert p.numerical_damping[0] == pytest.approx(W**5 / 144, rel=RK4_SERIES_TOL)
+    assert p.period_elongation[0] == pytest.approx(W**4 / 120, rel=RK4_SERIES_TOL)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.05])
+def test_rk4_matrix_is_one_step_of_the_transfer_paths_rk4(zeta):
+    """The amplification matrix equals one step of hid.simulation.rk4.rk4_step (the code
+    the transfer-system path runs) on the SDOF, column by column."""
+    from hid.simulation.amplification import rk4_amplification
+    from hid.simulation.rk4 import rk4_step
+
+    W = 0.7
+    def f(t, z):   # z = [u, v h] with h = 1
+        return np.array([z[1], -W * W * z[0] - 2 * zeta * W * z[1]])
+    cols = [rk4_step(f, 0.0, e, 1.0) for e in np.eye(2)]
+    np.testing.assert_allclose(rk4_amplification(W, zeta), np.column_stack(cols), atol=EXACT)
+
+
+def test_hid_integrators_lists_rk4():
+    import json
+
+    from typer.testing import CliRunner
+
+    from hid.cli.main import app
+
+    res = CliRunner().invoke(app, ["integrators", "--names", "rk4,caa", "--json"])
+    assert res.exit_code == 0, res.output
+    got = json.loads(res.stdout)["integrators"]
+    assert got["rk4"]["stability_limit"] == pytest.approx(2 * np.sqrt(2), abs=LIMIT_TOL)
+    assert got["caa"]["stability_limit"] is None
+    bad = CliRunner().invoke(app, ["integrators", "--names", "rk5"])
+    assert bad.exit_code == 2 and "rk5" in bad.stderr
