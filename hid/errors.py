@@ -8,6 +8,9 @@ message as one line on stderr and exits with code 2.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 
@@ -135,6 +138,45 @@ def cli_words(message: object, flags: dict[str, str] | None = None) -> str:
     if isinstance(message, Advice | HidError):
         return message.cli_message(flags)
     return str(message)
+
+
+#: the flags of the command being run (None outside hid's command line)
+_CLI_FLAGS: ContextVar[dict[str, str] | None] = ContextVar("hid_cli_flags", default=None)
+
+
+@contextmanager
+def cli_wording(flags: dict[str, str]) -> Iterator[None]:
+    """Inside the block, :func:`worded` words messages with flags: every command of hid's
+    command line runs in it, so what it writes (files, reports, JSON) names flags.
+
+    Parameters
+    ----------
+    flags : dict of str to str
+        Python argument -> flag, where the flag is not ``--`` + the argument.
+    """
+    token = _CLI_FLAGS.set(dict(flags))
+    try:
+        yield
+    finally:
+        _CLI_FLAGS.reset(token)
+
+
+def worded(message: object) -> str:
+    """``message`` as its reader needs it: with flags inside :func:`cli_wording` (a
+    command of hid's command line), with Python arguments otherwise.
+
+    Parameters
+    ----------
+    message : object
+        A message; an :class:`Advice` or :class:`HidError` carries both wordings.
+
+    Returns
+    -------
+    str
+        The message as plain text.
+    """
+    flags = _CLI_FLAGS.get()
+    return str(message) if flags is None else cli_words(message, flags)
 
 
 class HidError(Exception):

@@ -116,3 +116,39 @@ def test_a_library_limit_names_the_python_call_and_the_cli_the_flag():
         check_count("steps", 1e12, "the run")
     assert "hid.limits.raised(steps=N)" in str(err.value) and "--" not in str(err.value)
     assert err.value.cli_message().endswith("raise the limit with --max-steps N")
+
+
+# -- what a command of the command line writes names flags, what Python writes arguments --
+
+def test_worded_follows_the_cli_context():
+    from hid.errors import cli_wording, worded
+    from hid.io.finite import clean
+    from hid.reports.document import Section
+
+    a = Advice("Vas needs the cone area (", Fix("sd", "AREA", text="give"), ")")
+    assert worded(a) == "Vas needs the cone area (give sd=AREA)"
+    assert clean({"notes": [a]}) == {"notes": ["Vas needs the cone area (give sd=AREA)"]}
+    with cli_wording({}):
+        assert worded(a) == "Vas needs the cone area (give --sd AREA)"
+        got = clean({"notes": [a]})["notes"][0]
+        assert got == "Vas needs the cone area (give --sd AREA)" and type(got) is str
+        sec = Section("s").para(a, "note").table(["h"], [[a]])
+        assert sec.blocks[0].text == got and sec.blocks[1].rows == [[got]]
+        assert worded("plain text") == "plain text"
+    assert worded(a) == "Vas needs the cone area (give sd=AREA)"   # the context is gone
+
+
+def test_parameter_file_from_the_cli_names_flags_from_python_arguments(tmp_path):
+    """The bundled session's impedance data give a Thiele-Small note asking for the cone
+    area: ``hid fit`` writes it as --sd, ``FitResult.write`` as sd=."""
+    import hid
+    from hid.cli.main import app
+    from hid.datasets import example_session_path
+
+    cli_file, py_file = tmp_path / "cli.toml", tmp_path / "py.toml"
+    res = CliRunner().invoke(app, ["fit", str(example_session_path()), "-o", str(cli_file)])
+    assert res.exit_code == 0, res.output
+    hid.fit([example_session_path()]).write(py_file)
+    cli_text, py_text = cli_file.read_text(), py_file.read_text()
+    assert "give --sd AREA" in cli_text and "sd=AREA" not in cli_text
+    assert "give sd=AREA" in py_text and "--sd" not in py_text

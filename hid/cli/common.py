@@ -19,7 +19,7 @@ from typing import Any
 
 import typer
 
-from hid.errors import Advice, HidError, HidNote, cli_words
+from hid.errors import Advice, HidError, HidNote, cli_wording, cli_words
 from hid.io.fileio import check_output  # noqa: F401 - the commands import it from here
 
 EXIT_BAD_INPUT = 2
@@ -41,7 +41,7 @@ def handle_errors(func: Callable) -> Callable:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         previous = _catch_sigterm()
         try:
-            with warnings.catch_warnings():
+            with warnings.catch_warnings(), cli_wording(FLAGS):
                 warnings.simplefilter("always", HidNote)
                 warnings.showwarning = functools.partial(_show_note, warnings.showwarning)
                 return func(*args, **kwargs)

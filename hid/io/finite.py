@@ -12,6 +12,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from hid.errors import worded
+
 #: what :func:`clean` does with a NaN or an infinity
 NONFINITE = ("text", "drop", "null", "keep")
 
@@ -64,6 +66,8 @@ def _clean(v: Any, policy: str, other: str, in_table: bool) -> Any:
         items = (_clean(x, policy, other, in_table=False) for x in
                  (v.tolist() if isinstance(v, np.ndarray) else v))
         return [x for x in items if x is not _DROP]
+    if isinstance(v, str) and type(v) is not str:   # an Advice: in the writer's words
+        return worded(v)
     if isinstance(v, np.generic):
         v = v.item()
     if v is None:

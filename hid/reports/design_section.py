@@ -272,9 +272,9 @@ def add_design(sec: Section, res: DesignResult, source: str = "",
              + (f"; loop delay {fmt(res.delay * 1e3)} ms ({res.delay_source})" if res.delay else "")
              + (f"; controller step {fmt(res.dt)} s" if res.dt else ""))
     if res.lab:
-        sec.para(str(res.lab.note), "note")
+        sec.para(res.lab.note, "note")
     for w in getattr(res, "warnings", []):
-        sec.para(str(w), "warning")
+        sec.para(w, "warning")
     partition = getattr(getattr(res, "options", None), "partition", None)
     if partition:
         sec.para(f"hybrid partition — {partition}", "note")

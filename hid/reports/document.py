@@ -3,13 +3,18 @@
 The same :class:`Document` is rendered to a self-contained HTML page
 (:mod:`hid.reports.html`) and to a PDF (:mod:`hid.reports.pdf`). Every string in a
 document is plain text; renderers escape it, so text taken from input files (channel
-names, metadata, file names) can never become markup.
+names, metadata, file names) can never become markup. A message that names an argument
+(:class:`hid.errors.Advice`) is worded by :func:`hid.errors.worded`: with flags when
+the report is written by a command of the command line, with Python arguments from
+Python.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Any
+
+from hid.errors import worded
 
 #: paragraph kinds and how they are labelled
 KINDS = ("text", "note", "warning", "ok", "skipped")
@@ -61,19 +66,19 @@ class Section:
     blocks: list[Any] = field(default_factory=list)
 
     def heading(self, text: str) -> Section:
-        self.blocks.append(Heading(str(text)))
+        self.blocks.append(Heading(worded(text)))
         return self
 
     def para(self, text: str, kind: str = "text") -> Section:
         if kind not in KINDS:
             raise ValueError(f"paragraph kind {kind!r} is not one of {KINDS}")
-        self.blocks.append(Paragraph(str(text), kind))
+        self.blocks.append(Paragraph(worded(text), kind))
         return self
 
     def table(self, header: list[str], rows: list[list[Any]], caption: str = "",
               align: str = "") -> Section:
-        self.blocks.append(Table([str(h) for h in header],
-                                 [[str(c) for c in row] for row in rows], caption, align))
+        self.blocks.append(Table([worded(h) for h in header],
+                                 [[worded(c) for c in row] for row in rows], caption, align))
         return self
 
     def figure(self, fig: Any, caption: str = "", name: str = "") -> Section:

@@ -177,7 +177,7 @@ def add_thiele_small(sec: Section, ts: ThieleSmall | None) -> None:
               caption="Small-signal parameters from the fitted model (Le at 1 kHz, Cms at "
                       "f_s, Rms = c_m + K_d)")
     for note in ts.notes:
-        sec.para(str(note), "note")
+        sec.para(note, "note")
 
 
 _ROLE = {"x": "displacement", "v": "velocity", "a": "acceleration", "i": "current",

@@ -139,7 +139,7 @@ def add_identifiability(sec: Section, ident: dict) -> None:
                   caption=f"Structural identifiability: rank {ident.get('rank')} of "
                           f"{ident.get('n_parameters')} (from the model's Jacobian)")
     for e in ident.get("explanations", []):
-        sec.para(str(e), "ok" if not (ident.get("unidentifiable") or ident.get("unmeasured"))
+        sec.para(e, "ok" if not (ident.get("unidentifiable") or ident.get("unmeasured"))
                  else "warning")
     for c in ident.get("combinations", []):
         sec.para(f"determined only in combination: {c.get('name')} = {fmt(c.get('value'))}"
