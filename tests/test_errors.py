@@ -123,6 +123,7 @@ def test_a_library_limit_names_the_python_call_and_the_cli_the_flag():
 def test_worded_follows_the_cli_context():
     from hid.errors import cli_wording, worded
     from hid.io.finite import clean
+    from hid.io.mcap.schema import json_record  # MCAP metadata (a run's warnings)
     from hid.reports.document import Section
 
     a = Advice("Vas needs the cone area (", Fix("sd", "AREA", text="give"), ")")
@@ -135,6 +136,8 @@ def test_worded_follows_the_cli_context():
         sec = Section("s").para(a, "note").table(["h"], [[a]])
         assert sec.blocks[0].text == got and sec.blocks[1].rows == [[got]]
         assert worded("plain text") == "plain text"
+        assert "--sd AREA" in json_record({"warnings": [a]})["json"]
+    assert "sd=AREA" in json_record({"warnings": [a]})["json"]
     assert worded(a) == "Vas needs the cone area (give sd=AREA)"   # the context is gone
 
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from hid.errors import DataFormatError
+from hid.io.finite import clean
 
 FORMAT = "hid.session/1"
 SCHEMA_ENCODING = "ros2msg"
@@ -43,7 +44,8 @@ def _default(obj: Any) -> Any:
 
 def json_record(obj: Any, **keys: str) -> dict[str, str]:
     try:
-        text = json.dumps(obj, default=_default, sort_keys=True)
+        # through the one sanitiser: an Advice in the writer's words (flags from the CLI)
+        text = json.dumps(clean(obj, "keep"), default=_default, sort_keys=True)
     except (TypeError, ValueError) as exc:
         what = keys.get("name", "session")
         raise DataFormatError(f"metadata of '{what}' cannot be stored ({exc}); use numbers, "
