@@ -40,14 +40,65 @@ class _Collect(logging.Handler):
         self.messages.append(record.getMessage())
 
 
+#: bytes of a TDMS segment's lead-in: tag, ToC mask, version, next-segment and raw-data
+#: offsets
+LEAD_IN = 28
+#: next-segment offset of a segment LabVIEW never finalised (read to the end of the file)
+UNFINISHED = 0xFFFFFFFFFFFFFFFF
+
+
+def check_segments(p: Path) -> None:
+    """Walk the segment lead-ins: a file cut inside a lead-in or shorter than a segment
+    declares is truncated (with the byte counts); npTDMS says nothing of the first.
+
+    Parameters
+    ----------
+    p : pathlib.Path
+        The TDMS file.
+
+    Raises
+    ------
+    DataFormatError
+        When the file ends inside a segment.
+    """
+    size, pos, k = p.stat().st_size, 0, 0
+    with open(p, "rb") as fh:
+        while pos < size:
+            fh.seek(pos)
+            lead = fh.read(LEAD_IN)
+            if lead[:4] != b"TDSm":
+                return   # not a segment here: npTDMS reports what is wrong
+            if len(lead) < LEAD_IN:
+                raise DataFormatError(
+                    f"{p}: truncated TDMS file: segment {k + 1} at byte {pos} has only "
+                    f"{len(lead)} of its {LEAD_IN} lead-in bytes (the file ends at byte "
+                    f"{size}); the recording was cut short, copy or export it again")
+            little = not (int.from_bytes(lead[4:8], "little") & (1 << 6))   # kTocBigEndian
+            nxt = int.from_bytes(lead[12:20], "little" if little else "big")
+            if nxt == UNFINISHED:
+                return
+            end = pos + LEAD_IN + nxt
+            if end > size:
+                raise DataFormatError(
+                    f"{p}: truncated TDMS file: segment {k + 1} at byte {pos} declares "
+                    f"{nxt} bytes but only {size - pos - LEAD_IN} follow its lead-in (the "
+                    f"file ends at byte {size}); the recording was cut short, copy or "
+                    "export it again")
+            pos, k = end, k + 1
+
+
 def _open(p: Path) -> Any:
     """Read a TDMS file fully; npTDMS warnings about truncation become errors."""
     from nptdms import TdmsFile
+    from nptdms.log import log_manager
 
+    check_segments(p)
     log = logging.getLogger("nptdms")
     handler, propagate = _Collect(), log.propagate
+    console, level = log_manager.console_handler, log_manager.console_handler.level
     log.addHandler(handler)
     log.propagate = False
+    console.setLevel(logging.CRITICAL + 1)   # npTDMS's own stderr lines: ours say it once
     try:
         f = TdmsFile.read(p)
     except (ValueError, EOFError, OSError, KeyError, IndexError) as exc:
@@ -61,6 +112,7 @@ def _open(p: Path) -> Any:
     finally:
         log.removeHandler(handler)
         log.propagate = propagate
+        console.setLevel(level)
     trunc = [m for m in handler.messages if "less data" in m or "incomplete" in m
              or "not a multiple" in m or "truncat" in m.lower()]
     if trunc:

@@ -177,6 +177,44 @@ def test_truncated_tdms(tmp_path, cut):
     _raises(DataFormatError, p, "truncated|corrupted|no channels")
 
 
+def _segments(raw: bytes) -> list[int]:
+    """Start of each TDMS segment, walked here from the lead-ins (independently of hid):
+    28 bytes of lead-in, then the little-endian next-segment offset at bytes 12-20."""
+    starts, pos = [], 0
+    while pos < len(raw):
+        starts.append(pos)
+        pos += 28 + int.from_bytes(raw[pos + 12:pos + 20], "little")
+    return starts
+
+
+def _two_segment_tdms(tmp_path) -> bytes:
+    from nptdms import ChannelObject, TdmsWriter
+
+    p = tmp_path / "two.tdms"
+    with TdmsWriter(p) as w:
+        for k in range(2):
+            w.write_segment([ChannelObject("g", "current", np.full(1000, float(k)),
+                                           properties={"wf_increment": 0.01,
+                                                       "unit_string": "A"})])
+    return p.read_bytes()
+
+
+def test_tdms_cut_in_a_lead_in_or_a_segment_says_where(tmp_path, capfd):
+    raw = _two_segment_tdms(tmp_path)
+    second = _segments(raw)[1]
+    p = tmp_path / "cut.tdms"
+    p.write_bytes(raw[:second + 10])            # 10 of the second lead-in's 28 bytes
+    _raises(DataFormatError, p, "truncated TDMS file: segment 2 at byte "
+            f"{second} has only 10 of its 28 lead-in bytes")
+    p.write_bytes(raw[:len(raw) - 100])         # the second segment's data cut short
+    declared = len(raw) - second - 28
+    _raises(DataFormatError, p, f"segment 2 at byte {second} declares {declared} bytes but "
+            f"only {declared - 100} follow")
+    assert capfd.readouterr().err == ""         # npTDMS's own log lines are kept quiet
+    p.write_bytes(raw[:second])                 # cut at a segment boundary: a shorter file
+    assert read(p).recordings[0].n_samples == 1000
+
+
 def test_corrupted_tdms(tmp_path):
     raw = bytearray(_tdms_bytes(tmp_path))
     raw[0:4] = b"XXXX"
