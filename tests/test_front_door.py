@@ -109,3 +109,23 @@ def test_report_from_results_in_memory(chain, tmp_path):
 
 def test_all_lists_every_lazy_name():
     assert set(hid._LAZY) | {"design"} <= set(hid.__all__)
+
+
+@pytest.mark.parametrize("call, argument", [
+    (lambda p: hid.simulate(p, structure=42), "structure"),
+    (lambda p: hid.simulate(p, specimen=42), "specimen"),
+    (lambda p: hid.design(p, stiffness="a"), "stiffness"),
+    (lambda p: hid.design(p, stiffness=1000.0, kp=True), "kp"),
+    (lambda p: hid.design(p, structure=42), "structure"),
+    (lambda p: hid.read(42), "path"),
+    (lambda p: hid.report([42], "r.html"), "inputs"),
+])
+def test_a_wrong_type_is_a_hid_error_naming_the_argument(call, argument, tmp_path,
+                                                         monkeypatch):
+    """From a notebook, an argument of the wrong type is a one-line HidError that names
+    the argument, not a TypeError or AttributeError from deep inside."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(hid.HidError) as info:
+        call(hid.example_params())
+    assert str(info.value).startswith(argument)
+    assert not (tmp_path / "r.html").exists()

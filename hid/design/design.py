@@ -378,6 +378,16 @@ def _lst(v):
     return None if v is None else [float(x) for x in v]
 
 
+def _check_numbers(**given: Any) -> None:
+    """Each argument given (not None) is a real number, or a DesignError naming it."""
+    import numbers
+
+    for name, value in given.items():
+        if value is not None and (isinstance(value, bool) or
+                                  not isinstance(value, numbers.Real)):
+            raise DesignError(f"{name} = {value!r} must be a number")
+
+
 def _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
               scheme) -> None:
     if not np.isfinite(stiffness):
@@ -416,6 +426,10 @@ def _load(params, structure) -> tuple[ParameterSet, Structure | None, InputFiles
         files["params"] = str(params)
         ps = read_params(params)
         files["params_sha256"] = sha256_file(params)
+    if structure is not None and not isinstance(structure, Structure):
+        from hid.io.fileio import as_path
+
+        as_path(structure, "structure", "a Structure or a structure-file path")
     if isinstance(structure, (str, os.PathLike)):
         files["structure"] = str(structure)
         files["structure_sha256"] = sha256_file(structure) if Path(structure).exists() else None
@@ -618,6 +632,9 @@ def design(params, stiffness: float | None = None,
         raise DesignError("no specimen stiffness (N/m), nor a structure whose physical spring "
                           "is the specimen", fixes=[Fix("stiffness", "K"),
                                                     Fix("structure", "FILE")])
+    _check_numbers(stiffness=stiffness, kp=kp, kp_fraction=kp_fraction, dt=dt, delay=delay,
+                   stiffness_error=stiffness_error, stiffness_estimate=stiffness_estimate,
+                   specimen_mass=specimen_mass, specimen_damping=specimen_damping)
     _validate_estimate(stiffness_estimate)
     from_structure = stiffness is None
     if not from_structure:

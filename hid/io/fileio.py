@@ -24,6 +24,28 @@ from pathlib import Path
 from hid.errors import Fix, HidError, OutputExistsError
 
 
+def as_path(value: object, argument: str, what: str = "a file path") -> Path:
+    """``value`` as a Path, or a :class:`~hid.errors.HidError` naming ``argument``.
+
+    Parameters
+    ----------
+    value : object
+        What was passed: a str or os.PathLike is a path.
+    argument : str
+        The Python argument it was passed as (``"structure"``), named in the error.
+    what : str, default "a file path"
+        What the argument accepts, for the error (``"a Structure or a structure file"``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path.
+    """
+    if isinstance(value, str | os.PathLike):
+        return Path(value)
+    raise HidError(f"{argument}: a {type(value).__name__} is not {what}")
+
+
 def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
     """True if ``a`` and ``b`` are one file: the same real path, or hard links."""
     try:

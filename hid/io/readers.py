@@ -67,7 +67,9 @@ def read(path: str | os.PathLike, resample: bool = False, mapping=None) -> Sessi
     Session
         The recordings and FRFs in the file, converted to SI units.
     """
-    p = Path(path)
+    from hid.io.fileio import as_path
+
+    p = as_path(path, "path", "a recording's file path (str or os.PathLike)")
     if not p.exists():
         raise DataFormatError(f"{p}: no such file; check the path")
     if p.is_dir():

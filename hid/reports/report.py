@@ -67,7 +67,10 @@ def new_document(title: str, inputs: Sequence[Any]) -> Document:
 def build_document(inputs: Sequence[Any]) -> Document:
     """Classify the inputs and add one section per result and per parameter, design, run
     and data file."""
-    files = [classify(p) for p in inputs if not is_result(p)]
+    from hid.io.fileio import as_path
+
+    files = [classify(as_path(p, "inputs", "a file path or a FitResult, DesignResult or "
+                              "SimulationResult")) for p in inputs if not is_result(p)]
     doc = new_document("hid report", inputs)
     for r in (p for p in inputs if is_result(p)):
         doc.sections.append(result_section(r))

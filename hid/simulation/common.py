@@ -157,9 +157,11 @@ def load_structure(structure) -> Structure:
         return thesis_structure()
     if isinstance(structure, Structure):
         return structure
+    from hid.io.fileio import as_path
     from hid.io.structfile import read_structure
 
-    return read_structure(structure)
+    return read_structure(as_path(structure, "structure",
+                                  "a Structure or a structure-file path"))
 
 
 def excitation(spec, scale: float, dt: float, duration: float | None,

@@ -119,6 +119,10 @@ def _specimen(specimen, structure: Structure, opts: dict | None):
         return LinearSpecimen(K=structure.physical_stiffness, C=structure.physical_damping)
     if specimen is None or isinstance(specimen, str):
         return make_specimen(specimen or "spring", structure.physical_stiffness, **(opts or {}))
+    if not all(hasattr(specimen, a) for a in ("force", "initial_stiffness", "linear")):
+        raise SimulationError(f"specimen: a {type(specimen).__name__} is not a specimen; give "
+                              "'spring', 'msd', 'stiffening', 'contact', 'friction' or a "
+                              "specimen object of hid.models.nonlinear")
     return specimen
 
 
