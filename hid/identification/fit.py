@@ -37,6 +37,7 @@ from hid.identification.coil_models import (
     wants_selection,
 )
 from hid.identification.decay import DecayAnalysis
+from hid.identification.fit_args import check_fit_args
 from hid.identification.fit_types import (
     Combination,
     Convergence,
@@ -400,6 +401,8 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     FitResult
         The parameters with uncertainties and every diagnostic of the fit.
     """
+    check_fit_args(known, band, added_mass, params_in, actuator, n_starts, max_nfev, sd,
+                   mapping)
     say = progress or (lambda frac, text="": None)
     if isinstance(params_in, str | os.PathLike):
         from hid.io.paramfile import read_params

@@ -1,0 +1,68 @@
+"""The types and ranges of :func:`hid.identification.fit.fit`'s arguments, checked before
+any data is read: a wrong one is a one-line :class:`~hid.errors.SchemaError` naming the
+argument (from a notebook as from the command line, which words it as the flag)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from collections.abc import Mapping
+from typing import Any
+
+from hid.errors import Fix, SchemaError
+
+#: the actuator kinds a fit knows
+ACTUATORS = ("electromagnetic", "hydraulic")
+
+
+def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actuator: Any,
+                   n_starts: Any, max_nfev: Any, sd: Any, mapping: Any) -> None:
+    """Raise :class:`SchemaError` naming the first argument of the wrong type or range.
+
+    Parameters
+    ----------
+    known, band, added_mass, params_in, actuator, n_starts, max_nfev, sd, mapping
+        As :func:`hid.identification.fit.fit` takes them.
+    """
+    from hid.models.params import ParameterSet
+
+    _mapping("known", known, "known={'m': 2.275}")
+    _mapping("added_mass", added_mass, "added_mass={'impedance_mass.csv': 0.008017}")
+    _mapping("mapping", mapping, "mapping=hid.io.mat_io.parse_map([...])")
+    if band is not None:
+        _band(band)
+    if params_in is not None and not isinstance(params_in, ParameterSet | str | os.PathLike):
+        raise SchemaError(_arg("params_in"), f": a {type(params_in).__name__} is not a "
+                          "ParameterSet or a parameter-file path")
+    if actuator is not None and actuator not in ACTUATORS:
+        raise SchemaError(_arg("actuator"), f" = {actuator!r}: use one of "
+                          f"{', '.join(ACTUATORS)} (or None to take the parameter file's)")
+    for name, value in (("n_starts", n_starts), ("max_nfev", max_nfev)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+            raise SchemaError(f"{name} = {value!r} must be a whole number >= 1")
+    if sd is not None and not (_real(sd) and 0 < sd < math.inf):
+        raise SchemaError(_arg("sd"), f" = {sd!r} must be the cone area in m^2, a number > 0")
+
+
+def _arg(name: str) -> Fix:
+    """The argument as the reader names it (the flag, on the command line)."""
+    return Fix(name, text="")
+
+
+def _real(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _mapping(name: str, value: Any, example: str) -> None:
+    if value is not None and not isinstance(value, Mapping):
+        raise SchemaError(_arg(name), f": a {type(value).__name__} is not a dict (e.g. "
+                          f"{example})")
+
+
+def _band(band: Any) -> None:
+    ok = (isinstance(band, tuple | list) and len(band) == 2 and all(_real(b) for b in band)
+          and 0 <= band[0] < band[1] < math.inf)
+    if not ok:
+        raise SchemaError(_arg("band"), f" = {band!r} must be (LO, HI) in Hz with 0 <= LO "
+                          "< HI, e.g. ", Fix("band", "(1.0, 100.0)", "1:100", text=""))
