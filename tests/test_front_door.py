@@ -3,6 +3,7 @@ stages' results plot themselves and go into a report straight from memory."""
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -111,6 +112,15 @@ def test_all_lists_every_lazy_name():
     assert set(hid._LAZY) | {"design"} <= set(hid.__all__)
 
 
+def _transfer(*args, **kw):
+    from hid.simulation.simulate_transfer import simulate_transfer
+
+    return simulate_transfer(*args, **kw)
+
+
+_SERVO = str(Path(hid.__file__).parent / "datasets/benchmarks/vrths/transfer_servohydraulic.toml")
+
+
 @pytest.mark.parametrize("call, argument", [
     (lambda p: hid.simulate(p, structure=42), "structure"),
     (lambda p: hid.simulate(p, specimen=42), "specimen"),
@@ -119,13 +129,18 @@ def test_all_lists_every_lazy_name():
     (lambda p: hid.design(p, structure=42), "structure"),
     (lambda p: hid.read(42), "path"),
     (lambda p: hid.report([42], "r.html"), "inputs"),
+    (lambda p: _transfer(42), "transfer_system"),
+    (lambda p: _transfer("ideal", scale="a"), "scale"),
+    (lambda p: _transfer("ideal", seed=-1), "seed"),
+    (lambda p: _transfer(_SERVO, 5), "controller"),
 ])
 def test_a_wrong_type_is_a_hid_error_naming_the_argument(call, argument, tmp_path,
                                                          monkeypatch):
     """From a notebook, an argument of the wrong type is a one-line HidError that names
     the argument, not a TypeError or AttributeError from deep inside."""
-    monkeypatch.chdir(tmp_path)
+    params = hid.example_params()
+    monkeypatch.chdir(tmp_path)   # report() would write r.html here (it must not)
     with pytest.raises(hid.HidError) as info:
-        call(hid.example_params())
+        call(params)
     assert str(info.value).startswith(argument)
     assert not (tmp_path / "r.html").exists()

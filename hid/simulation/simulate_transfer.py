@@ -27,6 +27,7 @@ The purely numerical reference is the whole structure (M, C, K) discretised exac
 
 from __future__ import annotations
 
+import numbers
 import os
 import time
 from dataclasses import dataclass, replace
@@ -141,12 +142,23 @@ class TransferResult(SimulationResult):
 
 # -- inputs -------------------------------------------------------------------------
 
+def _numbers(**given: Any) -> None:
+    """Each argument given (not None) is a real number, or a SimulationError naming it."""
+    for name, value in given.items():
+        if value is not None and (isinstance(value, bool) or
+                                  not isinstance(value, numbers.Real)):
+            raise SimulationError(f"{name} = {value!r} must be a number")
+
+
 def _transfer(ts) -> TransferSystem | None:
     if isinstance(ts, TransferSystem):
         return ts
     if isinstance(ts, str) and ts.lower() == IDEAL:
         return None
-    return read_transfer(ts)
+    from hid.io.fileio import as_path
+
+    return read_transfer(as_path(ts, "transfer_system", "a hid.transfer/1 file, a "
+                                 "TransferSystem or 'ideal'"))
 
 
 def _controller(ctrl, ideal: bool, warnings: list[str]) -> TFController | None:
@@ -159,7 +171,12 @@ def _controller(ctrl, ideal: bool, warnings: list[str]) -> TFController | None:
     if ideal:
         warnings.append("transfer_system = ideal tracks perfectly: the controller is not used")
         return None
-    return ctrl if isinstance(ctrl, TFController) else read_controller(ctrl)
+    if isinstance(ctrl, TFController):
+        return ctrl
+    from hid.io.fileio import as_path
+
+    return read_controller(as_path(ctrl, "controller", "a hid.controller/1 file or a "
+                                   "TFController"))
 
 
 def _partition(st: Structure, ts: TransferSystem | None, warnings: list[str]
@@ -226,6 +243,9 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
     linear loop is unstable, has ``stable`` False and a message starting UNSTABLE.
     """
     t0 = time.perf_counter()
+    _numbers(dt=dt, duration=duration, scale=scale, pad=pad)
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise SimulationError(f"seed = {seed!r} must be a whole number >= 0")
     dt = 1.0 / DEFAULT_RATE_HZ if dt is None else float(dt)
     for name, val in (("dt", dt), ("duration", duration)):
         if val is not None and not (np.isfinite(val) and val > 0):
