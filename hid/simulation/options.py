@@ -85,18 +85,25 @@ def _real(where: str, val: Any, lo: float = -math.inf, optional: bool = True,
     if val is None and optional:
         return
     if isinstance(val, bool) or not isinstance(val, numbers.Real):
-        raise SimulationError(f"{where} = {val!r} must be a number")
+        raise SimulationError(_field(where), f" = {val!r} must be a number")
     if not (math.isfinite(val) and val >= lo):
         bound = f" >= {lo:g}" if lo > -math.inf else ""
-        raise SimulationError(f"{where} = {val} must be a {'finite ' * (not bound)}number"
-                              f"{bound}")
+        raise SimulationError(_field(where), f" = {val} must be a "
+                              f"{'finite ' * (not bound)}number{bound}")
     if positive and not val > 0:
-        raise SimulationError(f"{where} = {val} must be > 0 (leave it out for {positive})")
+        raise SimulationError(_field(where), f" = {val} must be > 0 (leave it out for "
+                              f"{positive})")
+
+
+def _field(where: str) -> Fix:
+    """An option field as its reader names it: ``run.dt`` from Python, ``--dt`` on the
+    command line (see :meth:`hid.errors.Fix.cli`)."""
+    return Fix(where, text="")
 
 
 def _kind(where: str, val: Any, types: tuple[type, ...], what: str) -> None:
     if not isinstance(val, types) or (isinstance(val, bool) and bool not in types):
-        raise SimulationError(f"{where} = {val!r} must be {what}")
+        raise SimulationError(_field(where), f" = {val!r} must be {what}")
 
 
 @dataclass(frozen=True)
@@ -162,7 +169,8 @@ class ActuatorOptions:
 
     def __post_init__(self) -> None:
         if self.kind not in ACTUATOR_KINDS:
-            raise SimulationError(f"actuator.kind '{self.kind}' is not 'model' or 'ideal'")
+            raise SimulationError(_field("actuator.kind"), f" '{self.kind}' is not 'model' or "
+                                  "'ideal'")
         _real("actuator.delay", self.delay, 0.0)
         _real("actuator.u_max", self.u_max, 0.0, positive="no amplifier limit")
         _real("actuator.extrapolation", self.extrapolation, 0.0, optional=False)
@@ -247,7 +255,8 @@ class SensorNoise:
         _real("noise.F", self.F, 0.0, optional=False)
         _kind("noise.seed", self.seed, (numbers.Integral,), "a whole number >= 0")
         if self.seed < 0:
-            raise SimulationError(f"noise.seed = {self.seed} must be a whole number >= 0")
+            raise SimulationError(_field("noise.seed"), f" = {self.seed} must be a whole "
+                                  "number >= 0")
 
 
 @dataclass(frozen=True)
@@ -293,8 +302,8 @@ class TransferOptions:
                   "a hid.controller/1 file or a TFController")
         if not (isinstance(self.pad, numbers.Real) and not isinstance(self.pad, bool)
                 and math.isfinite(self.pad) and self.pad >= 0):
-            raise SimulationError(f"transfer.pad = {self.pad} must be a number >= 0 "
-                                  "(seconds of zeros)")
+            raise SimulationError(_field("transfer.pad"), f" = {self.pad} must be a number "
+                                  ">= 0 (seconds of zeros)")
         for name in ("converters", "noise", "force_delay"):
             _kind(f"transfer.{name}", getattr(self, name), (bool,), "True or False")
 

@@ -117,7 +117,7 @@ def test_design_for_another_parameter_file_is_exit_2(params, tmp_path):
     (["--ground-motion", "nofile.csv"], ["nofile.csv"]),
     (["--ground-motion", "sine:f=x"], ["sine:f=x"]),
     (["--dt", "-1e-3"], ["dt"]),
-    (["--noise-x", "-1"], ["noise.x", ">= 0"]),
+    (["--noise-x", "-1"], ["--noise-x", ">= 0"]),
     (["--extrapolation", "-2"], ["extrapolation"]),
 ])
 def test_other_bad_options_are_exit_2(params, tmp_path, args, words):
@@ -184,7 +184,7 @@ def test_bad_synthetic_ground_motions_are_exit_2(params, tmp_path, spec, words):
 @pytest.mark.parametrize("args,words", [
     (["--integrator", "caa", "--alpha", "0.1"], ["caa takes no alpha", "hht"]),
     (["--duration", "0"], ["duration", "> 0", "whole record"]),
-    (["--u-max", "0"], ["u_max", "> 0", "no amplifier limit"]),
+    (["--u-max", "0"], ["--u-max", "> 0", "no amplifier limit"]),
 ])
 def test_options_that_would_be_silently_wrong_are_exit_2(params, tmp_path, args, words):
     r = runner.invoke(app, ["simulate", str(params), *args, "-o", str(tmp_path / "r.mcap")])
