@@ -378,6 +378,12 @@ def _lst(v):
     return None if v is None else [float(x) for x in v]
 
 
+def _arg(name: str) -> Fix:
+    """An argument as its reader names it: ``stiffness`` from Python, ``--stiffness`` on
+    the command line."""
+    return Fix(name, text="")
+
+
 def _check_numbers(**given: Any) -> None:
     """Each argument given (not None) is a real number, or a DesignError naming it."""
     import numbers
@@ -385,32 +391,35 @@ def _check_numbers(**given: Any) -> None:
     for name, value in given.items():
         if value is not None and (isinstance(value, bool) or
                                   not isinstance(value, numbers.Real)):
-            raise DesignError(f"{name} = {value!r} must be a number")
+            raise DesignError(_arg(name), f" = {value!r} must be a number")
 
 
 def _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
               scheme) -> None:
     if not np.isfinite(stiffness):
-        raise DesignError(f"stiffness = {stiffness} N/m is not a finite number; give K >= 0 "
-                          "(0 is free motion)")
+        raise DesignError(_arg("stiffness"), f" = {stiffness} N/m is not a finite number; "
+                          "give K >= 0 (0 is free motion)")
     if stiffness < 0:
-        raise DesignError(f"stiffness = {stiffness} N/m is negative; give K >= 0 "
+        raise DesignError(_arg("stiffness"), f" = {stiffness} N/m is negative; give K >= 0 "
                           "(0 is free motion)")
     if stiffness_range is not None and not (0 <= stiffness_range[0] < stiffness_range[1]
                                             < np.inf):
-        raise DesignError(f"stiffness range {stiffness_range} must be LO:HI with "
-                          "0 <= LO < HI < inf")
+        raise DesignError(_arg("stiffness_range"), f" = {stiffness_range} must be LO:HI "
+                          "with 0 <= LO < HI < inf")
     if delay is not None and not 0 < delay < np.inf:
-        raise DesignError(f"delay = {delay} s is not positive; give a delay > 0 s "
+        raise DesignError(_arg("delay"), f" = {delay} s is not positive; give a delay > 0 s "
                           "(or leave it out)")
     if dt is not None and not 0 < dt < np.inf:
-        raise DesignError(f"dt = {dt} s is not positive; give the controller step > 0 s")
+        raise DesignError(_arg("dt"), f" = {dt} s is not positive; give the controller step "
+                          "> 0 s")
     if kp is not None and not 0 < kp < np.inf:
-        raise DesignError(f"kp = {kp} V/m must be > 0 and finite")
+        raise DesignError(_arg("kp"), f" = {kp} V/m must be > 0 and finite")
     if not 0 < kp_fraction < 1:
-        raise DesignError(f"kp_fraction = {kp_fraction} must be between 0 and 1 (e.g. 0.8)")
+        raise DesignError(_arg("kp_fraction"), f" = {kp_fraction} must be between 0 and 1 "
+                          "(e.g. 0.8)")
     if stiffness_error is not None and not 0 <= stiffness_error < 100:
-        raise DesignError(f"stiffness_error = {stiffness_error} % must be in [0, 100)")
+        raise DesignError(_arg("stiffness_error"), f" = {stiffness_error} % must be in "
+                          "[0, 100)")
     if scheme != "all" and scheme not in SCHEMES:
         raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)} or all")
 
@@ -694,8 +703,8 @@ def _design_actuator(act: EMActuator, structure, stiffness: float,
 
 def _validate_estimate(stiffness_estimate: float | None) -> None:
     if stiffness_estimate is not None and not 0 < stiffness_estimate < np.inf:
-        raise DesignError(f"stiffness_estimate = {stiffness_estimate} N/m must be > 0 and "
-                          "finite (the stiffness the feedforward assumes)")
+        raise DesignError(_arg("stiffness_estimate"), f" = {stiffness_estimate} N/m must be "
+                          "> 0 and finite (the stiffness the feedforward assumes)")
 
 
 def _loop_warnings(res: DesignResult) -> None:
@@ -722,10 +731,11 @@ def _physical_spring(structure: Structure, where: str) -> float:
 
 
 def _validate_specimen(specimen_mass: float, specimen_damping: float) -> None:
-    for name, value, unit in (("specimen mass", specimen_mass, "kg"),
-                              ("specimen damping", specimen_damping, "N s/m")):
+    for name, value, unit in (("specimen_mass", specimen_mass, "kg"),
+                              ("specimen_damping", specimen_damping, "N s/m")):
         if not 0 <= value < np.inf:
-            raise DesignError(f"{name} = {value} {unit} must be >= 0 and finite (0: none)")
+            raise DesignError(_arg(name), f" = {value} {unit} must be >= 0 and finite (0: "
+                              "none)")
 
 
 def _check_primary(pd: SchemeDesign, primary: str, spec: Specimen) -> None:

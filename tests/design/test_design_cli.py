@@ -132,9 +132,9 @@ def test_kp_above_the_limit(params):
     (["--stiffness", "inf"], ["stiffness", "not a finite number"]),
     (["--stiffness", "1e4", "--kp", "inf"], ["kp", "finite"]),
     (["--stiffness", "1e4", "--dt", "inf"], ["dt", "not positive"]),
-    (["--stiffness", "1e4", "--stiffness-range", "0:inf"], ["stiffness range", "HI < inf"]),
-    (["--stiffness", "1e4", "--specimen-mass", "-1"], ["specimen mass", "kg", ">= 0"]),
-    (["--stiffness", "1e4", "--specimen-damping", "-2"], ["specimen damping", "N s/m"]),
+    (["--stiffness", "1e4", "--stiffness-range", "0:inf"], ["--stiffness-range", "HI < inf"]),
+    (["--stiffness", "1e4", "--specimen-mass", "-1"], ["--specimen-mass", "kg", ">= 0"]),
+    (["--stiffness", "1e4", "--specimen-damping", "-2"], ["--specimen-damping", "N s/m"]),
 ])
 def test_non_finite_and_negative_numbers_name_the_option(params, args, words):
     for w in words:
