@@ -16,8 +16,8 @@ import contextlib
 import fcntl
 import hashlib
 import os
+import secrets
 import shutil
-import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -143,16 +143,45 @@ def atomic_output(path: str | os.PathLike, force: bool = False) -> Iterator[Path
     """Yield a temporary path; on success it is renamed to ``path``, on error removed."""
     target = check_writable(path, force)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
+    tmp_path = None
     try:
+        # the name is held before the file exists, so an interrupt at any moment (a
+        # SIGTERM right after the file is created) still finds it to remove
+        for _ in range(100):
+            tmp_path = _temporary_name(target)
+            if _new_file(tmp_path):
+                break
+        else:
+            raise OutputExistsError(f"{target}: no free temporary name beside it")
         yield tmp_path
         os.replace(tmp_path, target)
     finally:
-        if tmp_path.exists():
+        if tmp_path is not None and tmp_path.exists():
             tmp_path.unlink()
+
+
+def _temporary_name(target: Path) -> Path:
+    """A hidden name beside ``target``: ``.NAME.RANDOM.tmp``."""
+    return target.parent / f".{target.name}.{secrets.token_hex(4)}.tmp"
+
+
+def _new_file(path: Path) -> bool:
+    """Create ``path`` exclusively (an ordinary file: 0666 less the umask); False if it
+    exists."""
+    try:
+        os.close(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    except FileExistsError:
+        return False
+    return True
+
+
+def _new_dir(path: Path) -> bool:
+    """Create the folder ``path`` (0777 less the umask); False if it exists."""
+    try:
+        os.mkdir(path, 0o777)
+    except FileExistsError:
+        return False
+    return True
 
 
 @contextlib.contextmanager
@@ -168,9 +197,14 @@ def atomic_dir(path: str | os.PathLike, force: bool = False) -> Iterator[Path]:
     if target.exists() and not target.is_dir():
         raise OutputExistsError(f"{target}: is a file, not a folder; give a folder")
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
-    os.chmod(tmp, 0o777 & ~_umask())
+    tmp = None
     try:
+        for _ in range(100):   # as in atomic_output: the name is held before the folder
+            tmp = _temporary_name(target)
+            if _new_dir(tmp):
+                break
+        else:
+            raise OutputExistsError(f"{target}: no free temporary name beside it")
         yield tmp
         if not target.exists():
             try:
@@ -181,7 +215,7 @@ def atomic_dir(path: str | os.PathLike, force: bool = False) -> Iterator[Path]:
                     raise
         _move_into(tmp, target, force)
     finally:
-        if tmp.exists():
+        if tmp is not None and tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -197,12 +231,6 @@ def _move_into(tmp: Path, target: Path, force: bool) -> None:
             os.replace(tmp / n, target / n)
     finally:
         os.close(fd)  # releases the lock
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def write_text_atomic(path: str | os.PathLike, text: str, force: bool = False) -> Path:

@@ -583,11 +583,12 @@ def test_messages_print_numpy_scalars_as_numbers():
 
 def test_read_only_folder_names_the_file(tmp_path, params, monkeypatch):
     import errno
-    import tempfile
+
+    from hid.io import fileio
 
     def ro(*a, **k):
         raise OSError(errno.EROFS, "Read-only file system", str(tmp_path / "d.toml"))
-    monkeypatch.setattr(tempfile, "mkstemp", ro)
+    monkeypatch.setattr(fileio, "_new_file", ro)
     bad(run("design", params, "--stiffness", "4028", "-o", tmp_path / "d.toml"),
         "d.toml", "Read-only")
 
