@@ -86,10 +86,11 @@ def _mass(r: dict[str, Any]) -> str:
 
 
 def _file_problems(f: FileInfo) -> list[str]:
-    out = [f"recording '{r.name}': {p}" for r in f.session.recordings for p in r.problems]
-    out += [f"FRF '{q.name}': {p}" for q in f.session.frfs
+    # joined with +, so a problem that names an argument keeps both wordings
+    out = [f"recording '{r.name}': " + p for r in f.session.recordings for p in r.problems]
+    out += [f"FRF '{q.name}': " + p for q in f.session.frfs
             for p in q.metadata.get("problems", [])]
-    return [f"{f.path}: {p}" for p in out]
+    return [f"{f.path}: " + p for p in out]
 
 
 def _file_summary(f: FileInfo) -> dict[str, Any]:

@@ -31,8 +31,10 @@ class IngestResult:
 
     @property
     def problems(self) -> list[str]:
-        out = [f"recording '{r.name}': {p}" for r in self.session.recordings for p in r.problems]
-        return out + [f"FRF '{q.name}': {p}" for q in self.session.frfs
+        # joined with +, so a problem that names an argument keeps both wordings
+        out = [f"recording '{r.name}': " + p for r in self.session.recordings
+               for p in r.problems]
+        return out + [f"FRF '{q.name}': " + p for q in self.session.frfs
                       for p in q.metadata.get("problems", [])]
 
     def summary(self) -> dict[str, Any]:

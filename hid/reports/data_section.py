@@ -85,7 +85,7 @@ def add_data(sec: Section, recs: list[Recording], frfs: list[FRF],
                   frf_rows(frfs), caption=f"{len(frfs)} FRF(s)", align="lllrrlr")
     if not recs and not frfs:
         sec.para("no recordings or FRFs were available for this report", "skipped")
-    found = list(problems or []) + [f"{r.name}: {p}" for r in recs for p in r.problems]
+    found = list(problems or []) + [r.name + ": " + p for r in recs for p in r.problems]
     if found:
         sec.heading("Detected problems")
         for p in found:
