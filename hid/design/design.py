@@ -49,6 +49,8 @@ from typing import Any
 
 import numpy as np
 
+from hid.arguments import check_numbers
+from hid.arguments import named as _arg
 from hid.design import discrete as dsc
 from hid.design import safety
 from hid.design.delay import RobustStability, delay_margin, kp_max_delay, robust_stability
@@ -378,22 +380,6 @@ def _lst(v):
     return None if v is None else [float(x) for x in v]
 
 
-def _arg(name: str) -> Fix:
-    """An argument as its reader names it: ``stiffness`` from Python, ``--stiffness`` on
-    the command line."""
-    return Fix(name, text="")
-
-
-def _check_numbers(**given: Any) -> None:
-    """Each argument given (not None) is a real number, or a DesignError naming it."""
-    import numbers
-
-    for name, value in given.items():
-        if value is not None and (isinstance(value, bool) or
-                                  not isinstance(value, numbers.Real)):
-            raise DesignError(_arg(name), f" = {value!r} must be a number")
-
-
 def _validate(stiffness, stiffness_range, kp, kp_fraction, dt, delay, stiffness_error,
               scheme) -> None:
     if not np.isfinite(stiffness):
@@ -641,9 +627,10 @@ def design(params, stiffness: float | None = None,
         raise DesignError("no specimen stiffness (N/m), nor a structure whose physical spring "
                           "is the specimen", fixes=[Fix("stiffness", "K"),
                                                     Fix("structure", "FILE")])
-    _check_numbers(stiffness=stiffness, kp=kp, kp_fraction=kp_fraction, dt=dt, delay=delay,
-                   stiffness_error=stiffness_error, stiffness_estimate=stiffness_estimate,
-                   specimen_mass=specimen_mass, specimen_damping=specimen_damping)
+    check_numbers(DesignError, stiffness=stiffness, kp=kp, kp_fraction=kp_fraction, dt=dt,
+                  delay=delay, stiffness_error=stiffness_error,
+                  stiffness_estimate=stiffness_estimate, specimen_mass=specimen_mass,
+                  specimen_damping=specimen_damping)
     _validate_estimate(stiffness_estimate)
     from_structure = stiffness is None
     if not from_structure:

@@ -10,6 +10,8 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
+from hid.arguments import is_real as _real
+from hid.arguments import named as _arg
 from hid.errors import Fix, SchemaError
 
 #: the actuator kinds a fit knows
@@ -43,15 +45,6 @@ def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actua
             raise SchemaError(f"{name} = {value!r} must be a whole number >= 1")
     if sd is not None and not (_real(sd) and 0 < sd < math.inf):
         raise SchemaError(_arg("sd"), f" = {sd!r} must be the cone area in m^2, a number > 0")
-
-
-def _arg(name: str) -> Fix:
-    """The argument as the reader names it (the flag, on the command line)."""
-    return Fix(name, text="")
-
-
-def _real(value: Any) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _mapping(name: str, value: Any, example: str) -> None:

@@ -24,6 +24,8 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, fields
 from typing import Any, TypeVar
 
+from hid.arguments import is_real
+from hid.arguments import named as _field
 from hid.errors import Fix, SimulationError
 
 #: the actuator kinds of the electromagnetic path
@@ -84,7 +86,7 @@ def _real(where: str, val: Any, lo: float = -math.inf, optional: bool = True,
     leaving it out means) also > 0."""
     if val is None and optional:
         return
-    if isinstance(val, bool) or not isinstance(val, numbers.Real):
+    if not is_real(val):
         raise SimulationError(_field(where), f" = {val!r} must be a number")
     if not (math.isfinite(val) and val >= lo):
         bound = f" >= {lo:g}" if lo > -math.inf else ""
@@ -93,12 +95,6 @@ def _real(where: str, val: Any, lo: float = -math.inf, optional: bool = True,
     if positive and not val > 0:
         raise SimulationError(_field(where), f" = {val} must be > 0 (leave it out for "
                               f"{positive})")
-
-
-def _field(where: str) -> Fix:
-    """An option field as its reader names it: ``run.dt`` from Python, ``--dt`` on the
-    command line (see :meth:`hid.errors.Fix.cli`)."""
-    return Fix(where, text="")
 
 
 def _kind(where: str, val: Any, types: tuple[type, ...], what: str) -> None:
@@ -300,8 +296,7 @@ class TransferOptions:
         if self.controller is not None:
             _kind("transfer.controller", self.controller, (str, os.PathLike, TFController),
                   "a hid.controller/1 file or a TFController")
-        if not (isinstance(self.pad, numbers.Real) and not isinstance(self.pad, bool)
-                and math.isfinite(self.pad) and self.pad >= 0):
+        if not (is_real(self.pad) and math.isfinite(self.pad) and self.pad >= 0):
             raise SimulationError(_field("transfer.pad"), f" = {self.pad} must be a number "
                                   ">= 0 (seconds of zeros)")
         for name in ("converters", "noise", "force_delay"):

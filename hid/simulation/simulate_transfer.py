@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from hid.arguments import check_numbers
 from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.models.structure import Structure
 from hid.models.transfer_system import TransferSystem, read_transfer
@@ -142,14 +143,6 @@ class TransferResult(SimulationResult):
 
 # -- inputs -------------------------------------------------------------------------
 
-def _numbers(**given: Any) -> None:
-    """Each argument given (not None) is a real number, or a SimulationError naming it."""
-    for name, value in given.items():
-        if value is not None and (isinstance(value, bool) or
-                                  not isinstance(value, numbers.Real)):
-            raise SimulationError(f"{name} = {value!r} must be a number")
-
-
 def _transfer(ts) -> TransferSystem | None:
     if isinstance(ts, TransferSystem):
         return ts
@@ -243,7 +236,7 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
     linear loop is unstable, has ``stable`` False and a message starting UNSTABLE.
     """
     t0 = time.perf_counter()
-    _numbers(dt=dt, duration=duration, scale=scale, pad=pad)
+    check_numbers(SimulationError, dt=dt, duration=duration, scale=scale, pad=pad)
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise SimulationError(f"seed = {seed!r} must be a whole number >= 0")
     dt = 1.0 / DEFAULT_RATE_HZ if dt is None else float(dt)
