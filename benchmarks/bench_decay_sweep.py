@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT / "tests" / "identification"))
 
 from decay_truth import FS, QUANTUM, K, M, record, textbook  # noqa: E402
 
-from hid.datasets.recording import Channel, Recording  # noqa: E402
+from hid.data.recording import Channel, Recording  # noqa: E402
 from hid.errors import HidError  # noqa: E402
 from hid.identification.decay import analyse_recording  # noqa: E402
 

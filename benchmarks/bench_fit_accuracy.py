@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.datasets.synth import ImpedanceRun, NoiseLevels, Run, SynthPlan, synthesize
 from hid.identification.decay import _model as decay_model
 from hid.identification.fit import fit, frf_items

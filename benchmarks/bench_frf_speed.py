@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from hid.datasets.recording import FRF, Session
+from hid.data.recording import FRF, Session
 from hid.identification.frf_estimation import estimate_from_blocks
 from hid.models import thesis_actuator
 

@@ -65,7 +65,7 @@ def _blocks(n: int):
 def _session(n: int):
     import numpy as np
 
-    from hid.datasets.recording import Channel, Recording, Session
+    from hid.data.recording import Channel, Recording, Session
 
     data = np.empty((N_CH, n))
     pos = 0

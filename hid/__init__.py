@@ -22,9 +22,8 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
-
-from hid.errors import (  # noqa: E402
+from hid import result as _result  # light (errors only): the results' figure plug below
+from hid.errors import (
     ConvergenceError,
     DataFormatError,
     DesignError,
@@ -36,6 +35,23 @@ from hid.errors import (  # noqa: E402
     SimulationError,
     UnitError,
 )
+from hid.version import __version__
+
+
+def _views() -> Any:
+    """The module that draws results (their ``figures()`` and ``plot()``).
+
+    The container is the one place that may name every floor: :mod:`hid.result` sits
+    below the stages and the report package above them, so the results reach their
+    figures through this plug (:func:`hid.result.plug_views`) rather than an import
+    that would climb the layers (pyproject.toml ``[tool.importlinter]``).
+    """
+    from hid.reports import results
+
+    return results
+
+
+_result.plug_views(_views)
 
 #: public name -> (module, attribute): imported on first access (PEP 562)
 _LAZY: dict[str, tuple[str, str]] = {
@@ -68,10 +84,10 @@ _LAZY: dict[str, tuple[str, str]] = {
     "DemoResult": ("hid.pipeline", "DemoResult"),
     "ParameterSet": ("hid.models.params", "ParameterSet"),
     "Parameter": ("hid.models.params", "Parameter"),
-    "Session": ("hid.datasets.recording", "Session"),
-    "Recording": ("hid.datasets.recording", "Recording"),
-    "Channel": ("hid.datasets.recording", "Channel"),
-    "FRF": ("hid.datasets.recording", "FRF"),
+    "Session": ("hid.data.recording", "Session"),
+    "Recording": ("hid.data.recording", "Recording"),
+    "Channel": ("hid.data.recording", "Channel"),
+    "FRF": ("hid.data.recording", "FRF"),
     "Structure": ("hid.models.structure", "Structure"),
     "EMActuator": ("hid.models.electromagnetic", "EMActuator"),
     # bundled examples
@@ -86,8 +102,8 @@ _SUBPACKAGES = ("cli", "datasets", "design", "identification", "io", "models", "
 
 if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
     from hid import design
+    from hid.data.recording import FRF, Channel, Recording, Session
     from hid.datasets import el_centro, example_params, example_session, example_structure
-    from hid.datasets.recording import FRF, Channel, Recording, Session
     from hid.design.design import DesignResult
     from hid.design.monte_carlo import design_monte_carlo
     from hid.identification.fit import FitResult, fit

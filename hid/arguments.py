@@ -1,7 +1,7 @@
 """Checking a public function's arguments: the one place that says what "a number" is and
 how an argument is named in a message (``kp`` from Python, ``--kp`` on the command line).
 
-Used by the constructors of :mod:`hid.datasets.recording` and :mod:`hid.models`, by
+Used by the constructors of :mod:`hid.data.recording` and :mod:`hid.models`, by
 :func:`hid.design.design.design`, :func:`hid.identification.fit.fit`, the option
 objects of :mod:`hid.simulation.options` and
 :func:`hid.simulation.simulate_transfer.simulate_transfer`.

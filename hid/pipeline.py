@@ -229,7 +229,11 @@ def _report(st: _State):
     from hid.reports.demo_report import demo_document
     from hid.reports.render import write_document
 
-    doc = demo_document(st.result, st.objects)
+    r = st.result
+    doc, failed = demo_document(st.objects, out_dir=r.out_dir, files=r.files,
+                                commands=r.commands, timings=r.timings,
+                                summaries=r.summaries, skipped=dict(r.skipped))
+    r.skipped.update(failed)
     try:
         write_document(doc, st.result.files["html"], force=st.force)
         st.say(PDF_AT, "writing the PDF report")

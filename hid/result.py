@@ -1,7 +1,11 @@
 """What every result of a stage (fit, design, simulation) offers besides its own fields.
 
-A leaf module: the figures are drawn by :mod:`hid.reports.results` (the report's own
-section builders), imported only when a figure is asked for. Its ``__post_init__``
+A module at the bottom of the house: it imports nothing above :mod:`hid.errors` and
+:mod:`hid.arguments`. The figures are drawn by :mod:`hid.reports.results` (the report's
+own section builders, registered there per result type), which sits above every stage;
+so it is not imported here but plugged in from above: the package's container
+(``hid/__init__.py``, which Python runs before any ``hid.…`` module) hands
+:func:`plug_views` the way to it. Its ``__post_init__``
 checks every field of a result built by hand against the field's annotation
 (:func:`check_fields`), so ``FitResult(inputs=42, ...)`` is one HidError naming ``inputs``.
 """
@@ -10,6 +14,8 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+from collections.abc import Callable
+from types import ModuleType
 from typing import Any
 
 from hid.errors import HidError
@@ -17,6 +23,26 @@ from hid.errors import HidError
 #: an annotation -> the test a value must pass ("| None" is stripped first)
 _SIMPLE = {"float": "real", "int": "real", "bool": "bool", "str": "str",
            "np.ndarray": "array"}
+
+#: gives the module that draws results (``figures(result)``, ``plot(result, which)``);
+#: set by :func:`plug_views`
+_views: list[Callable[[], ModuleType]] = []
+
+
+def plug_views(views: Callable[[], ModuleType]) -> None:
+    """Draw results with the module ``views()`` returns (its ``figures`` and ``plot``).
+
+    Called once by ``hid/__init__.py`` with a function that imports
+    :mod:`hid.reports.results` on first use, so ``import hid`` stays light and this
+    module never imports the reports above it.
+    """
+    _views[:] = [views]
+
+
+def _drawer() -> ModuleType:
+    if not _views:  # pragma: no cover - hid/__init__.py always plugs it
+        raise HidError("result: no figure drawer is plugged in (hid.result.plug_views)")
+    return _views[0]()
 
 
 class Result:
@@ -34,15 +60,11 @@ class Result:
 
     def figures(self) -> dict[str, Any]:
         """The result's figures by name, as ``hid report`` draws them."""
-        from hid.reports.results import figures
-
-        return figures(self)
+        return _drawer().figures(self)
 
     def plot(self, which: str | None = None) -> Any:
         """One matplotlib Figure of the result (``which``: a name from :meth:`figures`)."""
-        from hid.reports.results import plot
-
-        return plot(self, which)
+        return _drawer().plot(self, which)
 
 
 def check_fields(obj: Any) -> None:

@@ -121,8 +121,8 @@ def test_a_library_limit_names_the_python_call_and_the_cli_the_flag():
 # -- what a command of the command line writes names flags, what Python writes arguments --
 
 def test_worded_follows_the_cli_context():
+    from hid.data.finite import clean
     from hid.errors import cli_wording, worded
-    from hid.io.finite import clean
     from hid.io.mcap.schema import json_record  # MCAP metadata (a run's warnings)
     from hid.reports.document import Section
 

@@ -54,7 +54,7 @@ TOKENS = [b"nan", b"inf", b"-inf", b"1e300", b"-1e-300", b"1e-300", b"0", b"-1",
 
 def _base_files(root: Path) -> dict[str, Path]:
     """Small valid files of every text and binary format hid reads."""
-    from hid.datasets.recording import Session
+    from hid.data.recording import Session
     from hid.io.frf_io import write_frf_csv, write_zma
     from hid.io.lvm_io import write_lvm
     from hid.io.mcap import read_session, write_session

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import typer
 
-from hid import __version__
 from hid.cli import (
     cmd_benchmark,
     cmd_demo,
@@ -21,6 +20,7 @@ from hid.cli import (
     cmd_simulate,
     cmd_synth,
 )
+from hid.version import __version__
 
 app = typer.Typer(
     name="hid",

@@ -1,5 +1,6 @@
-"""Recordings, readers and writers, bundled examples and synthetic lab data.
+"""Bundled examples and synthetic lab data, and the readers that load them.
 
+The in-memory data types (``Recording``, ``Session``, ``FRF``) live in :mod:`hid.data`.
 :func:`read` reads any recording file; :func:`read_params`, :func:`write_params` and
 :func:`read_structure` the parameter and structure files. They are imported on first
 use, so ``import hid.datasets`` stays light.
@@ -11,9 +12,8 @@ import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hid.datasets.recording import FRF, MODES, ROLES, STIMULI, Channel, Recording, Session
-
 if TYPE_CHECKING:
+    from hid.data.recording import Session
     from hid.datasets.ground_motion import GroundMotion
     from hid.io.paramfile import read_params, write_params
     from hid.io.readers import read
@@ -23,8 +23,7 @@ if TYPE_CHECKING:
 
 EXAMPLES_DIR = Path(__file__).resolve().parent / "examples"
 
-__all__ = ["Channel", "Recording", "FRF", "Session", "ROLES", "MODES", "STIMULI",
-           "EXAMPLES_DIR", "example_session", "example_session_path", "example_params",
+__all__ = ["EXAMPLES_DIR", "example_session", "example_session_path", "example_params",
            "example_params_path", "example_structure", "example_structure_path", "el_centro",
            "el_centro_path", "read", "read_params", "write_params", "read_structure"]
 

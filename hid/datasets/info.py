@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from hid.datasets.recording import FRF, Recording, Session, plain
+from hid.data.recording import FRF, Recording, Session, plain
 from hid.errors import Advice
 
 

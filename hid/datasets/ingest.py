@@ -14,11 +14,11 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from hid import __version__
+from hid.data.recording import Session
 from hid.datasets.info import frf_summary, recording_summary
-from hid.datasets.recording import Session
 from hid.errors import DataFormatError
 from hid.io.fileio import check_not_input, check_writable, sha256_file
+from hid.version import __version__
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Synthetic lab data: realistic recordings generated from a parameter file.
 
 :func:`synthesize` turns a :class:`~hid.models.params.ParameterSet` and a
-:class:`SynthPlan` into a :class:`~hid.datasets.recording.Session` of runs as a lab
+:class:`SynthPlan` into a :class:`~hid.data.recording.Session` of runs as a lab
 records them: current-off free decays from an initial offset, odd random-phase
 multisines (several periods, for period-synchronous averaging), band-limited random
 noise and logarithmic sweeps, in current and voltage mode, plus electrical impedance
@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from hid.data.recording import FRF, Channel, Recording, Session
 from hid.datasets.multisine import Multisine, band_noise, log_sweep, odd_multisine
-from hid.datasets.recording import FRF, Channel, Recording, Session
 from hid.datasets.synth_sim import freq_response, simulate_foh, simulate_nonlinear
 from hid.errors import SchemaError
 from hid.models.electromagnetic import EMActuator
@@ -315,7 +315,7 @@ def synth_impedance(act: EMActuator, imp: ImpedanceRun, seed: int, index: int,
 def synthesize(params: ParameterSet, plan: SynthPlan | None = None, seed: int = 0,
                progress=None) -> Session:
     """Synthetic lab session from a parameter set (default plan: :func:`default_plan`)."""
-    from hid import __version__
+    from hid.version import __version__
 
     plan = default_plan() if plan is None else plan
     if plan.coulomb_friction < 0:

@@ -184,7 +184,8 @@ def _tf2ss(num, den):
 
 def plant_tf(transfer) -> tuple[np.ndarray, np.ndarray, str]:
     """(num, den, name) of xm / u from a TransferSystem, a path, or (num, den)."""
-    from hid.models.transfer_system import TransferSystem, read_transfer
+    from hid.io.transferfile import read_transfer
+    from hid.models.transfer_system import TransferSystem
 
     if isinstance(transfer, str | os.PathLike):
         transfer = read_transfer(transfer)

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from hid.datasets.recording import Recording
+from hid.data.recording import Recording
 from hid.errors import Advice, DataFormatError
 from hid.identification import backbone as bb
 from hid.identification import damped_sine as ds

@@ -34,7 +34,7 @@ def determined_rows(det: dict[str, dict[str, float]]) -> list[tuple[str, float, 
 def decay_only(g, kn: dict[str, float], params_in: ParameterSet | None, actuator: str,
                problems: list[str], band, result_cls, mapping=None) -> Any:
     """A FitResult for decays without a mass: the determined ratios, m/c_m/k unidentifiable."""
-    from hid import __version__
+    from hid.version import __version__
 
     det = g.decays.determined(0.0) or next(
         (g.decays.determined(d.added_mass) for d in g.decays.decays if d.reliable), {})

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.errors import (
     Advice,
     ConvergenceError,
@@ -685,7 +685,7 @@ def _combination_values(prob: Problem, post: Identifiability,
 
 
 def _assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, options):
-    from hid import __version__
+    from hid.version import __version__
 
     std = si_std(prob.free, prob.values, cov)
     ps = _param_set(prob, std, post, kn, params_in)

@@ -3,7 +3,7 @@ averaging of multisine runs with per-line noise variance; streamed in blocks.
 
 Both estimators consume an iterable of *blocks* (dicts role -> 1-D array of consecutive
 samples), so a 2-hour 2 kHz recording runs in bounded memory; :func:`blocks_of` cuts an
-in-memory :class:`~hid.datasets.recording.Recording` into such blocks.
+in-memory :class:`~hid.data.recording.Recording` into such blocks.
 
 Spectra use ``X = rfft(window * x_segment)``; cross spectra are ``S_xy = E[conj(X) Y]``,
 so ``H1 = S_xy / S_xx``, ``H2 = S_yy / S_yx`` and ``coherence = |S_xy|^2 / (S_xx S_yy)``
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
-from hid.datasets.recording import FRF, Recording, path_name
+from hid.data.recording import FRF, Recording, path_name
 from hid.errors import DataFormatError, MissingChannelError
 from hid.identification.spectra import (
     EXCITED_REL_POWER,

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.errors import Advice, Fix
 from hid.identification.joint_fit import jacobian
 from hid.identification.problem import DecayItem, FRFItem, Problem, predict_path

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Recording, Session
+from hid.data.recording import FRF, Recording, Session
 from hid.errors import DataFormatError, Fix
 from hid.identification.decay import DecayAnalysis, analyse_recording
 from hid.identification.fit_types import FitInput

@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 
 #: log-spaced lines per decade after resampling (a stepped sine's 1/24-octave grid is 80)
 PER_DECADE = 100

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.models.electromagnetic import EMActuator, decay_of_mechanics
 from hid.models.hydraulic import HydraulicActuator
 

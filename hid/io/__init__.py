@@ -21,7 +21,7 @@ transfer-system and controller files, the report's input check) are parsed by th
 :func:`~hid.io.tomldoc.load_toml`, so a BOM, a Latin-1 file or broken TOML is handled
 alike everywhere.
 
-Non-finite numbers go through one sanitiser, :func:`hid.io.finite.clean` (numpy to
+Non-finite numbers go through one sanitiser, :func:`hid.data.finite.clean` (numpy to
 Python, keys to text), with one policy per format because the formats differ:
 
 * parameter files (:func:`hid.io.paramfile.params_to_toml`, policy ``"text"``): a NaN or
@@ -32,7 +32,7 @@ Python, keys to text), with one policy per format because the formats differ:
   (``DesignFile.limits.get``) and TOML has no null;
 * vRTHS results (JSON, :mod:`hid.simulation.vrths_result`, ``"null"``): ``null``,
   because JSON has null but no NaN, and the tables print it as a dash;
-* metadata stored in CSV/MCAP recordings (:func:`hid.datasets.recording.plain`,
+* metadata stored in CSV/MCAP recordings (:func:`hid.data.recording.plain`,
   ``"keep"``): non-finite floats kept, as JSON ``NaN``; other objects as text.
 
 The submodules are imported on first use (PEP 562), so ``import hid.io`` stays light.

@@ -17,7 +17,7 @@ Layout::
   ``# channel.displacement.original_unit: in``.
 * The header row has a ``time`` column (``time [s]``, ``time [ms]``, ``t [s]``,
   ``Time (s)``, ``time_s``, ``time_ms``; bare ``time`` or ``t`` is seconds) and channel
-  columns ``<role> [unit]`` or ``<role>:<label> [unit]`` (see :mod:`hid.datasets.validate`).
+  columns ``<role> [unit]`` or ``<role>:<label> [unit]`` (see :mod:`hid.data.validate`).
 * The delimiter (comma, semicolon or tab) is sniffed from the header row; with a
   semicolon or tab delimiter a decimal comma is accepted, and with a comma delimiter in
   quoted fields (``"0,5","1,25"``). Quoted numbers and blank lines are read; the file may
@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets import validate as V
-from hid.datasets.recording import FRF, Recording, Session
+from hid.data import validate as V
+from hid.data.recording import FRF, Recording, Session
 from hid.errors import DataFormatError
 from hid.io.csv_table import (  # noqa: F401  (re-exported: csv_io's public helpers)
     RESERVED,

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import plain
+from hid.data.recording import plain
 from hid.errors import DataFormatError
 from hid.io.inputfile import regular_file
 from hid.io.text import decode

@@ -71,9 +71,9 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from hid.data.finite import clean
 from hid.errors import SchemaError
 from hid.io.fileio import check_not_input, sha256_file, write_text_atomic
-from hid.io.finite import clean
 from hid.io.tomldoc import check_keys, check_schema, load_toml
 from hid.limits import check_gain
 from hid.models.control import SCHEMES
@@ -139,7 +139,7 @@ class DesignFile:
 
 def design_to_dict(result) -> dict[str, Any]:
     """The design-file document of a :class:`hid.design.design.DesignResult`."""
-    from hid import __version__
+    from hid.version import __version__
 
     s = result.summary()
     prim = s["schemes"][s["scheme"]]

@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets import validate as V
-from hid.datasets.recording import FRF, ROLES
+from hid.data import validate as V
+from hid.data.recording import FRF, ROLES
 from hid.errors import DataFormatError, HidNote, UnitError
 from hid.io.csv_table import (
     CsvHead,

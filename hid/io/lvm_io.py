@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets import validate as V
-from hid.datasets.recording import Recording, Session
+from hid.data import validate as V
+from hid.data.recording import Recording, Session
 from hid.errors import DataFormatError
 from hid.io.fileio import write_text_atomic
 from hid.io.text import read_text

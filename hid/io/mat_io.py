@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import MODES, ROLES, STIMULI, Channel, Recording, Session
+from hid.data.recording import MODES, ROLES, STIMULI, Channel, Recording, Session
 from hid.errors import Advice, DataFormatError, Fix
 from hid.io.inputfile import reader_errors, regular_file
 from hid.units import to_si

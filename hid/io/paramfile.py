@@ -34,9 +34,9 @@ from typing import Any
 import numpy as np
 
 from hid.arguments import shown
+from hid.data.finite import clean
 from hid.errors import SchemaError
 from hid.io.fileio import write_text_atomic
-from hid.io.finite import clean
 from hid.io.tomldoc import check_keys, check_schema, load_toml
 from hid.models.params import (
     DELAY_PREFIX,
@@ -110,7 +110,7 @@ def params_from_dict(doc: dict[str, Any], where: str = "<params>") -> ParameterS
         ps.limits = HardwareLimits.of(doc["limits"], f"{where}: [limits]").to_dict()
     for sensor, table in ps.sensors.items():
         if isinstance(table, dict) and "m_per_unit" in table:
-            from hid.datasets.validate import check_gain
+            from hid.data.validate import check_gain
 
             check_gain(table["m_per_unit"], f"{where}: sensors.{sensor}.m_per_unit")
     return ps

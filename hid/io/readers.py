@@ -21,7 +21,7 @@ import warnings
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from hid.datasets.recording import Session
+from hid.data.recording import Session
 from hid.errors import DataFormatError, HidNote
 
 FORMATS = {".csv": "csv", ".zma": "zma", ".txt": "txt", ".tdms": "tdms", ".lvm": "lvm",

@@ -10,15 +10,12 @@ directory on request; they are written before the MCAP, each atomically.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hid.datasets.recording import Channel, Recording, Session
-
-if TYPE_CHECKING:
-    from hid.simulation.histories import Histories
+from hid.data.recording import Channel, Recording, Session
 
 #: history name -> (role, unit, description)
 CHANNELS = {
@@ -40,16 +37,19 @@ CHANNELS = {
 }
 
 
-def _channels(H: Histories, names=tuple(CHANNELS)) -> list[Channel]:
-    """Channels of the histories ``H`` has among ``names`` (``ag`` first), then u, v, a."""
+def _channels(H: Mapping[str, np.ndarray], names=tuple(CHANNELS)) -> list[Channel]:
+    """Channels of the histories ``H`` has among ``names`` (``ag`` first), then u, v, a.
+
+    ``H`` is a run's :class:`~hid.simulation.histories.Histories`, read as the Mapping it
+    is (the simulation sits above this file format, so it is not imported here)."""
     chans = []
     for name in ("ag", *(n for n in CHANNELS if n != "ag")):
-        value = getattr(H, name) if name in names else None
+        value = H.get(name) if name in names else None
         if value is not None:
             role, unit, desc = CHANNELS[name]
             chans.append(Channel(name, role, value, unit, unit, {"description": desc}))
     for key, unit in (("u", "m"), ("v", "m/s"), ("a", "m/s^2")):
-        X = getattr(H, key)
+        X = H[key]
         for j in range(X.shape[1]):
             chans.append(Channel(f"{key}{j + 1}", "response", X[:, j], unit, unit,
                                  {"description": f"DOF {j + 1} relative {key}", "dof": j + 1}))

@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from hid.data.finite import clean
 from hid.errors import SchemaError
 from hid.io.fileio import write_text_atomic
-from hid.io.finite import clean
 from hid.io.tomldoc import check_keys, check_schema, load_toml
 from hid.models.identified_specimens import BoucWen, PolynomialSpring
 

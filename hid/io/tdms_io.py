@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets import validate as V
-from hid.datasets.recording import Recording, Session
+from hid.data import validate as V
+from hid.data.recording import Recording, Session
 from hid.errors import DataFormatError
 from hid.io.fileio import atomic_output
 

@@ -3,7 +3,7 @@
 * Function type 1 (time response): one channel each. Records with the same ``id1``
   (recording name), ``id4`` (``mode=current; stimulus=sweep; added_mass=8 g``), start,
   increment and length form one recording.
-* Function type 4 (FRF): one :class:`~hid.datasets.recording.FRF` each; the mode comes
+* Function type 4 (FRF): one :class:`~hid.data.recording.FRF` each; the mode comes
   from ``id4``.
 
 Roles come from the ordinate (and, for FRFs, denominator) axis label (``displacement``,
@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets import validate as V
-from hid.datasets.recording import FRF, Recording, Session
+from hid.data import validate as V
+from hid.data.recording import FRF, Recording, Session
 from hid.errors import DataFormatError, UnitError
 from hid.io.fileio import atomic_output
 from hid.io.frf_io import FRF_ROLES, response_factor

@@ -12,7 +12,7 @@ In **current-off** mode the coil is open: a free decay with ``m, c_m, k``.
 
 Path names are ``<output><input>_<mode>`` with x displacement, v velocity,
 a acceleration, i coil current, s stimulus, u coil voltage, and mode c/v/o (see
-:func:`hid.datasets.recording.path_name`). Each path may carry its own pure delay
+:func:`hid.data.recording.path_name`). Each path may carry its own pure delay
 ``tau_<path>`` from the parameter set.
 
 The coil is ``R + L s`` or one of three lossy-inductance models of a real voice coil,
@@ -296,8 +296,8 @@ class EMActuator:
                         self.delay(path) if delay else 0.0)
 
     def frf(self, path: str, freq_hz: np.ndarray, delay: bool = True):
-        """The model's prediction as an :class:`~hid.datasets.recording.FRF`."""
-        from hid.datasets.recording import FRF
+        """The model's prediction as an :class:`~hid.data.recording.FRF`."""
+        from hid.data.recording import FRF
 
         roles = {"x": "displacement", "v": "velocity", "a": "acceleration", "i": "current",
                  "s": "stimulus", "u": "voltage"}

@@ -18,15 +18,12 @@ xm / u needs a relative degree of at least 3. The thesis form closes the servo l
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hid.errors import SchemaError
-from hid.io.tomldoc import load_toml
 from hid.models.hydraulic import HydraulicActuator
 from hid.models.polynomial import padd, pmul, trim
 from hid.models.servohydraulic import ServoHydraulicPlant
@@ -128,9 +125,3 @@ def transfer_from_dict(doc: dict[str, Any], where: str = "transfer") -> Transfer
                               f"(missing {exc})") from None
         ts = from_tf(*hydraulic_tf(act, kp, me, ce, ke), me, ce, ke, where)
     return TransferSystem(ts.A, ts.B, ts.C, name, (me, ce, ke))
-
-
-def read_transfer(path: str | os.PathLike) -> TransferSystem:
-    p = Path(path)
-    doc = load_toml(p, "transfer-system file")
-    return transfer_from_dict(doc, str(p))

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Recording
+from hid.data.recording import FRF, Recording
 from hid.reports.document import Section
 from hid.reports.fig_frf import frf_unit
 from hid.reports.format import fmt

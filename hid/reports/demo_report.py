@@ -1,32 +1,44 @@
-"""The combined report of ``hid demo``: overview, identification, design, simulation."""
+"""The combined report of ``hid demo``: overview, identification, design, simulation.
+
+:func:`hid.pipeline.demo` hands this module its data (files, timings, summaries, skipped
+steps, each step's result) and gets back the document and the sections that failed to
+draw; nothing here imports the pipeline, which sits above the reports.
+"""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
 from hid.reports.document import Document
 from hid.reports.format import fmt
 from hid.reports.report import new_document
 
-if TYPE_CHECKING:
-    from hid.pipeline import DemoResult
-
 OUTPUT = {"ingest": "session", "fit": "params", "design": "design", "simulate": "run"}
 
 
-def demo_document(result: DemoResult, objects: dict[str, Any]) -> Document:
-    """The document of a demo run (``objects``: each step's library result or None).
+def demo_document(objects: Mapping[str, Any], *, out_dir: Path, files: Mapping[str, Path],
+                  commands: Mapping[str, str], timings: Mapping[str, float],
+                  summaries: Mapping[str, Any], skipped: Mapping[str, str]
+                  ) -> tuple[Document, dict[str, str]]:
+    """The document of a demo run, and the sections that could not be drawn.
 
-    A section whose step did not run says why; a section that fails to draw says so in
-    the report (and in ``result.skipped``) instead of losing the whole report.
+    ``objects`` holds each step's library result or None; ``files``, ``commands``,
+    ``timings``, ``summaries`` and ``skipped`` are the demo's record (the fields of
+    :class:`hid.pipeline.DemoResult`). A section whose step did not run says why; a
+    section that fails to draw says so in the report, and is returned as
+    ``{"report <step>": why}`` for the caller to record, instead of losing the whole
+    report.
     """
     doc = new_document("hid demo: from actuator recordings to a rehearsed hybrid test",
-                       [result.files["session"]])
-    doc.facts[0] = ("output folder", str(result.out_dir))
-    _overview(doc, result)
+                       [files["session"]])
+    doc.facts[0] = ("output folder", str(out_dir))
+    _overview(doc, files, commands, timings, summaries, skipped)
     ing = objects.get("ingest")
     recs = ing.session.recordings if ing is not None else []
     fit = objects.get("fit")
+    failed: dict[str, str] = {}
     for step, title, draw in (
             ("fit", "Identification of the actuator", lambda sec: _fit(sec, fit, recs)),
             ("design", "Controller design for the bundled specimen",
@@ -35,7 +47,7 @@ def demo_document(result: DemoResult, objects: dict[str, Any]) -> Document:
              lambda sec: _simulation(sec, objects["simulate"]))):
         sec = doc.section(title)
         if objects.get(step) is None:
-            sec.para(result.skipped.get(step, f"the {step} step did not run"), "skipped")
+            sec.para(skipped.get(step, f"the {step} step did not run"), "skipped")
             continue
         try:
             draw(sec)
@@ -43,8 +55,8 @@ def demo_document(result: DemoResult, objects: dict[str, Any]) -> Document:
             why = f"this section could not be drawn ({type(exc).__name__}: {exc})"
             sec.blocks = [b for b in sec.blocks if not hasattr(b, "figure")]
             sec.para(why + "; please report it", "skipped")
-            result.skipped[f"report {step}"] = why
-    return doc
+            failed[f"report {step}"] = why
+    return doc, failed
 
 
 def _fit(sec, fit, recs) -> None:
@@ -67,7 +79,9 @@ def _simulation(sec, sim) -> None:
     add_run(sec, from_result(sim))
 
 
-def _overview(doc: Document, result) -> None:
+def _overview(doc: Document, files: Mapping[str, Path], cmds: Mapping[str, str],
+              timings: Mapping[str, float], summ: Mapping[str, Any],
+              skipped: Mapping[str, str]) -> None:
     sec = doc.section("Overview")
     sec.para("The bundled example session (synthetic recordings of the thesis's "
              "electromagnetic actuator: free decays, multisine, random and sweep tests in "
@@ -76,18 +90,16 @@ def _overview(doc: Document, result) -> None:
              "specimen, the physical first spring of the 3-DOF structure of thesis Figure "
              "7.1, whose stiffness is taken as known within ±5 %; and the hybrid test was "
              "rehearsed under the El Centro 1940 N-S record.")
-    cmds = result.commands
     rows = []
     for step in ("ingest", "fit", "design", "simulate"):
-        status = "skipped" if step in result.skipped else "done"
-        rows.append([step, cmds.get(step, "–"), result.files[OUTPUT[step]].name,
-                     fmt(result.timings.get(step)), status])
+        status = "skipped" if step in skipped else "done"
+        rows.append([step, cmds.get(step, "–"), files[OUTPUT[step]].name,
+                     fmt(timings.get(step)), status])
     sec.table(["step", "equivalent command", "output", "time [s]", "status"], rows,
               align="lllrl", caption="The steps the demo ran (each is one library call, the "
                                      "same as the command shown)")
-    for step, why in result.skipped.items():
+    for step, why in skipped.items():
         sec.para(f"{step}: {why}", "skipped")
-    summ = result.summaries
     sim = summ.get("simulate")
     if sim:
         tr = sim.get("tracking", {})

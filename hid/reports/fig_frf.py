@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.reports.plots import (
     C_MEAS,
     C_MODEL,

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Recording
+from hid.data.recording import FRF, Recording
 from hid.errors import HidError
 from hid.identification.fit_types import ModelCandidate, ThieleSmall
 from hid.models.params import ParameterSet

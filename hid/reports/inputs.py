@@ -115,12 +115,12 @@ def check_inputs(prov: dict[str, Any], referrer: Path) -> tuple[list[Path], list
 
 def read_data(path: Path):
     """Read any supported data file (or session MCAP) into a Session."""
-    from hid.datasets.recording import Session
+    from hid.data.recording import Session
     from hid.io.readers import read
 
     got = read(path)
     if isinstance(got, Session):
         return got
-    from hid.datasets.recording import FRF
+    from hid.data.recording import FRF
 
     return Session(frfs=[got]) if isinstance(got, FRF) else Session(recordings=[got])

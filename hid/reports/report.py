@@ -14,13 +14,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from hid import __version__
 from hid.arguments import shown
 from hid.errors import DataFormatError
 from hid.reports.document import Document, Section
 from hid.reports.inputs import InputFile, check_inputs, classify, read_data
 from hid.reports.render import check_output, write_document
 from hid.reports.results import is_result, result_section
+from hid.version import __version__
 
 
 def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False) -> Path:

@@ -3,63 +3,139 @@
 The same section builders as the file reports, applied to the objects the library
 returns, so ``result.plot()`` shows exactly the figures ``hid report`` would, and
 ``report([fit, des, run], "r.html")`` needs no files on disk.
+
+Each result type's section is found in the registry :data:`VIEWS` (:func:`register`), by
+the type itself and its MRO, never by the class's name; the result classes do not know
+it. ``result.plot()`` reaches this module through the plug ``hid/__init__.py`` sets
+(:func:`hid.result.plug_views`), since :mod:`hid.result` sits below every stage.
 """
 
 from __future__ import annotations
 
+import importlib
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from hid.errors import HidError
 from hid.reports.document import FigureBlock, Section
+from hid.result import Result
 
-#: section titles per result type
-TITLES = {"FitResult": "Identification", "DesignResult": "Controller design",
-          "SimulationResult": "Hybrid simulation", "TransferResult": "Hybrid simulation",
-          "TrackingResult": "Tracking simulation",
-          "BoundsTable": "Hybrid-loop Kp bounds, computed and simulated (Table 7-1)",
-          "DesignMonteCarlo": "Controller design over the fit's uncertainty"}
+#: builds a result's section: ``build(section, result, recordings)``
+Build = Callable[[Section, Any, list | None], None]
+
+
+@dataclass(frozen=True)
+class View:
+    """How a report shows one result type: the type (where it is imported from), the
+    section's title and the function that fills the section."""
+
+    module: str
+    name: str
+    title: str
+    build: Build
+
+    def type(self, load: bool = False) -> type | None:
+        """The result type; None while its module is not imported (unless ``load``)."""
+        mod = importlib.import_module(self.module) if load else sys.modules.get(self.module)
+        return getattr(mod, self.name, None)
+
+
+#: the result types a report can show, each with its section (see :func:`register`)
+VIEWS: list[View] = []
+
+
+def register(module: str, name: str, title: str, build: Build) -> None:
+    """Show results of the type ``module.name`` in a report section ``title`` filled by
+    ``build(section, result, recordings)``.
+
+    The registry names each type by where it is imported from, and matches it as the
+    type object, against the result's whole MRO (a subclass gets its own view, else its
+    base's). It does not import the types to fill the registry: a result's module is
+    loaded whenever a result exists, and importing every stage for a report of files
+    would cost seconds. The result classes know nothing of this registry.
+    """
+    VIEWS.append(View(module, name, title, build))
+
+
+def view_of(result: Any) -> View | None:
+    """The view of ``result``'s type (or its nearest registered base); None if none."""
+    if not isinstance(result, Result):
+        return None
+    for load in (False, True):   # the loaded modules first; all, if a type has moved
+        by_type = {v.type(load): v for v in VIEWS}
+        for cls in type(result).__mro__:
+            if cls in by_type:
+                return by_type[cls]
+    return None
 
 
 def is_result(obj: Any) -> bool:
-    """Whether ``obj`` is a fit, design or simulation result."""
-    return type(obj).__name__ in TITLES
+    """Whether ``obj`` is a result a report can show (a fit, design or simulation)."""
+    return view_of(obj) is not None
 
 
 def result_section(result: Any, recordings: list | None = None,
                    title: str | None = None) -> Section:
     """The report section of one result (what ``hid report`` shows for its file)."""
-    kind = type(result).__name__
-    sec = Section(title or TITLES.get(kind, kind))
-    if kind == "FitResult":
-        from hid.reports.fit_section import add_fit_result
-
-        add_fit_result(sec, result, recordings)
-    elif kind == "DesignResult":
-        from hid.reports.design_section import add_design
-
-        add_design(sec, result)
-    elif kind == "TrackingResult":
-        from hid.reports.tracking_section import add_tracking, from_tracking_result
-
-        add_tracking(sec, from_tracking_result(result))
-    elif kind == "DesignMonteCarlo":
-        from hid.reports.design_section import add_design
-        from hid.reports.mc_section import add_monte_carlo
-
-        add_monte_carlo(sec, result)
-        add_design(sec, result.design)
-    elif kind in ("SimulationResult", "TransferResult"):
-        from hid.reports.sim_section import add_run, from_result
-
-        add_run(sec, from_result(result))
-    elif kind == "BoundsTable":
-        from hid.reports.bounds_section import add_bounds
-
-        add_bounds(sec, result)
-    else:
-        raise HidError(f"result: a {kind} has no report section; pass a FitResult, "
-                       "DesignResult or SimulationResult")
+    view = view_of(result)
+    if view is None:
+        raise HidError(f"result: a {type(result).__name__} has no report section; pass a "
+                       "FitResult, DesignResult or SimulationResult")
+    sec = Section(title or view.title)
+    view.build(sec, result, recordings)
     return sec
+
+
+def _fit(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.fit_section import add_fit_result
+
+    add_fit_result(sec, result, recordings)
+
+
+def _design(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.design_section import add_design
+
+    add_design(sec, result)
+
+
+def _tracking(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.tracking_section import add_tracking, from_tracking_result
+
+    add_tracking(sec, from_tracking_result(result))
+
+
+def _design_monte_carlo(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.design_section import add_design
+    from hid.reports.mc_section import add_monte_carlo
+
+    add_monte_carlo(sec, result)
+    add_design(sec, result.design)
+
+
+def _run(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.sim_section import add_run, from_result
+
+    add_run(sec, from_result(result))
+
+
+def _bounds(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.bounds_section import add_bounds
+
+    add_bounds(sec, result)
+
+
+register("hid.identification.fit", "FitResult", "Identification", _fit)
+register("hid.design.design", "DesignResult", "Controller design", _design)
+register("hid.design.monte_carlo", "DesignMonteCarlo",
+         "Controller design over the fit's uncertainty", _design_monte_carlo)
+register("hid.simulation.common", "SimulationResult", "Hybrid simulation", _run)
+register("hid.simulation.simulate_transfer", "TransferResult", "Hybrid simulation", _run)
+register("hid.simulation.tracking_result", "TrackingResult", "Tracking simulation",
+         _tracking)
+register("hid.simulation.sampled_bounds", "BoundsTable",
+         "Hybrid-loop Kp bounds, computed and simulated (Table 7-1)", _bounds)
 
 
 def figures(result: Any) -> dict[str, Any]:

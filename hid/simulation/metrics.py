@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 
 #: integer lags either side of the correlation peak that the least-squares fit checks
 LS_SEARCH = 12

@@ -38,8 +38,9 @@ from scipy import signal
 
 from hid.arguments import check_numbers
 from hid.errors import Advice, Fix, SchemaError, SimulationError
+from hid.io.transferfile import read_transfer
 from hid.models.structure import Structure
-from hid.models.transfer_system import TransferSystem, read_transfer
+from hid.models.transfer_system import TransferSystem
 from hid.simulation import vrths_criteria as crit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
 from hid.simulation.histories import Histories

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Channel, Recording
+from hid.data.recording import FRF, Channel, Recording
 from hid.models.hardware import HardwareLimits, LimitExceeded
 from hid.simulation.common import SimulationResult
 from hid.simulation.runconfig import _Config

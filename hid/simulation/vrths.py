@@ -22,9 +22,10 @@ import numpy as np
 from scipy import signal
 
 from hid.errors import SchemaError, SimulationError
+from hid.io.transferfile import read_transfer
 from hid.models.servohydraulic import ServoHydraulicPlant
 from hid.models.shear_building import ShearBuilding
-from hid.models.transfer_system import TransferSystem, read_transfer
+from hid.models.transfer_system import TransferSystem
 from hid.simulation.lti_fast import dlsim_modal
 from hid.simulation.partition_psi import partition_critical_delay, psi, sensitivity
 from hid.simulation.rk4 import linear_rk4

@@ -38,8 +38,8 @@ class BenchmarkResult:
     def write(self, path: str | os.PathLike, force: bool = False) -> Path:
         import json
 
+        from hid.data.finite import clean
         from hid.io.fileio import write_text_atomic
-        from hid.io.finite import clean
 
         text = json.dumps(clean(self.to_dict(), "null"), indent=1)
         return write_text_atomic(path, text + "\n", force)

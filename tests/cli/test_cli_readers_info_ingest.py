@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import Channel, Recording, Session
+from hid.data.recording import Channel, Recording, Session
 from hid.io.mcap import read_session
 from hid.io.tdms_io import write_tdms
 
@@ -201,7 +201,7 @@ def test_help_shows_examples():
 
 
 def test_ingest_mixed_formats_end_to_end(tmp_path):
-    from hid.datasets.recording import FRF
+    from hid.data.recording import FRF
     from hid.io.frf_io import write_zma
     from hid.io.lvm_io import write_lvm
     from hid.io.uff_io import write_uff

@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from hid.datasets.recording import Channel, Recording, Session
+from hid.data.recording import Channel, Recording, Session
 from hid.errors import DataFormatError, UnitError
 from hid.io.readers import read
 from hid.io.tdms_io import write_tdms

@@ -1,4 +1,4 @@
-"""One sanitiser (hid.io.finite.clean), one policy per format: each policy against the
+"""One sanitiser (hid.data.finite.clean), one policy per format: each policy against the
 output the format's reader expects, written out by hand here."""
 
 import json
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import tomli_w
 
-from hid.io.finite import NONFINITE, clean
+from hid.data.finite import NONFINITE, clean
 
 NAN, INF = float("nan"), float("inf")
 #: one value of every kind the writers meet: numpy scalars and arrays, None, non-finite

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from hid.datasets.recording import FRF, Channel, Recording, Session
+from hid.data.recording import FRF, Channel, Recording, Session
 from hid.errors import DataFormatError, MissingChannelError, OutputExistsError
 from hid.io.mcap import (
     ChannelInfo,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.io.csv_io import read_timeseries_csv, write_recording_csv
 from hid.io.readers import read
 

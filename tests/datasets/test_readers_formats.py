@@ -4,7 +4,7 @@
 import numpy as np
 import pytest
 
-from hid.datasets.recording import FRF, Channel, Recording, Session
+from hid.data.recording import FRF, Channel, Recording, Session
 from hid.io.lvm_io import write_lvm
 from hid.io.readers import read
 from hid.io.tdms_io import write_tdms

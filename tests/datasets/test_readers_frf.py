@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.io.frf_io import read_frf_csv, write_frf_csv, write_zma
 from hid.io.readers import read
 

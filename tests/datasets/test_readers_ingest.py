@@ -5,9 +5,9 @@ import hashlib
 import numpy as np
 import pytest
 
+from hid.data.recording import FRF, Channel, Recording, Session
 from hid.datasets.info import info
 from hid.datasets.ingest import ingest
-from hid.datasets.recording import FRF, Channel, Recording, Session
 from hid.errors import OutputExistsError
 from hid.io.csv_io import write_session_csv
 from hid.io.frf_io import write_frf_csv, write_zma

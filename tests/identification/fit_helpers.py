@@ -8,7 +8,7 @@ of a stated variance.
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Channel, Recording
+from hid.data.recording import FRF, Channel, Recording
 from hid.models import thesis_actuator
 
 OUT = {"displacement": 0, "velocity": 1, "acceleration": 2, "current": 3}

@@ -12,7 +12,7 @@ from decay_truth import FS, QUANTUM, K, M, free, record
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.errors import DataFormatError
 from hid.identification.decay import analyse_recording
 from hid.identification.fit import fit

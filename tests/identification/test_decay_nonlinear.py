@@ -25,7 +25,7 @@ from ring_truth import (
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.errors import DataFormatError
 from hid.identification.decay import analyse_recording
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from decay_truth import FS, QUANTUM, K, M, record, textbook
 
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.identification.decay import analyse_recording
 
 #: accuracy the issue asks for (k, c_m relative), and at 20 dB SNR

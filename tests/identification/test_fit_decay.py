@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fit_helpers import coulomb_decay, decay_signal
 
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.errors import DataFormatError
 from hid.identification.decay import analyse_recording, analyse_segment
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fit_helpers import multisine, recording, thesis, true_path
 
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.errors import MissingChannelError
 from hid.identification.frf_estimation import (
     blocks_of,

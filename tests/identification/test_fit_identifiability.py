@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fit_helpers import noisy_frf, thesis
 
-from hid.datasets.recording import Session
+from hid.data.recording import Session
 from hid.identification.fit import fit
 from hid.identification.identifiability import analyse
 from hid.identification.problem import DecayItem, FRFItem, Problem

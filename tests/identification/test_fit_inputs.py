@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fit_helpers import decay_signal, multisine, noisy_frf, recording, thesis
 
-from hid.datasets.recording import Channel, Recording, Session
+from hid.data.recording import Channel, Recording, Session
 from hid.identification import inputs
 from hid.identification.fit import fit
 from hid.identification.frf_estimation import amplitude_dependence, estimate_frfs

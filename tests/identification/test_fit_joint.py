@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from fit_helpers import multisine, noisy_frf, recording, thesis
 
-from hid.datasets.recording import Session
+from hid.data.recording import Session
 from hid.errors import ConvergenceError, DataFormatError, IdentifiabilityError
 from hid.identification.fit import fit
 from hid.models.params import thesis_parameters
@@ -131,7 +131,7 @@ def test_unidentifiable_parameters_get_no_std():
 
 
 def test_hydraulic_actuator_fit():
-    from hid.datasets.recording import FRF
+    from hid.data.recording import FRF
     from hid.models.hydraulic import HydraulicActuator
 
     truth = dict(K_act=2e9, p=80.0, zeta_a=0.15, omega_a=180.0)
@@ -150,7 +150,7 @@ def test_hydraulic_actuator_fit():
 
 def test_extended_coil_model():
     """Z = R + L s + R2 L2 s / (R2 + L2 s) + Bl^2 s / (m s^2 + c s + k), with added mass."""
-    from hid.datasets.recording import FRF
+    from hid.data.recording import FRF
 
     a = thesis()
     rng = np.random.default_rng(9)

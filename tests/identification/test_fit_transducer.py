@@ -20,7 +20,7 @@ from transducer_gen import (
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.errors import DataFormatError, IdentifiabilityError
 from hid.identification.fit import fit
 from hid.identification.fit_types import ThieleSmall

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from fit_helpers import decay_signal, noisy_frf, thesis
 
-from hid.datasets.recording import Channel, Recording
+from hid.data.recording import Channel, Recording
 from hid.identification.fit import fit
 from hid.identification.fit_types import (
     TS_EXTRA_KEYS,

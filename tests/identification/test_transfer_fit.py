@@ -49,7 +49,7 @@ def test_noisy_lines_give_the_poles_within_two_percent():
 
 
 def test_fit_writes_a_transfer_file_the_loop_reads(tmp_path):
-    from hid.models.transfer_system import read_transfer
+    from hid.io.transferfile import read_transfer
 
     num, den = signal.zpk2tf([], [-300, -400 + 300j, -400 - 300j], 1.2e8)
     f = np.geomspace(1, 300, 100)

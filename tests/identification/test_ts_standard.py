@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.identification.fit import fit
 
 #: the issue's done-when spread: relative, except Re (ohm of the DC value)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 
 #: the added masses of the woofer session (kg), as in the issue's measurement
 ADDED_MASSES = (0.0, 8.017e-3, 16.048e-3)

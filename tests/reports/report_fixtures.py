@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.io.fileio import sha256_file
 from hid.io.frf_io import write_frf_csv
 from hid.io.paramfile import write_params

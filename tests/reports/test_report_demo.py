@@ -133,13 +133,15 @@ def test_missing_or_broken_steps_are_visible_notes(tmp_path):
     res = DemoResult(tmp_path, {k: tmp_path / n for k, n in FILES.items()},
                      skipped={"fit": "hid fit is not available in this build",
                               "simulate": "not run because the design step did not complete"})
-    doc = demo_document(res, {"ingest": None, "fit": None, "design": object(),
-                              "simulate": None})
+    doc, failed = demo_document(
+        {"ingest": None, "fit": None, "design": object(), "simulate": None},
+        out_dir=res.out_dir, files=res.files, commands=res.commands, timings=res.timings,
+        summaries=res.summaries, skipped=res.skipped)
     text = render_html(doc)
     assert text.count('class="skipped"') >= 4  # overview list + three sections
     assert "hid fit is not available in this build" in text
     assert "could not be drawn (AttributeError" in text
-    assert "report design" in res.skipped
+    assert list(failed) == ["report design"] and "AttributeError" in failed["report design"]
 
 
 def test_the_equivalent_design_command_gives_the_demos_design(demo_run, tmp_path):

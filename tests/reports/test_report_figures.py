@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.design.design import design
 from hid.models.electromagnetic import EMActuator
 from hid.models.params import thesis_parameters

@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.io.frf_io import write_frf_csv
 from hid.io.paramfile import write_params
 from hid.models.params import thesis_parameters

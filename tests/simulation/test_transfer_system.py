@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from hid.errors import SchemaError
+from hid.io.transferfile import read_transfer
 from hid.models.hydraulic import HydraulicActuator
-from hid.models.transfer_system import read_transfer, transfer_from_dict
+from hid.models.transfer_system import transfer_from_dict
 from hid.simulation import vrths as V
 
 #: two realisations of one transfer function, evaluated exactly

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Channel, Recording, Session
-from hid.datasets.validate import check_finite
+from hid.data.recording import FRF, Channel, Recording, Session
+from hid.data.validate import check_finite
 from hid.errors import DataFormatError, MissingChannelError
 from hid.io.mcap.cdr import BLOCK_HEAD, decode_arrays
 from hid.io.mcap.chunks import Source, check_frame, guard, opened, topic_messages

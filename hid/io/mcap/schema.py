@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from hid.data.finite import clean
 from hid.errors import DataFormatError
-from hid.io.finite import clean
 
 FORMAT = "hid.session/1"
 SCHEMA_ENCODING = "ros2msg"

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import FRF, Channel, Recording, Session
+from hid.data.recording import FRF, Channel, Recording, Session
 from hid.errors import DataFormatError
 from hid.io.fileio import atomic_output
 from hid.io.mcap.cdr import BLOCK_HEAD, encode_arrays
@@ -111,7 +111,7 @@ class SessionWriter:
     def __enter__(self) -> SessionWriter:
         from mcap.writer import Writer
 
-        from hid import __version__
+        from hid.version import __version__
 
         self._stack = contextlib.ExitStack()
         try:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import MODES, ROLES, STIMULI, Channel, Recording
+from hid.data.recording import MODES, ROLES, STIMULI, Channel, Recording
 from hid.errors import DataFormatError, Fix, UnitError
 from hid.units import quantity_factor, unit_factor
 

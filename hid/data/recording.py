@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from hid.arguments import check_array, check_real, check_text, shown
+from hid.data.finite import clean
 from hid.errors import DataFormatError, MissingChannelError
-from hid.io.finite import clean
 
 ROLES = ("stimulus", "displacement", "velocity", "current", "acceleration", "force")
 #: further roles for computed channels (simulation outputs); readers accept only ROLES
@@ -31,7 +31,7 @@ MODE_LETTER = {"voltage": "v", "current": "c", "current-off": "o"}
 
 def plain(obj: Any) -> Any:
     """A JSON-safe copy of a metadata value: numpy to Python, keys to str, else str();
-    non-finite numbers are kept (:func:`hid.io.finite.clean`, policy ``"keep"``)."""
+    non-finite numbers are kept (:func:`hid.data.finite.clean`, policy ``"keep"``)."""
     return clean(obj, "keep", other="str")
 
 
