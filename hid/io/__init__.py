@@ -5,7 +5,8 @@ Recordings: :mod:`~hid.io.csv_io`, :mod:`~hid.io.lvm_io`, :mod:`~hid.io.tdms_io`
 ZMA) and :mod:`~hid.io.mcap` (the native ``hid.session/1`` MCAP), all reached through
 :func:`~hid.io.readers.read` / :func:`~hid.io.readers.read_many`. TOML documents:
 :mod:`~hid.io.paramfile` (parameters), :mod:`~hid.io.structfile` (structures),
-:mod:`~hid.io.designfile` (designs), with the shared helpers in :mod:`~hid.io.tomldoc`.
+:mod:`~hid.io.designfile` (designs), :mod:`~hid.io.transferfile` (transfer systems),
+with the shared helpers in :mod:`~hid.io.tomldoc`.
 Run files: :mod:`~hid.io.runfile` (a simulation result as MCAP/CSV). Safe output:
 :mod:`~hid.io.fileio` (atomic writes, no overwrite without ``force``;
 :func:`~hid.io.fileio.check_output` refuses a bad output path before any work).
