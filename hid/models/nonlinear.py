@@ -20,7 +20,9 @@ I-modification would assume) and, when it is linear, the equivalent
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from hid.errors import SchemaError
 from hid.models.specimens import Specimen
@@ -110,19 +112,67 @@ class CoulombFriction:
         return None
 
 
-KINDS = ("spring", "msd", "stiffening", "contact", "friction")
+@dataclass(frozen=True)
+class SpecimenKind:
+    """One specimen a rehearsal can name: how to build it and what it takes.
+
+    ``build(k, **options)`` returns the specimen object (anything with ``force``,
+    ``initial_stiffness``, ``linear`` and ``kind``, like the classes above, and
+    ``tangent_stiffness`` for a gain schedule); ``k`` is the structure's
+    physical stiffness, the (initial) stiffness of kinds that have one.
+    """
+
+    name: str
+    build: Callable[..., Any]
+    summary: str
+    options: tuple[str, ...] = ()
+
+
+_KINDS: dict[str, SpecimenKind] = {}
+
+
+def register_specimen(name: str, build: Callable[..., Any], summary: str,
+                      options: tuple[str, ...] = ()) -> SpecimenKind:
+    """Make ``name`` a specimen that ``hid.simulate(specimen=name)`` and ``hid simulate
+    --specimen name`` build: the one registration a new specimen needs.
+
+    A kind the compiled kernel (:mod:`hid.simulation.compiled`) does not know runs on the
+    Python path; the CLI's help and the error for an unknown name list every registered
+    kind.
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise SchemaError(f"register_specimen: name {name!r} must be an identifier")
+    if not callable(build):
+        raise SchemaError(f"register_specimen: build for '{name}' must be callable")
+    kind = SpecimenKind(name, build, summary, tuple(options))
+    _KINDS[name] = kind
+    return kind
+
+
+def specimen_kinds() -> tuple[str, ...]:
+    """The names of every registered specimen, in registration order."""
+    return tuple(_KINDS)
 
 
 def make_specimen(kind: str, k: float = 0.0, **opts: float):
     """A specimen by name; ``k`` is the (initial) stiffness where the kind has one."""
-    if kind == "spring":
-        return LinearSpecimen(K=k)
-    if kind == "msd":
-        return LinearSpecimen(K=k, C=opts.get("c", 0.0), M=opts.get("m", 0.0))
-    if kind == "stiffening":
-        return StiffeningSpring(k, opts.get("x_ref", INCH))
-    if kind == "contact":
-        return Contact(k if k > 0 else 5670.0, opts.get("gap", 0.0))
-    if kind == "friction":
-        return CoulombFriction(opts.get("F_c", 9.0), opts.get("v_s", 1e-3), opts.get("c", 0.0))
-    raise SchemaError(f"unknown specimen '{kind}'; use one of {', '.join(KINDS)}")
+    entry = _KINDS.get(kind) if isinstance(kind, str) else None
+    if entry is None:
+        raise SchemaError(f"unknown specimen '{kind}'; use one of {', '.join(_KINDS)}")
+    return entry.build(k, **opts)
+
+
+register_specimen("spring", lambda k, **o: LinearSpecimen(K=k),
+                  "the structure's physical spring, linear")
+register_specimen("msd", lambda k, **o: LinearSpecimen(K=k, C=o.get("c", 0.0),
+                                                       M=o.get("m", 0.0)),
+                  "mass-spring-damper F = M a + C v + K x", ("c", "m"))
+register_specimen("stiffening", lambda k, **o: StiffeningSpring(k, o.get("x_ref", INCH)),
+                  "stiffening spring of section 7.3.2, k1 (1 + 2|x|/x_ref)", ("x_ref",))
+register_specimen("contact", lambda k, **o: Contact(k if k > 0 else 5670.0, o.get("gap", 0.0)),
+                  "one-sided contact of experiment 2 (6.6.2)", ("gap",))
+register_specimen("friction", lambda k, **o: CoulombFriction(o.get("F_c", 9.0),
+                                                             o.get("v_s", 1e-3),
+                                                             o.get("c", 0.0)),
+                  "smoothed Coulomb friction damper of experiment 3 (6.6.3)",
+                  ("F_c", "v_s", "c"))

@@ -28,7 +28,7 @@ from hid.arguments import check_mapping, named
 from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.io.specimenfile import is_specimen_file, read_specimen
 from hid.models.electromagnetic import EMActuator
-from hid.models.nonlinear import LinearSpecimen, make_specimen
+from hid.models.nonlinear import LinearSpecimen, make_specimen, specimen_kinds
 from hid.models.structure import Structure
 from hid.simulation import compiled, metrics
 from hid.simulation.actuator import discretize
@@ -78,10 +78,10 @@ def _specimen(specimen, structure: Structure, opts: dict | None):
     if specimen is None or isinstance(specimen, str):
         opts = check_mapping(SimulationError, named("specimen_options"), opts, numbers=True)
         return make_specimen(specimen or "spring", structure.physical_stiffness, **opts)
-    if not all(hasattr(specimen, a) for a in ("force", "initial_stiffness", "linear")):
+    if not all(hasattr(specimen, a) for a in ("force", "initial_stiffness", "linear", "kind")):
         raise SimulationError(f"specimen: a {type(specimen).__name__} is not a specimen; give "
-                              "'spring', 'msd', 'stiffening', 'contact', 'friction' or a "
-                              "specimen object of hid.models.nonlinear")
+                              f"one of {', '.join(specimen_kinds())} or a specimen object "
+                              "of hid.models.nonlinear")
     return specimen
 
 
