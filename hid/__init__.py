@@ -5,7 +5,7 @@ controller gains and feedforward, rehearse the hybrid test in simulation and rep
 
     import hid
 
-    session = hid.read("session.mcap")                      # or CSV, TDMS, LVM, UFF58, ZMA
+    session = hid.read("session.mcap")                      # or any of hid.io.formats
     fit = hid.fit(session)                                  # FitResult; fit.write("p.toml")
     st = hid.example_structure()                            # or hid.read_structure(path)
     des = hid.design(fit, structure=st, dt=1e-3)            # DesignResult

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from hid.cli import readopts
 from hid.cli.common import (
     check_output,
     err,
@@ -34,9 +35,8 @@ def command(
     known: list[str] = typer.Option(None, "--known", help="Fix a parameter: NAME=VALUE (SI)."),
     band: str = typer.Option(None, "--band", help="Fit band LO:HI in Hz, e.g. 0.5:40; decays "
                              "are band-passed (zero phase) to it, to pick one mode."),
-    mapping: list[str] = typer.Option(
-        None, "--map", help="MATLAB .mat files: VAR=ROLE:UNIT, e.g. Fe.Out.Acc[1]="
-        "acceleration:m/s^2, time=Fe.t, mode=current-off, or a TOML mapping file."),
+    mapping: list[str] = readopts.map_option(),
+    fs: float = readopts.fs_option(),
     added_mass: list[str] = typer.Option(
         None, "--added-mass", help="FILE=MASS: mass (kg, or '8.017 g') added in that file."),
     params_in: Path = typer.Option(None, "--params", help="Start from (and keep 'known' "
@@ -76,7 +76,7 @@ def command(
     area = parse_quantity(sd, "area", "--sd") if sd else None
     with progress_bar("fitting") as update:
         result = fit([str(p) for p in data], known=kn, band=rng, added_mass=masses,
-                     mapping=_mapping(mapping),
+                     mapping=readopts.mapping(mapping, fs),
                      params_in=str(params_in) if params_in else None, actuator=actuator,
                      extended_coil=extended_coil, strict=strict, coil=coil, creep=creep,
                      fit_delays=fit_delays, sd=area,
@@ -131,14 +131,6 @@ def _number(name: str, value: str) -> float:
     except ValueError:
         raise SchemaError(f"--known {name}={value}: not a number (SI units, e.g. "
                           "R=3.58)") from None
-
-
-def _mapping(items: list[str] | None):
-    if not items:
-        return None
-    from hid.io.mat_io import parse_map
-
-    return parse_map(items)
 
 
 def _table(result) -> None:

@@ -165,33 +165,73 @@ def _read_lines(p: Path) -> list[str]:
 _UNIT_IN_HEADER = re.compile(r"\[(?P<u>[^\]]+)\]|\((?P<p>[^)]+)\)|_(?P<s>g|m_s2|m_s\^2)$")
 
 
-def read_accel_csv(path: str | os.PathLike, unit: str | None = None) -> GroundMotion:
-    """Read a two-column accelerogram: time (s) and acceleration, optional header row.
+def read_accel_csv(path: str | os.PathLike, unit: str | None = None, fs: float | None = None,
+                   column: int | str | None = None) -> GroundMotion:
+    """Read an accelerogram: time (s) and acceleration columns, optional header row.
 
-    The unit comes from ``unit`` or the header (``accel [g]``, ``acc (g)``, ``accel_g``);
-    with neither it is an error. Times must start anywhere and step uniformly.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The record (CSV, semicolon, tab or blank separated).
+    unit : str, optional
+        The acceleration unit (``g``, ``m/s^2``, ``cm/s^2``, ``gal``); default: from the
+        header (``accel [g]``, ``acc (g)``, ``accel_g``, ``accel_m_per_s2``); with neither
+        it is an error.
+    fs : float, optional
+        The sample rate in Hz of a record without time column (every column is then an
+        acceleration; the first, or ``column``, is read).
+    column : int or str, optional
+        The acceleration column: its header name or its position counted from 1
+        (default: the second column, or the first without time column).
+
+    Returns
+    -------
+    GroundMotion
+        The record in m/s^2, uniformly sampled.
     """
     p = Path(path)
     lines = _read_lines(p)
-    first = 0
-    header_unit = None
+    first, cols = 0, []
     if not _numeric(lines[0]):
         first = 1
-        cols = [c.strip() for c in re.split(r"[,;\t]", lines[0])]
-        if len(cols) >= 2:
-            header_unit = _header_unit(cols[1])
-    rows, line_no = _rows(lines, first, p)
-    unit = unit or header_unit
+        cols = [c.strip().strip('"') for c in re.split(r"[,;\t]", lines[0])]
+    rows, line_no = _rows(lines, first, p, 1 if fs is not None else 2)
+    j = _accel_column(cols, column, fs, rows.shape[1], p)
+    unit = unit or (_header_unit(cols[j]) if j < len(cols) else None)
     if unit is None:
         raise DataFormatError(f"{p}: the acceleration unit is not stated; name the column "
-                              "'accel [g]' (or [m/s^2]) or pass the unit")
-    t, a = rows[:, 0], rows[:, 1]
-    dt = _uniform_step(t, p, line_no)
+                              "'accel [g]' (or [m/s^2]), or give the unit (unit='g' from "
+                              "Python)")
+    a = rows[:, j]
+    if fs is not None:
+        if not (isinstance(fs, int | float) and 0 < fs < np.inf):
+            raise DataFormatError(f"{p}: fs = {fs!r} must be a sample rate in Hz > 0")
+        dt = 1.0 / float(fs)
+    else:
+        dt = _uniform_step(rows[:, 0], p, line_no)
     bad = ~np.isfinite(a)
     if bad.any():
         raise DataFormatError(f"{p}: line {line_no[int(np.argmax(bad))]}: the acceleration is "
                               "not finite; fix or remove that sample")
     return GroundMotion(dt, a * _accel_factor(unit, str(p)), p.stem, str(p), unit)
+
+
+def _accel_column(cols: list[str], column: int | str | None, fs: float | None, width: int,
+                  p: Path) -> int:
+    """The 0-based index of the acceleration column."""
+    if column is None:
+        return 0 if fs is not None else 1
+    if isinstance(column, str) and not column.strip().isdigit():
+        if column not in cols:
+            raise DataFormatError(f"{p}: no column '{column}' (the header has: "
+                                  f"{', '.join(repr(c) for c in cols) or 'no names'})")
+        return cols.index(column)
+    j = int(column) - 1
+    if not 0 <= j < width or (fs is None and j == 0):
+        time = ", the first is time" if fs is None else ""
+        raise DataFormatError(f"{p}: column {column} is not an acceleration column of the "
+                              f"{width} (counted from 1{time})")
+    return j
 
 
 def _fields(line: str) -> list[str]:
@@ -214,30 +254,35 @@ def _numeric(line: str) -> bool:
 
 def _header_unit(col: str) -> str | None:
     m = _UNIT_IN_HEADER.search(col.strip())
-    if m is None:
-        return None
-    u = m.group("u") or m.group("p") or m.group("s")
-    return {"m_s2": "m/s^2", "m_s^2": "m/s^2"}.get(u, u)
+    if m is not None:
+        u = m.group("u") or m.group("p") or m.group("s")
+        return {"m_s2": "m/s^2", "m_s^2": "m/s^2"}.get(u, u)
+    from hid.io.headers import split_unit  # accel_m_per_s2, acc_cm_per_s2
+
+    return split_unit(col)[1]
 
 
-def _rows(lines: list[str], first: int, p: Path) -> tuple[np.ndarray, list[int]]:
+def _rows(lines: list[str], first: int, p: Path, need: int = 2
+          ) -> tuple[np.ndarray, list[int]]:
     out, numbers = [], []
     for i, line in enumerate(lines[first:], start=first + 1):
         if not line.strip():
             continue
         toks = _fields(line)
-        if len(toks) < 2:
+        if len(toks) < need:
             raise DataFormatError(f"{p}: line {i}: expected time and acceleration, found "
-                                  f"{len(toks)} value(s); a time step is missing")
+                                  f"{len(toks)} value(s); a time step is missing (a record "
+                                  "without time column needs its sample rate fs)")
         try:
-            out.append((float(toks[0]), float(toks[1])))
+            out.append([float(t) for t in toks])
             numbers.append(i)
         except ValueError:
             raise DataFormatError(f"{p}: line {i}: '{line.strip()[:40]}' is not numeric") \
                 from None
     if len(out) < 2:
         raise DataFormatError(f"{p}: needs at least two samples")
-    return np.array(out), numbers
+    width = min(len(r) for r in out)
+    return np.array([r[:width] for r in out]), numbers
 
 
 def _uniform_step(t: np.ndarray, p: Path, line_no: list[int]) -> float:

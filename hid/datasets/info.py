@@ -104,10 +104,11 @@ def _file_summary(f: FileInfo) -> dict[str, Any]:
 def _mat_hint(f: FileInfo) -> list[str]:
     if f.format != "mat" or f.session.recordings:
         return []
-    from hid.io.mat_io import EXAMPLE, MAP
+    from hid.io.mat_io import MAP, example
 
+    held = {v["name"]: tuple(v["shape"]) for v in f.variables}
     return [Advice(f"{f.path}: a MATLAB file names no roles; give them with ", MAP, ", e.g. ",
-                   EXAMPLE)]
+                   example(held))]
 
 
 def recording_summary(r: Recording) -> dict[str, Any]:
@@ -134,13 +135,18 @@ def frf_summary(q: FRF) -> dict[str, Any]:
 
 
 def info(paths: Iterable[str | os.PathLike] | str | os.PathLike, resample: bool = False,
-         progress: Callable[[float], None] | None = None, mapping=None) -> InfoResult:
+         progress: Callable[[float], None] | None = None, mapping=None,
+         fs: float | None = None) -> InfoResult:
     """Read each file (strictly, as ``ingest`` does) and describe what it holds.
 
     ``progress(fraction)`` is called after each file. A MATLAB file lists its variables;
-    with ``mapping`` (roles and units) it is read as a recording too.
+    with ``mapping`` (roles and units) it is read as a recording too. ``mapping`` and
+    ``fs`` name the columns and the sample rate a file does not (:func:`hid.io.read`).
     """
+    from hid.io.columnmap import as_mapping
     from hid.io.readers import detect_format, read
+
+    mapping = as_mapping(mapping, fs)
 
     if isinstance(paths, str | os.PathLike):
         paths = [paths]
@@ -150,10 +156,11 @@ def info(paths: Iterable[str | os.PathLike] | str | os.PathLike, resample: bool 
         if detect_format(p) == "mat":
             from hid.io.mat_io import variables
 
-            s = read(p, mapping=mapping) if mapping else Session(source=str(p))
+            s = read(p, mapping=mapping) if mapping and mapping.get("channels") else \
+                Session(source=str(p))
             result.files.append(FileInfo(str(p), "mat", s, variables(p)))
         else:
-            s = read(p, resample)
+            s = read(p, resample, mapping)
             result.files.append(FileInfo(str(p), detect_format(p), s))
         if progress:
             progress((k + 1) / len(paths))

@@ -55,11 +55,14 @@ class IngestResult:
 
 def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str | os.PathLike,
            force: bool = False, resample: bool = False,
-           progress: Callable[[float], None] | None = None) -> IngestResult:
+           progress: Callable[[float], None] | None = None, mapping=None,
+           fs: float | None = None) -> IngestResult:
     """Read, validate and write ``paths`` into one session MCAP at ``output``.
 
     ``progress(fraction)`` is called after each input is read (reading is ~80 % of the
-    work) and when the MCAP is written.
+    work) and when the MCAP is written. ``mapping`` and ``fs`` name the columns (or MATLAB
+    variables) and the sample rate the files do not (:func:`hid.io.read`), so a MATLAB
+    file or a CSV without time column becomes a session too.
     """
     from hid.io import mcap
     from hid.io.readers import read_many
@@ -73,11 +76,13 @@ def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str |
     check_not_input(output, paths, "output")
     out = check_writable(output, force)
     session = read_many(paths, resample,
-                        progress=(lambda f: progress(0.8 * f)) if progress else None)
+                        progress=(lambda f: progress(0.8 * f)) if progress else None,
+                        mapping=mapping, fs=fs)
     provenance = {
         "tool": "hid ingest", "hid_version": __version__,
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "options": {"resample": resample},
+        "options": {"resample": resample, **({"fs": fs} if fs is not None else {}),
+                    **({"mapping": _plain_map(mapping)} if mapping is not None else {})},
         "inputs": [{"path": str(p), "sha256": sha256_file(p)} for p in paths],
     }
     session.metadata.pop("provenance", None)
@@ -86,3 +91,12 @@ def ingest(paths: Iterable[str | os.PathLike] | str | os.PathLike, output: str |
     if progress:
         progress(1.0)
     return IngestResult(out, session, provenance)
+
+
+def _plain_map(mapping) -> object:
+    """The mapping as the provenance stores it (JSON-safe)."""
+    from hid.io.columnmap import as_mapping
+
+    mp = as_mapping(mapping) or {}
+    return {k: ({c: list(v) for c, v in val.items()} if k == "channels" else val)
+            for k, val in mp.items()}

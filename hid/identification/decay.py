@@ -200,7 +200,7 @@ def build(t: np.ndarray, x: np.ndarray, sf: ds.SineFit, sigma: float, where: str
                  float(q0), float(q1), z_exact, z_51, n_cyc, pt, pu, kind, rss, sf.rms, sigma,
                  quantity=quantity, cov=np.array(c2), amplitude_m=float(np.hypot(b, c)))
     d.explained = explained(x, fitted, baseline)
-    d.warnings, d.notes = misfit(d, where)
+    d.warnings, d.notes = misfit(d, where, band)
     d.backbone = bb.backbone(x - baseline, fs_of(t), sf.order, d.f_d, d.zeta, sigma, band)
     if d.notes and len(d.backbone):
         d.notes[0] += f" ({d.backbone.span()})"

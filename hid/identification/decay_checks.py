@@ -60,7 +60,8 @@ def _residual_peak(d: DecayFit) -> float:
     return float(f[1 + np.argmax(spec[1:])])
 
 
-def misfit(d: DecayFit, where: str) -> tuple[list[str], list[str]]:
+def misfit(d: DecayFit, where: str, band: tuple[float, float] | None = None
+           ) -> tuple[list[str], list[str]]:
     """(warnings, notes) of a decay whose residual stands far above the noise.
 
     The fit is judged against the signal (the fraction of it explained) and against the
@@ -100,8 +101,11 @@ def misfit(d: DecayFit, where: str) -> tuple[list[str], list[str]]:
                             "zeta are the best single damped sine over the decay"]
             cause = f"nonlinearity ({what})"
         else:
-            cause = Advice(f"another mode (residual at {fr:.4g} Hz, fitted f_d = {d.f_d:.4g} "
-                           "Hz); give ", BAND, " around the mode of interest")
+            other = f"another mode (residual at {fr:.4g} Hz, fitted f_d = {d.f_d:.4g} Hz)"
+            cause = Advice(other, "; give ", BAND, " around the mode of interest") \
+                if band is None else \
+                Advice(other, f"; the band {band[0]:g}-{band[1]:g} Hz given still passes it: "
+                       "narrow ", BAND, f" around {d.f_d:.4g} Hz, away from {fr:.4g} Hz")
     return [Advice(noted + "likely ", cause, "; this decay is not used")], []
 
 

@@ -36,7 +36,8 @@ def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actua
     for name, value in (known or {}).items():
         _known_value(name, value)
     _mapping("added_mass", added_mass, "added_mass={'impedance_mass.csv': 0.008017}")
-    _mapping("mapping", mapping, "mapping=hid.io.mat_io.parse_map([...])")
+    if not isinstance(mapping, list | tuple | str | os.PathLike):   # a list of COLUMN=ROLE
+        _mapping("mapping", mapping, "mapping=['V1=stimulus:V', 'V2=displacement:mm']")
     _mapping("estimation", estimation, "estimation={'nperseg': 1024}")
     _estimation(estimation or {})
     if band is not None:

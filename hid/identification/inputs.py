@@ -223,7 +223,7 @@ def _gather_one(g: Gathered, item, added: dict[str, float], **opts) -> None:
         g.inputs.append(FitInput(path=str(p), sha256=sha256_file(p)))
         if p.suffix.lower() == ".mcap" and _stream_mcap(g, p, added, **opts):
             return
-        item = read(p, mapping=g.mapping) if p.suffix.lower() == ".mat" else read(p)
+        item = read(p, mapping=g.mapping)
     if isinstance(item, Session):
         for rec in item.recordings:
             add_recording(g, rec, added, **opts)

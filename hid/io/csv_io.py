@@ -39,8 +39,8 @@ from typing import Any
 import numpy as np
 
 from hid.datasets import validate as V
-from hid.datasets.recording import FRF, Recording, Session
-from hid.errors import DataFormatError
+from hid.datasets.recording import FRF, ROLES, Recording, Session
+from hid.errors import DataFormatError, Fix, UnitError
 from hid.io.csv_table import (  # noqa: F401  (re-exported: csv_io's public helpers)
     RESERVED,
     CsvHead,
@@ -53,6 +53,7 @@ from hid.io.csv_table import (  # noqa: F401  (re-exported: csv_io's public help
 )
 from hid.io.fileio import atomic_dir, atomic_output, check_writable
 from hid.io.frf_io import is_frf_header, read_frf_csv, write_frf_csv
+from hid.io.headers import canonical
 from hid.units import quantity_factor
 
 #: relative disagreement allowed between a stated ``fs`` and the time column's rate
@@ -64,25 +65,40 @@ _TIME = re.compile(r"^\s*(?:time|t)\s*(?:\[(?P<unit>[^\]]*)\]|\((?P<paren>[^)]*)
 
 
 def read_timeseries_csv(path: str | os.PathLike, resample: bool = False,
-                        head: CsvHead | None = None) -> Recording:
-    """Read one CSV time-series file into a :class:`Recording` (SI samples)."""
+                        head: CsvHead | None = None, mapping: Any = None) -> Recording:
+    """Read one CSV time-series file into a :class:`Recording` (SI samples).
+
+    ``mapping`` (:mod:`hid.io.columnmap`) names the roles and units of columns the header
+    does not, the time column, or the sample rate ``fs`` of a file without time column.
+    """
+    from hid.io.columnmap import as_mapping
+
     head = head or scan_head(path)
+    mapping = as_mapping(mapping) or {"channels": {}}
     where = str(head.path)
-    t_col, t_factor = _time_column(head)
-    specs = _channel_specs(head, t_col)
+    names = [canonical(c, mapping) for c in head.header]
+    specs = _channel_specs(head, names)
     table = read_table(head)
     V.check_not_empty(len(table), where)
-    t = table[:, t_col] * t_factor
+    meta = dict(head.meta)
+    meta.update({k: mapping[k] for k in ("mode", "stimulus", "name") if k in mapping})
+    t_col, t_factor = _time_column(head, names, mapping, meta)
+    if t_col is None:
+        t = np.arange(len(table)) / float(mapping.get("fs") or meta.get("fs"))
+    else:
+        t = table[:, t_col] * t_factor
     tb = V.check_time(t, where, head.line_of)
     note = V.require_uniform(tb, t, where, resample, head.line_of)
-    meta = dict(head.meta)
-    fs = _stated_fs(meta.pop("fs", None), tb, where) if note is None else tb.fs
+    stated = meta.pop("fs", None) if "fs" not in mapping else mapping["fs"]
+    fs = _stated_fs(stated, tb, where) if note is None else tb.fs
     kwargs = V.apply_recording_keys(meta, where)
     chmeta = _channel_meta(meta)
     channels = []
     for j, spec in specs.items():
         ch = V.make_channel(spec, table[:, j], where, line_of=head.line_of,
-                            metadata=chmeta.get(spec.name))
+                            metadata=chmeta.get(spec.name),
+                            place=None if names[j] == head.header[j] else
+                            f"{where}: column '{head.header[j]}'")
         ch.original_unit = str(ch.metadata.pop("original_unit", ch.original_unit))
         if note is not None:
             ch.data = V.resample_uniform(t, ch.data, tb)
@@ -100,32 +116,69 @@ def read_timeseries_csv(path: str | os.PathLike, resample: bool = False,
     return rec
 
 
-def _time_column(head: CsvHead) -> tuple[int, float]:
-    for j, name in enumerate(head.header):
+def _time_column(head: CsvHead, names: list[str], mapping: dict[str, Any],
+                 meta: dict[str, Any]) -> tuple[int | None, float]:
+    for j, name in enumerate(names):
         m = _TIME.match(name)
         if m:
             unit = (m.group("unit") or m.group("paren") or m.group("suffix") or "s").strip()
-            return j, quantity_factor(unit, "time", f"{head.path}: column '{name}'")
+            return j, quantity_factor(unit, "time", f"{head.path}: column '{head.header[j]}'")
+    if mapping.get("fs") or meta.get("fs"):
+        return None, 1.0
+    cols = ", ".join(repr(c) for c in head.header)
+    first = head.header[0] if head.header else "COLUMN"
     raise DataFormatError(
-        f"{head.path}: line {head.header_line}: no time column (header is "
-        f"{head.delimiter.join(head.header)!r}); add 'time [s]' as the first column")
+        f"{head.path}: line {head.header_line}: no time column (columns {cols}); name it ",
+        Fix("mapping", repr([f"{first}=time:s"]), f"'{first}=time:s'", ""),
+        ", give the sample rate ", Fix("fs", "HZ", text=""),
+        ", or add 'time [s]' as the first column")
 
 
-def _channel_specs(head: CsvHead, t_col: int) -> dict[int, V.ColumnSpec]:
+def _channel_specs(head: CsvHead, names: list[str]) -> dict[int, V.ColumnSpec]:
     specs: dict[int, V.ColumnSpec] = {}
     seen: dict[str, str] = {}
-    for j, name in enumerate(head.header):
-        if j == t_col:
+    unknown = []
+    for j, (name, text) in enumerate(zip(names, head.header, strict=True)):
+        if _TIME.match(name) or name == "skip":
             continue
-        spec = V.parse_column(name, f"{head.path}: line {head.header_line}")
+        try:
+            spec = V.parse_column(name, f"{head.path}: line {head.header_line}")
+        except DataFormatError:
+            unknown.append(text)
+            continue
         if spec.name in seen:
             raise DataFormatError(
                 f"{head.path}: line {head.header_line}: columns '{seen[spec.name]}' and "
-                f"'{name}' are both channel '{spec.name}'; label one, e.g. "
+                f"'{text}' are both channel '{spec.name}'; label one, e.g. "
                 f"'{spec.role}:second [{spec.unit or 'unit'}]'")
-        seen[spec.name] = name
+        seen[spec.name] = text
         specs[j] = spec
+    if unknown:
+        _raise_unknown(head, names, unknown)
     return specs
+
+
+def _raise_unknown(head: CsvHead, names: list[str], unknown: list[str]) -> None:
+    """One error for every column no role was found for, with the mapping that names them
+    (and the sample rate, if there is no time column either)."""
+    from hid.io.headers import split_unit
+
+    guesses = iter(("stimulus:V", "displacement:mm", "current:A", "force:N"))
+    items = [f"{c}=ROLE" if split_unit(c)[1] else f"{c}={next(guesses, 'ROLE:UNIT')}"
+             for c in unknown]
+    timed = any(_TIME.match(n) for n in names)
+    which = (f"column '{unknown[0]}' has an unknown role" if len(unknown) == 1 else
+             f"columns {', '.join(repr(c) for c in unknown)} have unknown roles")
+    fixes = [Fix("mapping", repr(items), " --map ".join(items), "")]
+    if not timed:
+        fixes.append(Fix("fs", "HZ", text=""))
+    raise UnitError(
+        f"{head.path}: line {head.header_line}: {which}"
+        + ("" if timed else " and there is no time column")
+        + f"; name them '<role> [unit]' (role one of: {', '.join(ROLES)}) or map them "
+        "(ROLE may be skip), e.g. ",
+        *(p for k, f in enumerate(fixes) for p in ((" with ", f) if k else (f,))),
+        "" if timed else " (the sample rate; or map a time column COLUMN=time:s)")
 
 
 def _stated_fs(stated: Any, tb: V.TimeBase, where: str) -> float:
@@ -150,12 +203,16 @@ def _channel_meta(meta: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return out
 
 
-def read_csv(path: str | os.PathLike, resample: bool = False) -> Session:
-    """Read a CSV file: a time series, or an FRF table if it has a frequency column."""
+def read_csv(path: str | os.PathLike, resample: bool = False, mapping: Any = None) -> Session:
+    """Read a CSV file: a time series, or an FRF table if it has a frequency column
+    (``mapping``: the roles and units of its columns, see :mod:`hid.io.columnmap`)."""
+    from hid.io.columnmap import as_mapping
+
     head = scan_head(path)
-    if is_frf_header(head.header):
-        return Session(frfs=[read_frf_csv(path, head=head)], source=str(path))
-    return Session(recordings=[read_timeseries_csv(path, resample, head=head)],
+    mapping = as_mapping(mapping)
+    if is_frf_header(head.header, mapping):
+        return Session(frfs=[read_frf_csv(path, head=head, mapping=mapping)], source=str(path))
+    return Session(recordings=[read_timeseries_csv(path, resample, head=head, mapping=mapping)],
                    source=str(path))
 
 

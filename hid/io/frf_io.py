@@ -32,7 +32,7 @@ import numpy as np
 
 from hid.datasets import validate as V
 from hid.datasets.recording import FRF, ROLES
-from hid.errors import DataFormatError, HidNote, UnitError
+from hid.errors import DataFormatError, Fix, HidNote, UnitError
 from hid.io.csv_table import (
     CsvHead,
     format_meta_value,
@@ -42,39 +42,51 @@ from hid.io.csv_table import (
     scan_head,
 )
 from hid.io.fileio import write_text_atomic
+from hid.io.headers import frf_column, mapped, split_unit
 from hid.io.text import read_text
 from hid.units import quantity_factor, unit_factor
 
 FRF_ROLES = ROLES + ("voltage",)
-_COL = re.compile(r"^\s*(?P<name>[A-Za-z_ |]+?)\s*(?:\[(?P<unit>[^\]]*)\])?\s*$")
 _KNOWN = ("frequency", "real", "imag", "magnitude", "phase", "coherence", "variance")
 
 
-def is_frf_header(header: list[str]) -> bool:
-    """True if a CSV header row has a frequency column (an FRF table)."""
-    return any(_split(h)[0] == "frequency" for h in header)
+def is_frf_header(header: list[str], mapping: dict[str, Any] | None = None) -> bool:
+    """True if a CSV header row has a frequency column (an FRF table): ``frequency [Hz]``,
+    ``freq_hz``, ``f [Hz]``, ``Freq(Hz)``..., or one the mapping calls ``frequency``."""
+    return any(_column_name(h, mapping)[0] == "frequency" for h in header)
 
 
-def _split(text: str) -> tuple[str, str | None]:
-    m = _COL.match(text)
-    if not m:
-        return text.strip().lower(), None
-    unit = m.group("unit")
-    return m.group("name").strip().lower(), unit.strip() if unit else None
+def _column_name(text: str, mapping: dict[str, Any] | None) -> tuple[str, str | None]:
+    """The FRF column a header cell is (or its own name, lower case) and its unit."""
+    name, unit = split_unit(text)
+    given = mapped(text, mapping)
+    if given is not None:
+        return given[0], given[1] or unit
+    col = frf_column(name)
+    return (col or name.strip().lower()), unit
 
 
-def read_frf_csv(path: str | os.PathLike, head: CsvHead | None = None) -> FRF:
-    """Read a CSV FRF table into an :class:`FRF` (SI response)."""
+def read_frf_csv(path: str | os.PathLike, head: CsvHead | None = None,
+                 mapping: Any = None) -> FRF:
+    """Read a CSV FRF table into an :class:`FRF` (SI response); ``mapping`` may name the
+    columns and the ``input``/``output`` roles (:mod:`hid.io.columnmap`)."""
+    from hid.io.columnmap import as_mapping
+
     head = head or scan_head(path)
+    mapping = as_mapping(mapping) or {}
     where = str(head.path)
-    cols = _columns(head)
+    cols = _columns(head, mapping)
     table = read_table(head)
     V.check_not_empty(len(table), where, "frequency lines")
     meta = dict(head.meta)
+    meta.update({k: mapping[k] for k in ("input", "output", "mode", "name") if k in mapping})
+    if _is_impedance(cols) and "input" not in meta and "output" not in meta:
+        meta.update(input="current", output="voltage")   # a table in ohm is V/A
     inp, out = _role(meta, "input", head), _role(meta, "output", head)
+    stated = "mode" in head.meta or "mode" in mapping
     mode = V.normalize_mode(meta.pop("mode"), where) if "mode" in meta else "voltage"
-    problems = [] if "mode" in head.meta else ["amplifier mode not stated (add '# mode: ...'); "
-                                               "assumed voltage"]
+    problems = [] if stated else ["amplifier mode not stated (add '# mode: ...'); "
+                                  "assumed voltage"]
     freq = _frequency(table, cols, head)
     resp = _response(table, cols, head, out, inp)
     extra = {}
@@ -99,28 +111,44 @@ def read_frf_csv(path: str | os.PathLike, head: CsvHead | None = None) -> FRF:
                name, meta, where)
 
 
-def _columns(head: CsvHead) -> dict[str, tuple[int, str | None]]:
+def _is_impedance(cols: dict[str, tuple[int, str | None]]) -> bool:
+    units = [(u or "").strip().lower() for _, u in cols.values()]
+    return any(u in ("ohm", "ohms", "Ω", "mohm", "kohm") for u in units)
+
+
+def _columns(head: CsvHead, mapping: dict[str, Any] | None = None
+             ) -> dict[str, tuple[int, str | None]]:
     cols: dict[str, tuple[int, str | None]] = {}
     for j, text in enumerate(head.header):
-        name, unit = _split(text)
-        name = {"re": "real", "im": "imag", "mag": "magnitude", "|h|": "magnitude",
-                "freq": "frequency", "coh": "coherence"}.get(name, name)
+        name, unit = _column_name(text, mapping)
+        if name == "skip":
+            continue
         if name not in _KNOWN:
             raise UnitError(f"{head.path}: line {head.header_line}: column '{text}' is not an "
-                            f"FRF column; use: {', '.join(_KNOWN)}")
+                            f"FRF column; use: {', '.join(_KNOWN)}, or map it: ",
+                            Fix("mapping", repr([f"{text}=magnitude:ohm"]),
+                                f"'{text}=magnitude:ohm'", ""))
         cols[name] = (j, unit)
     has_ri = "real" in cols and "imag" in cols
     has_mp = "magnitude" in cols and "phase" in cols
     if not (has_ri or has_mp):
+        found = ", ".join(f"'{head.header[j]}' ({n})" for n, (j, _) in cols.items())
+        pair = ("real", "imag") if any(n in cols for n in ("real", "imag")) else \
+            ("magnitude", "phase")
+        missing = " and ".join(n for n in pair if n not in cols)
         raise DataFormatError(f"{head.path}: line {head.header_line}: an FRF table needs "
-                              "'real' and 'imag' columns, or 'magnitude' and 'phase [deg]'")
+                              "'real' and 'imag' columns, or 'magnitude' and 'phase [deg]'; "
+                              f"found {found}, missing {missing}")
     return cols
 
 
 def _role(meta: dict[str, Any], key: str, head: CsvHead) -> str:
     if key not in meta:
-        raise DataFormatError(f"{head.path}: no '# {key}: <role>' line; state the FRF's {key} "
-                              f"role, one of: {', '.join(FRF_ROLES)}")
+        cols = ", ".join(repr(c) for c in head.header)
+        raise DataFormatError(f"{head.path}: an FRF table (columns {cols}) with no '# {key}: "
+                              f"<role>' line; state the FRF's {key} role, one of: "
+                              f"{', '.join(FRF_ROLES)} (add the line, or give ",
+                              Fix("mapping", repr([f"{key}=ROLE"]), f"{key}=ROLE", ""), ")")
     role = str(meta.pop(key)).strip().lower()
     if role not in FRF_ROLES:
         raise UnitError(f"{head.path}: {key} role '{role}' is unknown; use one of: "

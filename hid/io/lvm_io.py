@@ -24,8 +24,9 @@ import numpy as np
 
 from hid.datasets import validate as V
 from hid.datasets.recording import Recording, Session
-from hid.errors import DataFormatError
+from hid.errors import DataFormatError, Fix
 from hid.io.fileio import write_text_atomic
+from hid.io.headers import column_spec, current_fs
 from hid.io.text import read_text
 
 MAGIC = "LabVIEW Measurement"
@@ -161,12 +162,14 @@ def _build(doc: _Lines, chead: dict[str, list[str]], names: list[str], names_lin
                                   f"column ({1.0 / fs:.6g} s); fix the channel header")
         x0 = chead.get("X0", ["0"])
         fs, t0 = fs_d, (_num(x0[0], doc, "X0") if x0 and x0[0] else 0.0)
+    elif t is None and current_fs():
+        fs, t0 = current_fs(), 0.0                 # the user's fs (--fs)
     elif t is None:
         raise DataFormatError(f"{where}: no Delta_X in the channel header and no X_Value column; "
-                              "the sample rate is unknown")
+                              "the sample rate is unknown; give ", Fix("fs", "HZ", text=""))
     channels = []
     for k, j in enumerate(yi):
-        spec = V.parse_column(names[j], f"{where}: line {names_line}")
+        spec = column_spec(names[j], f"{where}: line {names_line}")
         unit = spec.unit or (units[k] if k < len(units) and units[k] else None)
         ch = V.make_channel(spec, table[:, cols.index(j)], where, unit=unit, line_of=line_of)
         if note is not None and t is not None:

@@ -27,78 +27,52 @@ from typing import Any
 
 import numpy as np
 
-from hid.datasets.recording import MODES, ROLES, STIMULI, Channel, Recording, Session
+from hid.datasets.recording import Channel, Recording, Session
 from hid.errors import Advice, DataFormatError, Fix
 from hid.io.inputfile import reader_errors, regular_file
 from hid.units import to_si
 
-META_KEYS = ("time", "fs", "mode", "stimulus", "name")
 _VAR = re.compile(r"^([A-Za-z_][\w.]*)(?:\[(\d+)\])?$")
 #: the argument that maps variables to roles (``--map`` on the command line)
 MAP = Fix("mapping", text="")
-#: an example of it
-EXAMPLE = Fix("mapping", "{'channels': {'Fe.Out.Acc[1]': ('acceleration', 'm/s^2')}, "
-              "'time': 'Fe.t', 'mode': 'current-off'}",
-              "Fe.Out.Acc[1]=acceleration:m/s^2 --map time=Fe.t --map mode=current-off", "")
 FS = Fix("mapping", "{'fs': HZ}", "fs=HZ", "")
 
 
 def parse_map(items: list[str] | str) -> dict[str, Any]:
-    """``--map`` items (or one TOML file) -> {'channels': {VAR: (role, unit)}, meta...}."""
-    items = [items] if isinstance(items, str) else list(items)
-    if len(items) == 1 and items[0].lower().endswith(".toml"):
-        return _map_toml(Path(items[0]))
-    out: dict[str, Any] = {"channels": {}}
-    for it in items:
-        key, sep, value = it.partition("=")
-        key, value = key.strip(), value.strip()
-        if not sep or not key or not value:
-            raise DataFormatError(MAP, f" {it}: write VAR=ROLE:UNIT, e.g. ", EXAMPLE)
-        _put(out, key, value, Advice(MAP, f" {it}"))
-    return out
+    """``--map`` items (or one TOML file) -> {'channels': {VAR: (role, unit)}, meta...}
+    (:func:`hid.io.columnmap.parse_map`, shared by every reader)."""
+    from hid.io.columnmap import parse_map as parse
+
+    return parse(items)
 
 
 def _map_toml(path: Path) -> dict[str, Any]:
-    from hid.io.tomldoc import load_toml
+    from hid.io.columnmap import _map_toml as load
 
-    if not path.exists():
-        raise DataFormatError(MAP, f" {path}: no such file; give a TOML mapping or "
-                              "VAR=ROLE:UNIT")
-    doc = load_toml(path, "MAT channel map", DataFormatError)
-    out: dict[str, Any] = {"channels": {}}
-    for key, value in doc.items():
-        if key == "channels" and isinstance(value, dict):
-            for var, spec in value.items():
-                _put(out, var, str(spec), f"{path}: [channels] {var}")
-        else:
-            _put(out, key, str(value), f"{path}: {key}")
-    return out
-
-
-def _put(out: dict[str, Any], key: str, value: str, where: str) -> None:
-    if key in META_KEYS:
-        if key == "fs":
-            try:
-                out["fs"] = float(value)
-            except ValueError:
-                raise DataFormatError(where + ": fs must be a number in Hz") from None
-        elif key == "mode" and value not in MODES:
-            raise DataFormatError(where + f": mode must be one of {', '.join(MODES)}")
-        elif key == "stimulus" and value not in STIMULI:
-            raise DataFormatError(where + f": stimulus must be one of {', '.join(STIMULI)}")
-        else:
-            out[key] = value
-        return
-    role, _, unit = value.partition(":")
-    if role not in ROLES:
-        raise DataFormatError(where + f": role '{role}' is not one of {', '.join(ROLES)}")
-    if not _VAR.match(key):
-        raise DataFormatError(where + f": '{key}' is not a variable path (e.g. Fe.Out.Acc[1])")
-    out["channels"][key] = (role, unit.strip() or _SI[role])
+    return load(path)
 
 
 _SI = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2", "current": "A",
        "stimulus": "V", "force": "N"}
+#: a variable's role guessed from its last name, for the example in a hint
+_GUESS = (("acc", "acceleration:m/s^2"), ("disp", "displacement:m"), ("pos", "displacement:m"),
+          ("vel", "velocity:m/s"), ("curr", "current:A"), ("force", "force:N"),
+          ("volt", "stimulus:V"), ("stim", "stimulus:V"), ("cmd", "stimulus:V"))
+
+
+def example(names: dict[str, tuple[int, ...]]) -> Fix:
+    """A ``mapping`` example built from the file's own variables (name -> shape)."""
+    times = [n for n in names if n.rpartition(".")[2].lower() in ("t", "time")]
+    data = [n for n in names if n not in times]
+    if not data:
+        return Fix("mapping", "['VAR=ROLE:UNIT']", "VAR=ROLE:UNIT", "")
+    var = data[0]
+    shape = [d for d in names[var] if d > 1]
+    spec = f"{var}[1]" if len(shape) > 1 else var
+    last = var.rpartition(".")[2].lower()
+    role = next((r for key, r in _GUESS if key in last), "ROLE:UNIT")
+    items = [f"{spec}={role}"] + ([f"time={times[0]}"] if times else ["fs=HZ"])
+    return Fix("mapping", repr(items), " --map ".join(items), "")
 
 
 # -- loading ----------------------------------------------------------------------------
@@ -175,15 +149,23 @@ def _column(flat: dict[str, np.ndarray], spec: str, where: str) -> np.ndarray:
 
 def read_mat(path: str | os.PathLike, mapping: dict[str, Any] | None = None) -> Session:
     """A Session with one recording from the mapped variables (SI, validated)."""
+    from hid.io.columnmap import as_mapping
+
     p = Path(path)
+    mapping = as_mapping(mapping)
     if not mapping or not mapping.get("channels"):
-        names = ", ".join(v["name"] for v in variables(p)) or "none"
+        held = {v["name"]: tuple(v["shape"]) for v in variables(p)}
         raise DataFormatError(f"{p}: a MATLAB file names no roles; give them with ", MAP,
-                              f" (the file holds: {names}), e.g. ", EXAMPLE)
+                              f" (the file holds: {', '.join(held) or 'none'}), e.g. ",
+                              example(held))
     flat = _flat(load(p))
     chans = []
     for spec, (role, unit) in mapping["channels"].items():
         where = Advice(f"{p}: ", MAP, f" {spec}")
+        if role not in _SI:
+            raise DataFormatError(where, f": role '{role}' is not a channel of a recording; "
+                                  f"use one of {', '.join(_SI)}")
+        unit = unit or _SI[role]
         data = _column(flat, spec, where)
         values, si = to_si(data, unit, role, where)
         chans.append(Channel(spec, role, values, si, unit))

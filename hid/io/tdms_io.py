@@ -25,8 +25,9 @@ import numpy as np
 
 from hid.datasets import validate as V
 from hid.datasets.recording import Recording, Session
-from hid.errors import DataFormatError
+from hid.errors import DataFormatError, Fix
 from hid.io.fileio import atomic_output
+from hid.io.headers import column_spec, current_fs
 
 _SKIP_GROUP_PROPS = {"mode", "stimulus", "name"}
 
@@ -156,7 +157,7 @@ def _group(g: Any, p: Path, resample: bool) -> Recording:
     for c in chans:
         cprops = {k: _plain(v) for k, v in c.properties.items()}
         role_text = str(cprops.pop("hid_role", c.name))
-        spec = V.parse_column(role_text, f"{where}, channel '{c.name}'")
+        spec = column_spec(role_text, f"{where}, channel '{c.name}'")
         if "hid_role" in c.properties and c.name != spec.role:
             spec.label = c.name
         unit = cprops.pop("unit_string", None) or spec.unit
@@ -210,9 +211,12 @@ def _timebase(g: Any, chans: list, time_ch: list, where: str, resample: bool
             raise DataFormatError(f"{where}: wf_increment {inc} must be > 0")
         t0 = float(chans[0].properties.get("wf_start_offset", 0.0))
         return 1.0 / inc, t0, None, None
+    if not time_ch and current_fs():
+        return current_fs(), 0.0, None, None       # the user's fs (--fs)
     if not time_ch:
         raise DataFormatError(f"{where}: no wf_increment property and no 'time' channel; the "
-                              "sample rate is unknown (set wf_increment = 1/fs)")
+                              "sample rate is unknown (set wf_increment = 1/fs or give ",
+                              Fix("fs", "HZ", text=""), ")")
     tc = time_ch[0]
     unit = tc.properties.get("unit_string") or "s"
     from hid.units import quantity_factor

@@ -26,6 +26,7 @@ from hid.datasets.recording import FRF, Recording, Session
 from hid.errors import DataFormatError, UnitError
 from hid.io.fileio import atomic_output
 from hid.io.frf_io import FRF_ROLES, response_factor
+from hid.io.headers import column_spec
 
 SPEC_ROLE = {8: "displacement", 11: "velocity", 12: "acceleration", 9: "force", 13: "force"}
 ROLE_SPEC = {"displacement": 8, "velocity": 11, "acceleration": 12, "force": 13}
@@ -101,7 +102,7 @@ def _unit(s: dict, prefix: str) -> str:
 def _spec(s: dict, prefix: str, where: str) -> V.ColumnSpec:
     label = _label(s, prefix)
     if label:
-        return V.parse_column(label, where, extra_roles=("voltage",))
+        return column_spec(label, where, extra_roles=("voltage",))
     role = SPEC_ROLE.get(int(s.get(f"{prefix}_spec_data_type", 0)))
     if role is None:
         raise UnitError(f"{where}: no axis label and specific data type "

@@ -36,7 +36,7 @@ EM_PARAMETERS: dict[str, tuple[str, str, bool, bool]] = {
     "creep": ("1", "suspension creep (LOG model): 1/k(w) = (1/k)(1 - creep log10(jw/w_ref)),"
               " w_ref = 2 pi 1 Hz", True, False),
     "c": ("N s/m", "voltage-mode damping c = c_m + K_d (fitted when the data cannot split it)",
-          True, False),
+          False, False),   # >= 0 as c_m and K_d are: a negligible damping is fixed at 0
 }
 
 #: hydraulic actuator (thesis eq 3.12, 3.13)

@@ -35,8 +35,11 @@ def scaled(gm: GroundMotion, factor: float) -> GroundMotion:
                         gm.original_unit, {**gm.metadata, "scale": float(factor)})
 
 
-def read_record(path: str | Path) -> GroundMotion:
-    """A PEER .AT2 or CSV accelerogram (readers of :mod:`hid.datasets.ground_motion`)."""
+def read_record(path: str | Path, unit: str | None = None, fs: float | None = None,
+                column: int | str | None = None) -> GroundMotion:
+    """A PEER .AT2 or CSV accelerogram (readers of :mod:`hid.datasets.ground_motion`);
+    ``unit``, ``fs`` and ``column`` as :func:`~hid.datasets.ground_motion.read_accel_csv`
+    takes them (a CSV record only)."""
     from hid.io.inputfile import regular_file
 
     p = Path(path)
@@ -46,7 +49,7 @@ def read_record(path: str | Path) -> GroundMotion:
     regular_file(p, "ground-motion file")   # a FIFO would block the reader
     if p.suffix.lower() == ".at2":
         return read_at2(p)
-    return read_accel_csv(p)
+    return read_accel_csv(p, unit, fs, column)
 
 
 #: the keys each synthetic ground motion takes
@@ -133,8 +136,10 @@ def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: floa
     return GroundMotion(dt, acc, f"{kind} {f} Hz", "synthetic")
 
 
-def ground_motion(spec, dt: float = 1e-3) -> GroundMotion:
-    """A GroundMotion from a spec string (see the module doc) or pass one through."""
+def ground_motion(spec, dt: float = 1e-3, unit: str | None = None, fs: float | None = None,
+                  column: int | str | None = None) -> GroundMotion:
+    """A GroundMotion from a spec string (see the module doc) or pass one through; a
+    record file is read with ``unit``, ``fs`` and ``column`` (:func:`read_record`)."""
     if isinstance(spec, GroundMotion):
         return spec
     s = str(spec)
@@ -150,7 +155,7 @@ def ground_motion(spec, dt: float = 1e-3) -> GroundMotion:
             return synthetic(kind, *args)
         except SimulationError as exc:
             raise SimulationError(f"ground motion '{s}': {exc}") from None
-    return read_record(s)
+    return read_record(s, unit, fs, column)
 
 
 def on_grid(gm: GroundMotion, dt: float, duration: float | None = None

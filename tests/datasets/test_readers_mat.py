@@ -123,8 +123,11 @@ def test_a_mat_file_without_roles_names_mapping_from_python_and_map_from_the_cli
     with pytest.raises(DataFormatError) as err:
         read_mat(p)
     msg = str(err.value)
-    assert "give them with mapping" in msg and "mapping={'channels':" in msg
+    assert "give them with mapping" in msg and "mapping=['Fe.Out.Acc[1]=" in msg
     assert "--" not in msg
+    # the example names the file's own variables and is accepted as written
+    (rec,) = read(p, mapping=["Fe.Out.Acc[1]=acceleration:m/s^2", "time=Fe.t"]).recordings
+    assert rec.channels[0].name == "Fe.Out.Acc[1]" and rec.channels[0].role == "acceleration"
     res = runner.invoke(app, ["fit", str(p), "-o", str(tmp_path / "p.toml")])
     assert res.exit_code == 2
     assert "give them with --map" in res.stderr and "--map time=Fe.t" in res.stderr
