@@ -195,8 +195,8 @@ def read_accel_csv(path: str | os.PathLike, unit: str | None = None, fs: float |
     if not _numeric(lines[0]):
         first = 1
         cols = [c.strip().strip('"') for c in re.split(r"[,;\t]", lines[0])]
-    rows, line_no = _rows(lines, first, p, 1 if fs is not None else 2)
-    j = _accel_column(cols, column, fs, rows.shape[1], p)
+    j = _accel_column(cols, column, fs, p)
+    rows, line_no = _rows(lines, first, p, max(j + 1, 1 if fs is not None else 2))
     unit = unit or (_header_unit(cols[j]) if j < len(cols) else None)
     if unit is None:
         raise DataFormatError(f"{p}: the acceleration unit is not stated; name the column "
@@ -216,7 +216,7 @@ def read_accel_csv(path: str | os.PathLike, unit: str | None = None, fs: float |
     return GroundMotion(dt, a * _accel_factor(unit, str(p)), p.stem, str(p), unit)
 
 
-def _accel_column(cols: list[str], column: int | str | None, fs: float | None, width: int,
+def _accel_column(cols: list[str], column: int | str | None, fs: float | None,
                   p: Path) -> int:
     """The 0-based index of the acceleration column."""
     if column is None:
@@ -227,10 +227,10 @@ def _accel_column(cols: list[str], column: int | str | None, fs: float | None, w
                                   f"{', '.join(repr(c) for c in cols) or 'no names'})")
         return cols.index(column)
     j = int(column) - 1
-    if not 0 <= j < width or (fs is None and j == 0):
+    if j < 0 or (fs is None and j == 0):
         time = ", the first is time" if fs is None else ""
-        raise DataFormatError(f"{p}: column {column} is not an acceleration column of the "
-                              f"{width} (counted from 1{time})")
+        raise DataFormatError(f"{p}: column {column} is not an acceleration column (counted "
+                              f"from 1{time})")
     return j
 
 
@@ -271,18 +271,17 @@ def _rows(lines: list[str], first: int, p: Path, need: int = 2
         toks = _fields(line)
         if len(toks) < need:
             raise DataFormatError(f"{p}: line {i}: expected time and acceleration, found "
-                                  f"{len(toks)} value(s); a time step is missing (a record "
-                                  "without time column needs its sample rate fs)")
+                                  f"{len(toks)} value(s) of {need}; a time step is missing "
+                                  "(a record without time column needs its sample rate fs)")
         try:
-            out.append([float(t) for t in toks])
+            out.append([float(t) for t in toks[:need]])
             numbers.append(i)
         except ValueError:
             raise DataFormatError(f"{p}: line {i}: '{line.strip()[:40]}' is not numeric") \
                 from None
     if len(out) < 2:
         raise DataFormatError(f"{p}: needs at least two samples")
-    width = min(len(r) for r in out)
-    return np.array([r[:width] for r in out]), numbers
+    return np.array(out), numbers
 
 
 def _uniform_step(t: np.ndarray, p: Path, line_no: list[int]) -> float:

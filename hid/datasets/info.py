@@ -64,8 +64,10 @@ class InfoResult:
                              f"{r['stimulus']}, fs {r['fs']:g} Hz, {r['n_samples']} samples, "
                              f"{r['duration_s']:.6g} s" + _mass(r))
                 for c in r["channels"]:
+                    own = f"  (column '{c['column']}')" if c.get("column") else ""
                     lines.append(f"    {c['name']:<16} {c['role']:<13} [{c['unit']}] from "
-                                 f"[{c['original_unit']}]  min {c['min']:.6g}  max {c['max']:.6g}")
+                                 f"[{c['original_unit']}]  min {c['min']:.6g}  max {c['max']:.6g}"
+                                 + own)
             for q in f["frfs"]:
                 lines.append(f"  FRF '{q['name']}': {q['output']}/{q['input']}, mode {q['mode']}, "
                              f"path {q['path']}, {q['f_min_hz']:g}-{q['f_max_hz']:g} Hz, "
@@ -119,6 +121,8 @@ def recording_summary(r: Recording) -> dict[str, Any]:
         "metadata": plain(r.metadata), "problems": list(r.problems),
         "channels": [{"name": c.name, "role": c.role, "unit": c.unit,
                       "original_unit": c.original_unit,
+                      **({"column": str(c.metadata["column"])} if "column" in c.metadata
+                         else {}),
                       "min": float(c.data.min()) if len(c.data) else None,
                       "max": float(c.data.max()) if len(c.data) else None}
                      for c in r.channels],

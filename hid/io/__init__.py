@@ -2,8 +2,12 @@
 
 Recordings: :mod:`~hid.io.csv_io`, :mod:`~hid.io.lvm_io`, :mod:`~hid.io.tdms_io`,
 :mod:`~hid.io.uff_io` (UFF58), :mod:`~hid.io.mat_io`, :mod:`~hid.io.frf_io` (FRF CSV and
-ZMA) and :mod:`~hid.io.mcap` (the native ``hid.session/1`` MCAP), all reached through
-:func:`~hid.io.readers.read` / :func:`~hid.io.readers.read_many`. TOML documents:
+ZMA), :mod:`~hid.io.impedance_text` (REW, ARTA, LIMP, DATS, Klippel) and
+:mod:`~hid.io.mcap` (the native ``hid.session/1`` MCAP), all reached through
+:func:`~hid.io.readers.read` / :func:`~hid.io.readers.read_many`; the formats are listed
+once, in :mod:`~hid.io.formats`. Column names in the lab's own spelling are read by
+:mod:`~hid.io.headers`, and the user's ``mapping`` / ``fs`` by :mod:`~hid.io.columnmap`.
+TOML documents:
 :mod:`~hid.io.paramfile` (parameters), :mod:`~hid.io.structfile` (structures),
 :mod:`~hid.io.designfile` (designs), with the shared helpers in :mod:`~hid.io.tomldoc`.
 Run files: :mod:`~hid.io.runfile` (a simulation result as MCAP/CSV). Safe output:

@@ -95,8 +95,9 @@ def read_timeseries_csv(path: str | os.PathLike, resample: bool = False,
     chmeta = _channel_meta(meta)
     channels = []
     for j, spec in specs.items():
+        own = {"column": head.header[j]} if names[j] != head.header[j] else {}
         ch = V.make_channel(spec, table[:, j], where, line_of=head.line_of,
-                            metadata=chmeta.get(spec.name),
+                            metadata={**own, **(chmeta.get(spec.name) or {})} or None,
                             place=None if names[j] == head.header[j] else
                             f"{where}: column '{head.header[j]}'")
         ch.original_unit = str(ch.metadata.pop("original_unit", ch.original_unit))

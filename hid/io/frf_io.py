@@ -53,7 +53,11 @@ _KNOWN = ("frequency", "real", "imag", "magnitude", "phase", "coherence", "varia
 def is_frf_header(header: list[str], mapping: dict[str, Any] | None = None) -> bool:
     """True if a CSV header row has a frequency column (an FRF table): ``frequency [Hz]``,
     ``freq_hz``, ``f [Hz]``, ``Freq(Hz)``..., or one the mapping calls ``frequency``."""
-    return any(_column_name(h, mapping)[0] == "frequency" for h in header)
+    from hid.units import QUANTITIES
+
+    hz = {u.lower() for u in QUANTITIES["frequency"][1]}
+    return any(name == "frequency" and (unit is None or unit.strip().lower() in hz)
+               for name, unit in (_column_name(h, mapping) for h in header))
 
 
 def _column_name(text: str, mapping: dict[str, Any] | None) -> tuple[str, str | None]:

@@ -150,3 +150,22 @@ def test_mapping_of_the_wrong_type_is_a_one_line_error(tmp_path):
         hid.read(p, mapping=42)
     with pytest.raises(DataFormatError, match="role 'wobble'"):
         hid.read(p, mapping=["displacement [mm]=wobble"])
+
+
+def test_fit_reads_a_decay_without_time_column_with_map_and_fs(tmp_path):
+    """A laser decay logged as one unnamed column: hid fit --map ... --fs gives f_n."""
+    fs = 1000.0
+    t = np.arange(0, 8, 1 / fs)
+    wn, z = 2 * np.pi * 4.0, 0.02
+    a, wd = z * wn, wn * np.sqrt(1 - z * z)
+    x_mm = 2.0 * np.exp(-a * t) * (np.cos(wd * t) + a / wd * np.sin(wd * t))
+    x_mm += np.random.default_rng(1).normal(0, 1e-3, len(t))
+    p = tmp_path / "decay.csv"
+    p.write_text("Laser\n" + "\n".join(repr(float(v)) for v in x_mm) + "\n", encoding="utf-8")
+    res = runner.invoke(app, ["fit", str(p), "-o", str(tmp_path / "p.toml"), "--json",
+                              "--map", "Laser=displacement:mm", "--map", "mode=current-off",
+                              "--fs", "1000"])
+    assert res.exit_code == 0, res.output
+    det = json.loads(res.stdout)["diagnostics"]["determined"]
+    assert abs(det["f_n"]["value"] - 4.0) < 4 * det["f_n"]["std"]
+    assert abs(det["zeta"]["value"] - 0.02) < 4 * det["zeta"]["std"]
