@@ -50,12 +50,18 @@ def sniff_tool(path: str | os.PathLike, lines: int = 30) -> str | None:
 
 
 def looks_like_impedance_text(path: str | os.PathLike) -> bool:
-    """True if a text file has a column-name line with a frequency column above numeric
-    rows separated by blanks (an FRD-style export without a tool's name)."""
+    """True if a text file has a column-name line with a frequency column, its names
+    separated by blanks, above numeric rows (an FRD-style export without a tool's name); a
+    table separated by commas, semicolons or tabs, or one stating its FRF roles
+    (``# input:``), is a CSV table."""
     for line in _head(path).split("\n")[:60]:
         body = _uncomment(line)
+        if re.match(r"^\s*#\s*(?:input|output)\s*:", line, re.IGNORECASE):
+            return False
         if not body:
             continue
+        if any(sep in body for sep in (",", ";", "\t")) and _numbers(body) is None:
+            return False
         if _numbers(body) is not None:
             return False
         names = _fields(body)

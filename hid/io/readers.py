@@ -18,8 +18,8 @@ from hid.io.formats import detect
 
 
 def detect_format(path: str | os.PathLike) -> str:
-    """The format name of a file (one of :data:`hid.io.formats.FORMATS`: csv, zma, rew,
-    arta, limp, dats, klippel, impedance-text, tdms, lvm, uff, mcap, mat)."""
+    """The format name of a file: the ``name`` of its entry in
+    :data:`hid.io.formats.FORMATS`."""
     return detect(path).name
 
 
