@@ -117,3 +117,18 @@ def test_the_rew_export_fits_like_the_zma(tmp_path):
     zma = tmp_path / "same.zma"
     zma.write_text("\n".join(_rows(" ")) + "\n", encoding="utf-8")
     np.testing.assert_array_equal(hid.read(rew).frfs[0].response, read_zma(zma).response)
+
+
+def test_a_rew_export_fits_to_the_generators_driver(tmp_path):
+    """hid fit on the REW export gives back Re, Le and fs = 1 / (2 pi sqrt(Mms Cms)) of the
+    lumped model written above (7-digit text: 1e-4 relative)."""
+    name, lines = EXPORTS["rew"]
+    p = tmp_path / name
+    p.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    res = hid.fit([str(p)])
+    got = res.params.parameters
+    assert got["R"].value == pytest.approx(RE, rel=1e-4)
+    assert got["L"].value == pytest.approx(LE, rel=1e-4)
+    fs = 1.0 / (2 * np.pi * np.sqrt(MMS * CMS))
+    ts = res.summary()["thiele_small"]["fs"]
+    assert ts["value"] == pytest.approx(fs, rel=1e-4)
