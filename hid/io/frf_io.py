@@ -149,10 +149,13 @@ def _columns(head: CsvHead, mapping: dict[str, Any] | None = None
 def _role(meta: dict[str, Any], key: str, head: CsvHead) -> str:
     if key not in meta:
         cols = ", ".join(repr(c) for c in head.header)
-        raise DataFormatError(f"{head.path}: an FRF table (columns {cols}) with no '# {key}: "
-                              f"<role>' line; state the FRF's {key} role, one of: "
+        keys = [k for k in ("input", "output") if k not in meta] if key == "input" else [key]
+        items = [f"{k}=ROLE" for k in keys]
+        raise DataFormatError(f"{head.path}: an FRF table (columns {cols}) with no "
+                              f"{' and no '.join(repr(f'# {k}: <role>') for k in keys)} line; "
+                              f"state the FRF's {' and '.join(keys)} role, one of: "
                               f"{', '.join(FRF_ROLES)} (add the line, or give ",
-                              Fix("mapping", repr([f"{key}=ROLE"]), f"{key}=ROLE", ""), ")")
+                              Fix("mapping", repr(items), " --map ".join(items), ""), ")")
     role = str(meta.pop(key)).strip().lower()
     if role not in FRF_ROLES:
         raise UnitError(f"{head.path}: {key} role '{role}' is unknown; use one of: "

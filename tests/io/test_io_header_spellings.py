@@ -117,7 +117,8 @@ def test_frf_table_without_roles_names_its_columns_and_the_map(tmp_path):
     p = _write(tmp_path / "h.csv", "f [Hz],real,imag", [f, f, f])
     res = runner.invoke(app, ["info", str(p)])
     assert res.exit_code == 2
-    assert "'f [Hz]', 'real', 'imag'" in res.stderr and "--map input=ROLE" in res.stderr
+    assert "'f [Hz]', 'real', 'imag'" in res.stderr
+    assert "--map input=ROLE --map output=ROLE" in res.stderr
     res = runner.invoke(app, ["info", str(p), "--map", "input=stimulus",
                               "--map", "output=displacement"])
     assert res.exit_code == 0, res.output
