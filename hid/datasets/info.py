@@ -64,8 +64,10 @@ class InfoResult:
                              f"{r['stimulus']}, fs {r['fs']:g} Hz, {r['n_samples']} samples, "
                              f"{r['duration_s']:.6g} s" + _mass(r))
                 for c in r["channels"]:
+                    own = f"  (column '{c['column']}')" if c.get("column") else ""
                     lines.append(f"    {c['name']:<16} {c['role']:<13} [{c['unit']}] from "
-                                 f"[{c['original_unit']}]  min {c['min']:.6g}  max {c['max']:.6g}")
+                                 f"[{c['original_unit']}]  min {c['min']:.6g}  max {c['max']:.6g}"
+                                 + own)
             for q in f["frfs"]:
                 lines.append(f"  FRF '{q['name']}': {q['output']}/{q['input']}, mode {q['mode']}, "
                              f"path {q['path']}, {q['f_min_hz']:g}-{q['f_max_hz']:g} Hz, "
@@ -104,10 +106,11 @@ def _file_summary(f: FileInfo) -> dict[str, Any]:
 def _mat_hint(f: FileInfo) -> list[str]:
     if f.format != "mat" or f.session.recordings:
         return []
-    from hid.io.mat_io import EXAMPLE, MAP
+    from hid.io.mat_io import MAP, example
 
+    held = {v["name"]: tuple(v["shape"]) for v in f.variables}
     return [Advice(f"{f.path}: a MATLAB file names no roles; give them with ", MAP, ", e.g. ",
-                   EXAMPLE)]
+                   example(held))]
 
 
 def recording_summary(r: Recording) -> dict[str, Any]:
@@ -118,6 +121,8 @@ def recording_summary(r: Recording) -> dict[str, Any]:
         "metadata": plain(r.metadata), "problems": list(r.problems),
         "channels": [{"name": c.name, "role": c.role, "unit": c.unit,
                       "original_unit": c.original_unit,
+                      **({"column": str(c.metadata["column"])} if "column" in c.metadata
+                         else {}),
                       "min": float(c.data.min()) if len(c.data) else None,
                       "max": float(c.data.max()) if len(c.data) else None}
                      for c in r.channels],
@@ -134,13 +139,18 @@ def frf_summary(q: FRF) -> dict[str, Any]:
 
 
 def info(paths: Iterable[str | os.PathLike] | str | os.PathLike, resample: bool = False,
-         progress: Callable[[float], None] | None = None, mapping=None) -> InfoResult:
+         progress: Callable[[float], None] | None = None, mapping=None,
+         fs: float | None = None) -> InfoResult:
     """Read each file (strictly, as ``ingest`` does) and describe what it holds.
 
     ``progress(fraction)`` is called after each file. A MATLAB file lists its variables;
-    with ``mapping`` (roles and units) it is read as a recording too.
+    with ``mapping`` (roles and units) it is read as a recording too. ``mapping`` and
+    ``fs`` name the columns and the sample rate a file does not (:func:`hid.io.read`).
     """
+    from hid.io.columnmap import as_mapping
     from hid.io.readers import detect_format, read
+
+    mapping = as_mapping(mapping, fs)
 
     if isinstance(paths, str | os.PathLike):
         paths = [paths]
@@ -150,10 +160,11 @@ def info(paths: Iterable[str | os.PathLike] | str | os.PathLike, resample: bool 
         if detect_format(p) == "mat":
             from hid.io.mat_io import variables
 
-            s = read(p, mapping=mapping) if mapping else Session(source=str(p))
+            s = read(p, mapping=mapping) if mapping and mapping.get("channels") else \
+                Session(source=str(p))
             result.files.append(FileInfo(str(p), "mat", s, variables(p)))
         else:
-            s = read(p, resample)
+            s = read(p, resample, mapping)
             result.files.append(FileInfo(str(p), detect_format(p), s))
         if progress:
             progress((k + 1) / len(paths))
