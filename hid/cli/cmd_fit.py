@@ -59,13 +59,19 @@ def command(
     strict: bool = typer.Option(False, "--strict", help="Fail if any parameter is not "
                                 "determined by the data."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON on stdout."),
+    units: str = typer.Option("lab", "--units", help="Shown units: lab (Thiele-Small as a "
+                              "data sheet: Le mH, Mms g, Cms mm/N, Vas L) or si; files are "
+                              "always SI."),
     force: bool = typer.Option(False, "--force", help="Overwrite the output file."),
 ) -> None:
     from hid.cli.common import progress_bar
+    from hid.cli.ts_table import print_loudspeaker
+    from hid.identification.domain_view import check_units, domain_summary, is_loudspeaker
     from hid.identification.fit import fit
     from hid.units import parse_quantity
 
     check_output(output, force, example="-o params.toml", inputs=[*data, params_in])
+    check_units(units)
     kn = {k: _known_value(k, v) for k, v in parse_assignments(known, "--known").items()}
     masses = {Path(k).name: _mass(k, v) for k, v in parse_assignments(added_mass,
                                                                        "--added-mass").items()}
@@ -85,7 +91,10 @@ def command(
     for p in result.problems:
         warn(p)
     if as_json:
-        print_json(result.summary())
+        print_json(domain_summary(result, units))
+    elif is_loudspeaker(result):
+        print_loudspeaker(result, units)
+        _models(result)
     else:
         _table(result)
         err(f"wrote {output}")

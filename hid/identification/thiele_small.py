@@ -16,8 +16,8 @@ whatever coil and suspension model the fit selected (the physics stays in
 
 Standard errors come from the covariance of the fitted log-parameters through central
 differences of each quantity (first order). A quantity that needs the moving mass on its
-own (Bl, Mms, Cms, Vas) is given only when the data determine it. Each entry carries its
-definition (:data:`DEFINITIONS`); the table also carries the classical reading of the
+own (Bl, Mms, Cms, Rms, Vas) is given only when the data determine it. Each entry carries
+its definition (:data:`DEFINITIONS`); the table also carries the classical reading of the
 same curves (:mod:`hid.identification.ts_classic`).
 """
 
@@ -56,7 +56,8 @@ DEFINITIONS = {
            "included)",
     "Vas": "rho c^2 Sd^2 Cms (air at 20 degC)",
 }
-NEED_MASS = ("Bl", "Mms", "Cms", "Vas")
+#: Rms = w_s Mms / Qms needs the mass as much as Mms does (Qms does not)
+NEED_MASS = ("Bl", "Mms", "Cms", "Rms", "Vas")
 
 
 def resonance(values: dict[str, float]) -> tuple[float, float]:
@@ -133,8 +134,8 @@ def thiele_small(prob: Problem, post, known: dict[str, float], cov: np.ndarray,
         out[name] = {"value": float(value), "std": std, "unit": UNITS[name],
                      "definition": DEFINITIONS[name]}
     if not mass_known:
-        notes.append("Bl, Mms, Cms and Vas need the moving mass: add an impedance run with a "
-                     "known added mass, or a cone velocity measurement")
+        notes.append("Bl, Mms, Cms, Rms and Vas need the moving mass: add an impedance run "
+                     "with a known added mass, or a cone velocity measurement")
     if sd is None:
         notes.append(Advice("Vas needs the cone area Sd (", Fix("sd", "AREA", text="give"),
                             " in m^2)"))

@@ -159,10 +159,6 @@ def add_fit(sec: Section, ps: ParameterSet, frfs: list[FRF] | None = None,
     add_thiele_small(sec, ThieleSmall.from_dict(ts) if ts else None)
 
 
-#: Thiele–Small rows in the order a loudspeaker data sheet lists them
-TS_ORDER = ("fs", "Re", "Le", "Qms", "Qes", "Qts", "Bl", "Mms", "Cms", "Rms", "Vas")
-
-
 def _candidate(m: dict) -> ModelCandidate:
     """A parameter file's model row (hand-edited ones may lack keys) as a record."""
     return ModelCandidate.from_dict({"model": "", "coil": "", "creep": False, **m})
@@ -181,28 +177,24 @@ def add_models(sec: Section, models: list[ModelCandidate]) -> None:
                       "criterion is kept")
 
 
-def _classic_cells(ts: ThieleSmall, name: str) -> list[str]:
-    """The classical reading of ``name`` and the model's difference from it, as cells."""
-    c = ts.classic or {}
-    if name not in c or not isinstance(c.get(name), int | float):
-        return ["-", "-"]
-    ref = float(c[name])
-    rel = (ts[name].value - ref) / ref if ref else float("nan")
-    return [fmt(ref), f"{100 * rel:+.1f} %"]
-
-
 def add_thiele_small(sec: Section, ts: ThieleSmall | None) -> None:
-    """The Thiele–Small parameters with their standard errors and, beside them, the
-    classical IEC 60268-5 / Small reading of the same curves (the second opinion)."""
+    """The Thiele–Small parameters as a data sheet prints them (Le in mH, Mms in g, Cms in
+    mm/N, Vas in L; the SI value beside), with their standard errors and the classical
+    IEC 60268-5 / Small reading of the same curves (the second opinion)."""
     if ts is None:
         return
-    rows = [[n, fmt(ts[n].value), fmt(ts[n].std) if ts[n].std is not None else "-",
-             ts[n].unit, *_classic_cells(ts, n), ts[n].definition or ""]
-            for n in TS_ORDER if n in ts]
+    from hid.identification.domain_view import ts_rows
+
+    si = {r.name: r for r in ts_rows(ts, "si")}
+    rows = [[r.name, fmt(r.value), fmt(r.std) if r.std is not None else "-", r.unit,
+             "-" if r.classic is None else fmt(r.classic),
+             "-" if not r.classic else f"{100 * (r.value - r.classic) / r.classic:+.1f} %",
+             f"{fmt(si[r.name].value)} {si[r.name].unit}", ts[r.name].definition or ""]
+            for r in ts_rows(ts, "lab")]
     sec.heading("Thiele–Small parameters")
     model = f" {ts.model}" if ts.model else ""
     sec.table(["parameter", "model", "std", "unit", "classical (IEC)", "model − classical",
-               "definition"], rows, align="lrrlrrl",
+               "SI", "definition"], rows, align="lrrlrrrl",
               caption="Small-signal parameters from the fitted model" + model + ", beside "
                       "the classical reading of the same curve (IEC 60268-5 / Small 1972: Re "
                       "from the low-frequency asymptote, fs at the phase zero, f1 f2 at "
@@ -217,6 +209,15 @@ def add_thiele_small(sec: Section, ts: ThieleSmall | None) -> None:
         sec.para(str(line), "note")
     for note in ts.notes:
         sec.para(note, "note")
+
+
+def add_not_measured(sec: Section, result: FitResult) -> None:
+    """Loudspeaker-style data: what no measurement determined, once, with the reason."""
+    from hid.identification.domain_view import is_loudspeaker, not_measured
+
+    missing = not_measured(result.params) if is_loudspeaker(result) else []
+    if missing:
+        sec.para("not measured: " + "; ".join(missing), "note")
 
 
 _ROLE = {"x": "displacement", "v": "velocity", "a": "acceleration", "i": "current",
@@ -293,4 +294,5 @@ def add_fit_result(sec: Section, result: FitResult,
     add_parameters(sec, ps, "the fit", recordings=recordings)
     add_models(sec, result.models)
     add_thiele_small(sec, result.thiele_small)
+    add_not_measured(sec, result)
     add_identifiability(sec, result.identifiability.summary())

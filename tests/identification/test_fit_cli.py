@@ -41,7 +41,7 @@ def test_example_session_recovers_generating_parameters(tmp_path):
     assert res.exit_code == 0, text
     s = json.loads(res.stdout)
     assert set(s) == {"parameters", "correlation", "identifiability", "diagnostics",
-                      "thiele_small"}  # the session holds impedance curves
+                      "thiele_small", "units"}  # the session holds impedance curves
     truth = example_params()
     for name in ("m", "c_m", "K_d", "k", "Bl", "L", "R", "G_c", "G_v"):
         p = s["parameters"][name]

@@ -223,7 +223,8 @@ def _files(tmp_path, w, rng, masses=(0.0, 8.017e-3, 16.048e-3)):
 def test_cli_impedances_with_added_masses_and_thiele_small(tmp_path):
     w = Woofer()
     files = _files(tmp_path, w, np.random.default_rng(13))
-    res, text = _cli(*files, "-o", tmp_path / "p.toml", "--json", "--band", "10:300",
+    res, text = _cli(*files, "-o", tmp_path / "p.toml", "--json", "--units", "si",
+                     "--band", "10:300",
                      "--added-mass", "mass8g.zma=8.017 g", "--added-mass",
                      "mass16g.zma=16.048 g", "--sd", "132 cm^2")
     assert res.exit_code == 0, text
@@ -245,7 +246,7 @@ def test_cli_velocity_table_in_m_per_s_per_a(tmp_path):
     vel = velocity_frf(w, rng)
     v_mm = FRF(vel.freq_hz, vel.response * 1e3, vel.input, vel.output, vel.mode)
     v = write_velocity_csv(tmp_path / "laser.csv", v_mm, unit="mm/s/A")
-    res, text = _cli(z, v, "-o", tmp_path / "p.toml", "--json")
+    res, text = _cli(z, v, "-o", tmp_path / "p.toml", "--json", "--units", "si")
     assert res.exit_code == 0, text
     s = json.loads(res.stdout)
     _check(ThieleSmall.from_dict(s["thiele_small"]), w)
