@@ -19,7 +19,16 @@ from hid.cli.common import (
 
 NAME = "fit"
 HELP = ("Fit m, c_m, K_d, k, Bl, L, R, G_c, G_v and per-path delays to decays, recordings "
-        "and FRF tables at once, with standard errors, correlations and identifiability.")
+        "and FRF tables at once, with standard errors, correlations and identifiability. "
+        "Plant models (--plant): 'actuator' (default) is the thesis's electrodynamic "
+        "voice-coil actuator with its amplifier (Thiele-Small for loudspeaker data) or, "
+        "with --actuator hydraulic, a servo-hydraulic one; 'second-order' is any "
+        "mass-spring-damper driven by a force or a voltage through a gain (no coil, e.g. "
+        "the Silverbox), fitted from one FRF, free decay or input/output record: fn, "
+        "zeta and the static gain with 95 % intervals, written as hid.plant/1; "
+        "'transfer' is a transfer system's xm/u from an FRF of measured displacement over "
+        "command (rational model, order by BIC), written as hid.transfer/1 with the "
+        "specimen given by --known me=.. --known ce=.. --known ke=..")
 EPILOG = ("Example: hid fit session.mcap -o params.toml --band 0.2:40  (session.mcap from the "
           "hid ingest or hid synth example; known values and masses in SI or with a unit: "
           "--known R=3.58 --added-mass imp.zma='8.017 g'). A loudspeaker: hid fit free.zma "
@@ -63,11 +72,15 @@ def command(
                               "data sheet: Le mH, Mms g, Cms mm/N, Vas L) or si; files are "
                               "always SI."),
     force: bool = typer.Option(False, "--force", help="Overwrite the output file."),
+    plant: str = typer.Option("actuator", "--plant", help="Plant model: actuator, "
+                              "second-order or transfer (see above)."),
 ) -> None:
+    from hid.cli import plant_fit
     from hid.cli.common import progress_bar
     from hid.cli.ts_table import print_loudspeaker
     from hid.identification.domain_view import check_units, domain_summary, is_loudspeaker
     from hid.identification.fit import fit
+    from hid.identification.second_order_fit import check_plant
     from hid.units import parse_quantity
 
     check_output(output, force, example="-o params.toml", inputs=[*data, params_in])
@@ -76,6 +89,8 @@ def command(
     masses = {Path(k).name: _mass(k, v) for k, v in parse_assignments(added_mass,
                                                                        "--added-mass").items()}
     rng = parse_range(band, "--band", positive=True) if band else None
+    if check_plant(plant) != "actuator":
+        return plant_fit.run(plant, data, output, rng, _mapping(mapping), kn, as_json, force)
     if actuator and actuator not in ("electromagnetic", "hydraulic"):
         err(f"error: --actuator {actuator}: use electromagnetic or hydraulic")
         raise typer.Exit(2)
