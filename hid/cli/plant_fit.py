@@ -13,6 +13,14 @@ from hid.cli.common import err, print_json, warn
 def run(plant: str, data: list[Path], output: Path, band, mapping, known: dict,
         as_json: bool, force: bool) -> None:
     """The ``--plant`` models other than the actuator: one library call each."""
+    from hid.errors import SchemaError
+
+    allowed = ("me", "ce", "ke") if plant == "transfer" else ()
+    extra = [k for k in known if k not in allowed]
+    if extra:
+        raise SchemaError(f"--known {extra[0]}: --plant {plant} has no parameter to fix "
+                          + ("(it takes --known me, ce, ke: the specimen)" if allowed else
+                             "(fn, zeta and the gain all come from the data)"))
     if plant == "transfer":
         return _transfer(data, output, band, mapping, known, as_json, force)
     from hid.identification.second_order_fit import fit_second_order

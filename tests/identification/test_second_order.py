@@ -199,6 +199,10 @@ def test_cli_plant_option_and_help_state_each_models_scope():
     assert "voice-coil" in text and "servo-hydraulic" in text
     res = runner.invoke(app, ["fit", "x.csv", "-o", "y.toml", "--plant", "third-order"])
     assert res.exit_code == 2 and "--plant" in res.stdout + (res.stderr or "")
+    res = runner.invoke(app, ["fit", "x.csv", "-o", "y.toml", "--plant", "second-order",
+                              "--known", "R=3.5"])
+    text = res.stdout + (res.stderr or "")
+    assert res.exit_code == 2 and "--known R" in text and "Traceback" not in text
 
 
 def test_model_foh_equals_scipy_cont2discrete():
