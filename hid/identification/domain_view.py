@@ -123,6 +123,27 @@ def other_explanations(result) -> list:
     return keep
 
 
+def determined(params):
+    """A copy of the parameter set without its unidentifiable rows (for the report's
+    table of loudspeaker data; :func:`not_measured` says what is left out)."""
+    from dataclasses import replace
+
+    return replace(params, parameters={n: p for n, p in params.parameters.items()
+                                       if p.status != "unidentifiable"})
+
+
+def quiet_identifiability(result) -> dict[str, Any]:
+    """The identifiability summary without the verdicts and suggestions about the
+    parameters :func:`not_measured` lists (the amplifier gains, the c_m / K_d split)."""
+    quiet = set(AMPLIFIER) | {"c_m", "K_d"}
+    s = result.identifiability.summary()
+    s["explanations"] = [str(e) for e in other_explanations(result)]
+    s["suggestions"] = [x for x in s["suggestions"] if set(x["pins"]) - quiet]
+    for key in ("unidentifiable", "unmeasured"):
+        s[key] = [n for n in s[key] if n not in quiet]
+    return s
+
+
 def _names_others(text: str, quiet: set[str]) -> bool:
     """Whether a verdict line names a model parameter outside ``quiet`` (e.g. Bl, m)."""
     import re

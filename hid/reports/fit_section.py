@@ -291,8 +291,12 @@ def add_fit_result(sec: Section, result: FitResult,
         sensors_from_recordings(recordings)
     add_decays(sec, list(result.decays.decays), sensors)
     add_fit_frfs(sec, result.frfs, ps)
-    add_parameters(sec, ps, "the fit", recordings=recordings)
+    from hid.identification.domain_view import determined, is_loudspeaker, quiet_identifiability
+
+    speaker = is_loudspeaker(result)  # its own words: no rows for what was not measured
+    add_parameters(sec, determined(ps) if speaker else ps, "the fit", recordings=recordings)
     add_models(sec, result.models)
     add_thiele_small(sec, result.thiele_small)
     add_not_measured(sec, result)
-    add_identifiability(sec, result.identifiability.summary())
+    add_identifiability(sec, quiet_identifiability(result) if speaker
+                        else result.identifiability.summary())

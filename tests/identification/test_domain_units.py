@@ -167,3 +167,22 @@ def test_units_option_rejects_other_words(files):
     text = res.stdout + (res.stderr or "")
     assert "Traceback" not in text and "units" in text
     assert not (d / "x.toml").exists()
+
+
+def test_report_of_the_fit_has_no_rows_or_advice_about_what_was_not_measured(files):
+    from hid.identification.fit import fit
+    from hid.reports.document import Paragraph, Table
+    from hid.reports.results import result_section
+
+    _, fs = files
+    r = fit([str(p) for p in fs], added_mass={"m8g.zma": ADDED}, sd=SD, coil="L",
+            creep=False)
+    sec = result_section(r)
+    params = next(b for b in sec.blocks if isinstance(b, Table)
+                  and b.header[:2] == ["name", "meaning"])
+    names = {row[0] for row in params.rows}
+    assert {"m", "Bl", "k", "R", "L"} <= names and not names & {"G_c", "G_v", "c_m", "K_d"}
+    paras = [b.text for b in sec.blocks if isinstance(b, Paragraph)]
+    missing = [t for t in paras if t.startswith("not measured:")]
+    assert len(missing) == 1 and "G_c, G_v" in missing[0]
+    assert not any("current-mode" in t or "G_c" in t for t in paras if t not in missing)
