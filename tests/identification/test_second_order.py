@@ -218,3 +218,27 @@ def test_model_foh_equals_scipy_cont2discrete():
             np.testing.assert_allclose(n / d[0], np.squeeze(ref_n) / ref_d[0], rtol=1e-9,
                                        atol=1e-12 * np.max(np.abs(ref_n)))
             np.testing.assert_allclose(d / d[0], ref_d / ref_d[0], rtol=1e-12)
+
+
+def test_cli_fits_an_frf_table_with_its_variance(tmp_path):
+    """An analyser's table (real, imag, variance of H): the weights are its own."""
+    from hid.datasets.recording import FRF
+    from hid.io.frf_io import write_frf_csv
+
+    rng = np.random.default_rng(7)
+    f = np.linspace(2.0, 30.0, 200)
+    _, h = signal.freqresp(TF, 2 * np.pi * f)
+    sig = 1e-5 * np.ones(f.size)            # absolute noise, the same on every line
+    hn = h + sig * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
+    src = write_frf_csv(FRF(f, hn, "force", "displacement", "voltage",
+                            variance=2 * sig ** 2, name="h"), tmp_path / "h.csv")
+    res = runner.invoke(app, ["fit", str(src), "-o", str(tmp_path / "p.toml"), "--plant",
+                              "second-order", "--json"])
+    assert res.exit_code == 0, res.stdout + (res.stderr or "")
+    s = json.loads(res.stdout)
+    assert s["data"] == "frf"
+    assert 0.7 < s["reduced_chi2"] < 1.3        # the stated variance is the noise's
+    for name, truth in TRUTH.items():
+        lo, hi = s["parameters"][name]["ci95"]
+        assert lo - 2 * s["parameters"][name]["std"] < truth < hi + 2 * s["parameters"][
+            name]["std"], name
