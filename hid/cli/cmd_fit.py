@@ -90,7 +90,8 @@ def command(
                                                                        "--added-mass").items()}
     rng = parse_range(band, "--band", positive=True) if band else None
     if check_plant(plant) != "actuator":
-        return plant_fit.run(plant, data, output, rng, _mapping(mapping), kn, as_json, force)
+        return plant_fit.run(plant, data, output, rng, readopts.mapping(mapping, fs), kn,
+                            as_json, force)
     if actuator and actuator not in ("electromagnetic", "hydraulic"):
         err(f"error: --actuator {actuator}: use electromagnetic or hydraulic")
         raise typer.Exit(2)

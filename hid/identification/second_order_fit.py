@@ -257,7 +257,7 @@ def fit_second_order(data, band: tuple[float, float] | None = None,
 
 def data_session(data, mapping=None):
     """Every FRF and recording of ``data`` (paths read, objects taken as they are)."""
-    from hid.datasets.recording import FRF, Recording, Session
+    from hid.data.recording import FRF, Recording, Session
     from hid.io.readers import read
 
     out = Session()

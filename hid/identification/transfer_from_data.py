@@ -53,7 +53,7 @@ class TransferModel:
 
     def write(self, path: str | os.PathLike, force: bool = False) -> Path:
         """The ``hid.transfer/1`` file (kind tf), atomically; read back to check it."""
-        from hid.models.transfer_system import read_transfer
+        from hid.io.transferfile import read_transfer
 
         out = self.fit.write(path, *self.specimen, force=force)
         read_transfer(out)

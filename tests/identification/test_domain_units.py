@@ -17,7 +17,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.io.frf_io import write_zma
 
 RE, LE, BL, MMS, CMS, RMS = 6.2, 0.45e-3, 7.1, 16e-3, 0.9e-3, 1.9

@@ -16,7 +16,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hid.cli.main import app
-from hid.datasets.recording import FRF
+from hid.data.recording import FRF
 from hid.io.frf_io import write_frf_csv
 
 A1B0, A2, A3, B1, B2, G = 2.1283e13, 4.2297e6, 3.3, 425.0, 9.9976e4, 1.0261
@@ -61,7 +61,7 @@ def fitted(tmp_path_factory):
 
 
 def test_written_file_reads_back_and_matches_the_plant(fitted):
-    from hid.models.transfer_system import read_transfer
+    from hid.io.transferfile import read_transfer
 
     _, f, out, s = fitted
     doc = tomllib.loads(out.read_text())

@@ -222,7 +222,7 @@ def test_model_foh_equals_scipy_cont2discrete():
 
 def test_cli_fits_an_frf_table_with_its_variance(tmp_path):
     """An analyser's table (real, imag, variance of H): the weights are its own."""
-    from hid.datasets.recording import FRF
+    from hid.data.recording import FRF
     from hid.io.frf_io import write_frf_csv
 
     rng = np.random.default_rng(7)
