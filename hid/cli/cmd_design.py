@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import typer
 
@@ -100,63 +101,84 @@ def command(
     report: Path = typer.Option(None, "--report", help="With --monte-carlo: write an HTML "
                                 "report of the design and the draws (histograms, boundary)."),
 ) -> None:
-    from hid.design.design import design
+    o = SimpleNamespace(**locals())   # the options by name
     from hid.errors import DesignError
-    from hid.io.designfile import write_design
 
     if transfer is not None:
         if params is not None:
             raise DesignError("give a parameter file or --transfer-system, not both")
         _transfer_design(transfer, rate, cutoff, output, json_out, force)
         return
-    if params is None:
+    _check_args(o)
+    res, mc = _design(o)
+    _outputs(o, res, mc)
+
+
+def _check_args(o: SimpleNamespace) -> None:
+    """The combinations of options ``hid design`` refuses, and outputs not to overwrite."""
+    from hid.errors import DesignError
+
+    if o.params is None:
         raise DesignError("give a parameter file (hid.params/1), or --transfer-system FILE "
                           "for a tracking controller")
-    if kp is not None and kp_fraction is not None:
+    if o.kp is not None and o.kp_fraction is not None:
         raise DesignError("give either --kp or --kp-fraction, not both")
-    if output is not None:
-        check_output(output, force, example="-o design.toml", inputs=[params, structure])
-        check_output(output.with_suffix(".c"), force, example="-o design.toml",
-                     inputs=[params, structure])
-    if report is not None:
-        if monte_carlo is None:
+    inputs = [o.params, o.structure]
+    if o.output is not None:
+        check_output(o.output, o.force, example="-o design.toml", inputs=inputs)
+        check_output(o.output.with_suffix(".c"), o.force, example="-o design.toml",
+                     inputs=inputs)
+    if o.report is not None:
+        if o.monte_carlo is None:
             raise DesignError("--report needs --monte-carlo N (hid report design.toml reports "
                               "a design file)")
-        check_output(report, force, example="--report mc.html", inputs=[params, structure])
-    rng = parse_range(stiffness_range, "--stiffness-range") if stiffness_range else None
-    args = dict(stiffness=stiffness, stiffness_range=rng, scheme=scheme, kp=kp,
-                kp_fraction=0.8 if kp_fraction is None else kp_fraction, dt=dt, delay=delay,
-                stiffness_error=stiffness_error, structure=structure,
-                specimen_mass=specimen_mass, specimen_damping=specimen_damping,
-                stiffness_estimate=stiffness_estimate)
-    mc = None
-    if monte_carlo is not None:
-        from hid.cli.progress import progress
-        from hid.design.monte_carlo import design_monte_carlo
+        check_output(o.report, o.force, example="--report mc.html", inputs=inputs)
 
-        with partial_on_interrupt(json_out, _mc_text):
-            mc = design_monte_carlo(params, monte_carlo, seed, scheduler, progress(), **args)
-        res = mc.design
-    else:
-        res = design(params, **args)
+
+def _design(o: SimpleNamespace):
+    """The one library call: (the design, the Monte-Carlo rehearsal or None)."""
+    from hid.design.design import design
+
+    rng = parse_range(o.stiffness_range, "--stiffness-range") if o.stiffness_range else None
+    args = dict(stiffness=o.stiffness, stiffness_range=rng, scheme=o.scheme, kp=o.kp,
+                kp_fraction=0.8 if o.kp_fraction is None else o.kp_fraction, dt=o.dt,
+                delay=o.delay, stiffness_error=o.stiffness_error, structure=o.structure,
+                specimen_mass=o.specimen_mass, specimen_damping=o.specimen_damping,
+                stiffness_estimate=o.stiffness_estimate)
+    if o.monte_carlo is None:
+        return design(o.params, **args), None
+    from hid.cli.progress import progress
+    from hid.design.monte_carlo import design_monte_carlo
+
+    with partial_on_interrupt(o.json_out, _mc_text):
+        mc = design_monte_carlo(o.params, o.monte_carlo, o.seed, o.scheduler, progress(),
+                                **args)
+    return mc.design, mc
+
+
+def _outputs(o: SimpleNamespace, res, mc) -> None:
+    """Warnings, the design file and its C function, the limits check, the report, and
+    the JSON or text on stdout."""
+    from hid.io.designfile import write_design
+
     for w in ([mc.warning()] if mc is not None and mc.p_unstable > 0 else []) + res.warnings:
         warn(w, "" if w.startswith("UNSTABLE") else "warning")
-    table = _bounds(params, structure, dt, delay) if simulated_bounds else None
-    if output is not None:
-        write_design(res, output, force)
-        err(f"wrote {output}")
-        _write_c(res, output.with_suffix(".c"), force)
-    plan = _plan(params, res, reference, {
-        "current": current_limit, "voltage": voltage_limit, "stroke": stroke_limit,
-        "velocity": velocity_limit, "force": force_limit})
+    table = _bounds(o.params, o.structure, o.dt, o.delay) if o.simulated_bounds else None
+    if o.output is not None:
+        write_design(res, o.output, o.force)
+        err(f"wrote {o.output}")
+        _write_c(res, o.output.with_suffix(".c"), o.force)
+    plan = _plan(o.params, res, o.reference, {
+        "current": o.current_limit, "voltage": o.voltage_limit, "stroke": o.stroke_limit,
+        "velocity": o.velocity_limit, "force": o.force_limit})
     if plan is not None:
         warn(plan.advice(), "" if plan.exceeded else "note")
-    if report is not None:
+    if o.report is not None:
         from hid.reports.report import report as write_report
 
-        write_report([mc], report, force)
-        err(f"wrote {report}")
-    if json_out:
+        write_report([mc], o.report, o.force)
+        err(f"wrote {o.report}")
+    if o.json_out:
         print_json({**(res.summary() if mc is None else mc.summary()),
                     **({"limits_check": plan.to_dict()} if plan else {}),
                     **({} if table is None else {"simulated_bounds": table.summary()})})

@@ -22,34 +22,40 @@ SD_MAX = 10.0
 
 def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actuator: Any,
                    n_starts: Any, max_nfev: Any, sd: Any, mapping: Any,
-                   estimation: Any = None) -> None:
+                   estimation: Any = None, names: Mapping[str, str] | None = None) -> None:
     """Raise :class:`SchemaError` naming the first argument of the wrong type or range.
 
     Parameters
     ----------
     known, band, added_mass, params_in, actuator, n_starts, max_nfev, sd, mapping, estimation
         As :func:`hid.identification.fit.fit` takes them.
+    names : mapping, optional
+        Flat keyword -> the argument it came from (``band`` -> ``reading.band``), named
+        in the error; None names the flat keywords.
     """
+    def n(name: str) -> str:
+        return (names or {}).get(name, name)
+
     from hid.models.params import ParameterSet
 
     _mapping("known", known, "known={'m': 2.275}")
     for name, value in (known or {}).items():
         _known_value(name, value)
-    _mapping("added_mass", added_mass, "added_mass={'impedance_mass.csv': 0.008017}")
-    _mapping("mapping", mapping, "mapping=hid.io.mat_io.parse_map([...])")
-    _mapping("estimation", estimation, "estimation={'nperseg': 1024}")
-    _estimation(estimation or {})
+    _mapping(n("added_mass"), added_mass, "added_mass={'impedance_mass.csv': 0.008017}")
+    _mapping(n("mapping"), mapping, "mapping=hid.io.mat_io.parse_map([...])")
+    _mapping(n("estimation"), estimation, "estimation={'nperseg': 1024}")
+    _estimation(estimation or {}, n("estimation"))
     if band is not None:
-        _band(band)
+        _band(band, n("band"))
     if params_in is not None and not isinstance(params_in, ParameterSet | str | os.PathLike):
         raise SchemaError(_arg("params_in"), f": a {type(params_in).__name__} is not a "
                           "ParameterSet or a parameter-file path")
     if actuator is not None and actuator not in ACTUATORS:
-        raise SchemaError(_arg("actuator"), f" = {actuator!r}: use one of "
+        raise SchemaError(_arg(n("actuator")), f" = {actuator!r}: use one of "
                           f"{', '.join(ACTUATORS)} (or None to take the parameter file's)")
     for name, value in (("n_starts", n_starts), ("max_nfev", max_nfev)):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-            raise SchemaError(f"{name} = {value!r} must be a whole number >= 1")
+            raise SchemaError(f"{n(name)} = {value!r} must be a whole number >= 1")
     if sd is not None and not (_real(sd) and 0 < sd <= SD_MAX):
         raise SchemaError(_arg("sd"), f" = {sd!r} must be the cone area in m^2, a number > 0 "
                           f"and at most {SD_MAX:g}")
@@ -58,7 +64,7 @@ def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actua
 def _known_value(name: Any, value: Any) -> None:
     """A known value is a finite number in its physical range: > 0 for a mass, a force
     constant, a coil's R and L, a gain; >= 0 for a damping or a stiffness; finite for a
-    delay. Unknown names are :func:`hid.identification.fit._known`'s to name."""
+    delay. Unknown names are :func:`hid.identification.fit_items.known_values`'s to name."""
     from hid.models.params import EM_PARAMETERS, HYD_PARAMETERS
 
     spec = EM_PARAMETERS.get(name) or HYD_PARAMETERS.get(name) if isinstance(name, str) \
@@ -83,16 +89,16 @@ def _known_value(name: Any, value: Any) -> None:
 ESTIMATION = {"method": str, "window": str, "nperseg": numbers.Integral, "estimator": str}
 
 
-def _estimation(options: Mapping) -> None:
+def _estimation(options: Mapping, argument: str = "estimation") -> None:
     for key, value in options.items():
         if key not in ESTIMATION:
-            raise SchemaError(_arg("estimation"), f": unknown option {key!r}; the options are "
+            raise SchemaError(_arg(argument), f": unknown option {key!r}; the options are "
                               f"{', '.join(ESTIMATION)}")
         kind = ESTIMATION[key]
         if not (value is None and key == "nperseg") and (
                 isinstance(value, bool) or not isinstance(value, kind)):
             what = "a whole number" if key == "nperseg" else "a str"
-            raise SchemaError(_arg("estimation"), f"['{key}'] = {value!r} must be {what}")
+            raise SchemaError(_arg(argument), f"['{key}'] = {value!r} must be {what}")
 
 
 def _mapping(name: str, value: Any, example: str) -> None:
@@ -101,9 +107,9 @@ def _mapping(name: str, value: Any, example: str) -> None:
                           f"{example})")
 
 
-def _band(band: Any) -> None:
+def _band(band: Any, argument: str = "band") -> None:
     ok = (isinstance(band, tuple | list) and len(band) == 2 and all(_real(b) for b in band)
           and 0 <= band[0] < band[1] < math.inf)
     if not ok:
-        raise SchemaError(_arg("band"), f" = {band!r} must be (LO, HI) in Hz with 0 <= LO "
+        raise SchemaError(_arg(argument), f" = {band!r} must be (LO, HI) in Hz with 0 <= LO "
                           "< HI, e.g. ", Fix("band", "(1.0, 100.0)", "1:100", text=""))

@@ -148,12 +148,14 @@ def test_optimum_is_the_best_of_the_starts():
     from hid.identification.problem import Problem
 
     F = import_module("hid.identification.fit")  # the module; hid.identification.fit is fit()
+    from hid.identification.fit_items import base_values
+    from hid.identification.fit_solve import damping_names
     w, frfs = _session("semi", 9, False)
     items = F.frf_items(frfs, (10.0, 1000.0), [])
-    start = initial_guess("electromagnetic", items, [], F._base("electromagnetic", None), {})
+    start = initial_guess("electromagnetic", items, [], base_values("electromagnetic", None), {})
     prob = Problem("electromagnetic", items, [], start_values(start, Candidate("semi", True),
                                                               items, {}), [], "semi", True)
-    names = F._damping_names(prob.all_names(), items, [], {})
+    names = damping_names(prob.all_names(), items, [], {})
     prob.values["c"] = prob.values["c_m"] + prob.values["K_d"]
     prob.free = choose_free(analyse(prob, names, suggest=False), prob)
     t0 = prob.theta()
