@@ -79,6 +79,8 @@ def _omega_grid(lp: LoopPolys, tau: float) -> np.ndarray:
 
 def phase_condition_gains(lp: LoopPolys, tau: float) -> np.ndarray:
     """Candidate Kp where a root of ``P + e^{-s tau} N`` sits on the imaginary axis."""
+    if len(np.trim_zeros(lp.fb1, "f")) > 1:
+        return _phase_condition_gains_dynamic(lp, tau)
     w = _omega_grid(lp, tau)
 
     def f(wi):
@@ -92,6 +94,27 @@ def phase_condition_gains(lp: LoopPolys, tau: float) -> np.ndarray:
         s = 1j * wi
         z = np.polyval(lp.plant, s) * np.exp(s * tau) + np.polyval(lp.fb0, s)
         out.append(-z.real / float(lp.fb1[-1]))
+    return np.sort(np.asarray(out))
+
+
+def _phase_condition_gains_dynamic(lp: LoopPolys, tau: float) -> np.ndarray:
+    """:func:`phase_condition_gains` when the Kp term is a polynomial (a lossy coil's
+    Z_e denominator): Kp = -(P e^{s tau} + fb0) / fb1 real at s = jw."""
+    w = _omega_grid(lp, tau)
+
+    def z(wi):
+        s = 1j * wi
+        return (np.polyval(lp.plant, s) * np.exp(s * tau) + np.polyval(lp.fb0, s)) \
+            * np.conj(np.polyval(lp.fb1, s))
+
+    def f(wi):
+        return np.imag(z(wi))
+
+    vals = f(w)
+    out = []
+    for i in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
+        wi = brentq(f, w[i], w[i + 1], xtol=1e-12, rtol=1e-13)
+        out.append(-z(wi).real / abs(np.polyval(lp.fb1, 1j * wi)) ** 2)
     return np.sort(np.asarray(out))
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hid.design.gain_limits import kp_limits, largest_mass
+from hid.models.coil import coil_impedance
 from hid.models.control import feedforward_stiffness, volts_per_newton
 from hid.models.digital import discrete_plant
 from hid.models.electromagnetic import EMActuator
@@ -58,9 +59,7 @@ def discrete_dc_gains(act: EMActuator, K: float, h: float, method: str = "zoh") 
     n = dp.Phi.shape[0]
     x_per_u = float((dp.Cd[0] @ np.linalg.solve(np.eye(n) - dp.Phi, dp.Gamma)).item()
                     + dp.Dd[0, 0])
-    A, B, C, _ = act.state_space("voltage")          # inputs [stimulus, F], states [x, x', i]
-    # inputs [coil voltage (the plant's), interface force (the actuator's)]
-    b = np.column_stack([plant_state_space(act).B[:, 0], B[:, 1]])
+    A, b, C = _voltage_and_force_inputs(act)
     if act.k > 0:
         phi, gam, cd, dd = discretise(A, b, C[:1], np.zeros((1, 2)), h, method)
         st = cd @ np.linalg.solve(np.eye(n) - phi, gam) + dd
@@ -68,6 +67,22 @@ def discrete_dc_gains(act: EMActuator, K: float, h: float, method: str = "zoh") 
     else:  # no static equilibrium without a centring spring: use the s-domain ratio
         g_f = feedforward_gains(act, "ff_if").g_F
     return {"ff_r": 1.0 / x_per_u, "ff_x": 1.0 / x_per_u, "ff_if": g_f}
+
+
+def _voltage_and_force_inputs(act: EMActuator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of the free actuator with inputs [coil voltage, interface force] and
+    outputs [x, x', x'', i]: states [x, x', i] and, with a lossy coil, its branch states
+    (:func:`hid.models.loop.plant_state_space`)."""
+    ss = plant_state_space(act)
+    if coil_impedance(act).plain:
+        A, B, C, _ = act.state_space("voltage")      # inputs [stimulus, F], states [x, x', i]
+        return A, np.column_stack([ss.B[:, 0], B[:, 1]]), C
+    n = ss.A.shape[0]
+    b_f = np.zeros(n)
+    b_f[1] = -1.0 / act.m
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    return ss.A, np.column_stack([ss.B[:, 0], b_f]), C
 
 
 @dataclass(frozen=True)

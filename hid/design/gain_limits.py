@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hid.errors import DesignError
+from hid.models.coil import coil_impedance
 from hid.models.control import SCHEMES
 from hid.models.electromagnetic import EMActuator
 
@@ -79,7 +80,13 @@ class GainLimits:
 
 
 def kp_limits(act: EMActuator, scheme: str, K, C=0.0, M=0.0, error_factor=1.0) -> GainLimits:
-    """Continuous Kp_min and Kp_max of ``scheme`` for specimen (K, C, M), vectorised."""
+    """Continuous Kp_min and Kp_max of ``scheme`` for specimen (K, C, M), vectorised.
+
+    The closed forms hold for the plain coil; a lossy coil (its Z_e(s) from
+    :func:`hid.models.coil.coil_impedance`) takes :func:`lossy_kp_limits`.
+    """
+    if not coil_impedance(act).plain:
+        return lossy_kp_limits(act, scheme, K, C, M, error_factor)
     co = cubic_coefficients(act, scheme, K, C, M, error_factor)
     with np.errstate(divide="ignore", invalid="ignore"):
         kp_max = (co.a2 * co.a1 / co.a3 - co.a00) / act.Bl
@@ -88,6 +95,31 @@ def kp_limits(act: EMActuator, scheme: str, K, C=0.0, M=0.0, error_factor=1.0) -
     lower = np.maximum(kp_min, 0.0)
     kp_max = np.where(positive & (kp_max > lower), kp_max, np.nan)
     kp_min = np.where(kp_min > 0, kp_min, np.nan)
+    return GainLimits(kp_min, kp_max)
+
+
+def lossy_kp_limits(act: EMActuator, scheme: str, K, C=0.0, M=0.0,
+                    error_factor=1.0) -> GainLimits:
+    """:func:`kp_limits` for a lossy coil: the lowest stable Kp interval of the loop
+    polynomial ``plant + fb0 + Kp fb1`` (:func:`hid.models.loop.loop_polys`, with the
+    coil's Z_e) by Routh (:func:`hid.design.routh.stable_gain_intervals`)."""
+    from hid.design.routh import stable_gain_intervals
+    from hid.models.loop import loop_polys
+    from hid.models.specimens import Specimen
+
+    if scheme not in SCHEMES:
+        raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)}")
+    K, C, M, E = np.broadcast_arrays(*(np.asarray(v, dtype=float)
+                                       for v in (K, C, M, error_factor)))
+    kp_min, kp_max = np.full(K.shape, np.nan), np.full(K.shape, np.nan)
+    for idx in np.ndindex(K.shape):
+        lp = loop_polys(act, scheme, Specimen(float(K[idx]), float(C[idx]), float(M[idx])),
+                        float(E[idx]))
+        iv = stable_gain_intervals(lp.char_poly(0.0), lp.fb1, lo=0.0)
+        if iv:
+            lo, hi = iv[0]
+            kp_min[idx] = lo if lo > 0 else np.nan
+            kp_max[idx] = hi
     return GainLimits(kp_min, kp_max)
 
 

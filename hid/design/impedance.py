@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hid.models.coil import coil_impedance
 from hid.models.control import SCHEMES, closed_loop
 from hid.models.electromagnetic import EMActuator
 from hid.models.loop import delayed_frf
@@ -104,6 +105,11 @@ def deformation_per_force(act: EMActuator, kp: float, freq_hz: np.ndarray) -> De
                        np.polyval(ffif.num_f, s) / np.polyval(ffif.den, s))
 
 
+def coil_extra_states(act: EMActuator) -> int:
+    """The closed loop's poles beyond [x, x', i]: the lossy coil's branch states."""
+    return len(coil_impedance(act).polys()[0]) - 2
+
+
 def _sorted_poles(den: np.ndarray, n: int) -> np.ndarray:
     r = np.roots(den)
     r = np.r_[r, np.full(n - len(r), np.nan + 0j)]
@@ -119,7 +125,7 @@ def root_locus(act: EMActuator, scheme: str, spec: Specimen, values: np.ndarray,
     "stiffness" (specimen K replaced by each value, mass and damping kept).
     """
     rows = []
-    n = 4 if (ki or kd or vary in ("ki", "kd")) else 3
+    n = (4 if (ki or kd or vary in ("ki", "kd")) else 3) + coil_extra_states(act)
     for v in np.asarray(values, dtype=float):
         g = {"kp": kp, "ki": ki, "kd": kd}
         sp = spec

@@ -9,6 +9,7 @@ from hid.design import safety
 from hid.design.design_inputs import lab_units
 from hid.design.design_result import DesignResult, SchemeDesign
 from hid.errors import Advice, DesignError, Fix
+from hid.models.coil import ERROR_BAND_HZ, SQRT_ERROR, coil_impedance
 from hid.models.electromagnetic import EMActuator
 from hid.models.params import ParameterSet
 from hid.models.specimens import Specimen
@@ -45,9 +46,14 @@ def annotate(res: DesignResult, ps: ParameterSet, act: EMActuator,
               stiffness_estimate: float | None = None) -> None:
     """Lab units, the feedforward stiffness and the warnings about the parameter file."""
     res.lab = lab_units(ps)
-    if act.L2 is not None or not act.rational:
-        res.warnings.append("the parameter file's lossy coil or creep model (L2, R2, K_s, "
-                            "creep) is not used: the loop models use the plain coil R + L s")
+    coil = coil_impedance(act)
+    if not coil.exact:
+        res.warnings.append(f"the {coil.model} coil's sqrt(s) term enters the loops as a "
+                            f"rational (Oustaloup) approximation, within {SQRT_ERROR:.0%} "
+                            f"of sqrt(jw) over {ERROR_BAND_HZ[0]:g}-{ERROR_BAND_HZ[1]:g} Hz")
+    if act.creep:
+        res.warnings.append("the parameter file's suspension creep is not used: the loop "
+                            "models use the stiffness k")
     if res.lab is None:
         res.warnings.append("no lab units: the parameter file lacks "
                             "sensors.displacement.m_per_unit or G_v")

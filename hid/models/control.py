@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hid.errors import DesignError
+from hid.models.coil import coil_impedance
 from hid.models.electromagnetic import EMActuator
 from hid.models.polynomial import padd, pmul, trim
 from hid.models.specimens import Specimen
@@ -126,13 +127,14 @@ def closed_loop(act: EMActuator, kp: float, scheme: str = "none",
                 ki: float = 0.0, kd: float = 0.0) -> ClosedLoop:
     """The closed loop of ``act`` + specimen under a P/PID controller with ``scheme``.
 
-    The actuator is in voltage mode with the plain coil (R + L s); delays are not
+    The actuator is in voltage mode with its coil's Z_e(s) = N/D
+    (:func:`hid.models.coil.coil_impedance`; R + L s for the plain coil); delays are not
     included here (see :mod:`hid.design.delay`).
 
     Parameters
     ----------
     act : EMActuator
-        The actuator (its extended-coil, semi-inductance and creep terms are ignored).
+        The actuator (its creep is ignored: the suspension is k).
     kp : float
         Proportional gain, V at the coil per m.
     scheme : str, default "none"
@@ -154,6 +156,9 @@ def closed_loop(act: EMActuator, kp: float, scheme: str = "none",
     if scheme not in SCHEMES:
         raise DesignError(f"unknown scheme '{scheme}'; use one of {', '.join(SCHEMES)}")
     spec = spec or Specimen()
+    coil = coil_impedance(act)
+    if not coil.plain:
+        return _lossy_closed_loop(act, coil, kp, scheme, spec, error_factor, ki, kd)
     Bl, R, L = act.Bl, act.R, act.L
     Z = np.array([L, R])
     k_ff = feedforward_stiffness(act, spec, error_factor)
@@ -170,4 +175,27 @@ def closed_loop(act: EMActuator, kp: float, scheme: str = "none",
     ff_x = R * k_ff if scheme == "ff_x" else 0.0
     den = padd(pmul(base, sfac), Bl * ctrl_num, -ff_x * sfac)
     num_r = padd(Bl * ctrl_num, ff_r * sfac)
+    return ClosedLoop(trim(num_r), trim(pmul(nf, sfac)), trim(den))
+
+
+def _lossy_closed_loop(act: EMActuator, coil, kp: float, scheme: str, spec: Specimen,
+                       error_factor: float, ki: float, kd: float) -> ClosedLoop:
+    """:func:`closed_loop` with Z_e = N/D: ``x [N (M + S) + Bl^2 s D] = Bl D u - N F_ext``;
+    the ff_if load-cell term cancels ``R D S`` of ``N S``."""
+    Bl, R = act.Bl, act.R
+    zn, zd = coil.polys()
+    k_ff = feedforward_stiffness(act, spec, error_factor)
+    pid = ki != 0.0 or kd != 0.0
+    ctrl_num = np.array([kd, kp, ki]) if pid else np.array([kp])
+    sfac = np.array([1.0, 0.0]) if pid else np.array([1.0])
+    mech = padd(act.mech_poly("voltage"), spec.poly())
+    base = padd(pmul(zn, mech), pmul(np.array([Bl ** 2, 0.0]), zd))
+    nf = zn
+    if scheme == "ff_if":
+        base = padd(base, -R * pmul(zd, spec.poly()))
+        nf = padd(zn, -R * zd)
+    ff_r = R * k_ff if scheme == "ff_r" else 0.0
+    ff_x = R * k_ff if scheme == "ff_x" else 0.0
+    den = padd(pmul(base, sfac), pmul(zd, padd(Bl * ctrl_num, -ff_x * sfac)))
+    num_r = pmul(zd, padd(Bl * ctrl_num, ff_r * sfac))
     return ClosedLoop(trim(num_r), trim(pmul(nf, sfac)), trim(den))

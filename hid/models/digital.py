@@ -115,7 +115,7 @@ def closed_loop_batch(phi: np.ndarray, gam: np.ndarray, gain: np.ndarray,
                       delay_steps: int = 0) -> np.ndarray:
     """Transition matrices of ``u_n = gain * x_n`` (0 or 1 step of delay), batched."""
     n_k = phi.shape[0]
-    row = np.zeros((n_k, 1, 3))
+    row = np.zeros((n_k, 1, phi.shape[-1]))   # states [x, x', i] (+ coil branch)
     row[:, 0, 0] = gain
     if delay_steps == 0:
         return phi + gam @ row

@@ -186,7 +186,8 @@ def _hybrid_system(act: EMActuator, structure: Structure, kp: float, scheme: str
     g = feedforward_gains(act, scheme, est, error_factor)
     ky = feedback_row(act, kp, scheme, est, error_factor)
     Minv = np.linalg.inv(M)
-    A = np.zeros((2 * n + 3, 2 * n + 3))
+    na = ss.A.shape[0]           # 3, or more with a lossy coil's branch states
+    A = np.zeros((2 * n + na, 2 * n + na))
     A[:n, n:2 * n] = np.eye(n)
     # force fed back to the numerical model: F + K_I (b q - x)
     f_act = ss.C[1] - k_i * ss.C[0]          # on actuator states
@@ -197,9 +198,9 @@ def _hybrid_system(act: EMActuator, structure: Structure, kp: float, scheme: str
     # actuator: z' = A_a z + B_a u, u = (Kp + g_r) b q + ky C_a z
     A[2 * n:, 2 * n:] = ss.A + ss.B @ (ky @ ss.C)[None, :]
     A[2 * n:, :n] = (kp + g.g_r) * ss.B @ b[None, :]
-    B = np.zeros((2 * n + 3, 1))
+    B = np.zeros((2 * n + na, 1))
     B[n:2 * n, 0] = -structure.r
-    C = np.zeros((3, 2 * n + 3))
+    C = np.zeros((3, 2 * n + na))
     C[0, :n] = b
     C[1:, 2 * n:] = ss.C
     return HybridSystem(A, B, C, n)

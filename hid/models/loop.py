@@ -22,9 +22,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hid.models.coil import coil_impedance
 from hid.models.control import SCHEMES, coil_voltage, feedforward_stiffness
 from hid.models.electromagnetic import EMActuator
-from hid.models.polynomial import padd
+from hid.models.polynomial import padd, pmul, trim
 from hid.models.specimens import Specimen
 
 
@@ -64,12 +65,28 @@ class LoopPolys:
 
 def loop_polys(act: EMActuator, scheme: str = "none", spec: Specimen | None = None,
                error_factor: float = 1.0) -> LoopPolys:
-    """Plant and feedback polynomials of the P loop (plain coil R + L s)."""
+    """Plant and feedback polynomials of the P loop with the coil's Z_e = N/D
+    (:func:`hid.models.coil.coil_impedance`): ``N (m s^2 + c s + k + S) + Bl^2 s D`` and
+    ``Bl D (Kp - g_x - g_F S)``; D = 1 for the plain coil R + L s."""
     spec = spec or Specimen()
-    plant = act.plant_poly(spec.poly(), plain_coil=True)
     g = feedforward_gains(act, scheme, spec, error_factor)
-    fb0 = -act.Bl * padd(np.array([g.g_x]), g.g_F * spec.poly())
-    return LoopPolys(plant, fb0, np.array([act.Bl]))
+    coil = coil_impedance(act)
+    if coil.plain:
+        plant = act.plant_poly(spec.poly(), plain_coil=True)
+        fb0 = -act.Bl * padd(np.array([g.g_x]), g.g_F * spec.poly())
+        return LoopPolys(plant, fb0, np.array([act.Bl]))
+    zn, zd = coil.polys()
+    plant = loaded_plant_poly(act, spec, zn, zd)
+    fb0 = -act.Bl * pmul(zd, padd(np.array([g.g_x]), g.g_F * spec.poly()))
+    return LoopPolys(plant, fb0, act.Bl * zd)
+
+
+def loaded_plant_poly(act: EMActuator, spec: Specimen, zn: np.ndarray, zd: np.ndarray
+                      ) -> np.ndarray:
+    """``Z_num (m s^2 + c s + k + S) + Bl^2 s Z_den``: the voltage-mode plant with the
+    specimen and the coil Z_e = zn/zd (``x P = Bl zd u - zn F_ext``)."""
+    mech = padd(act.mech_poly("voltage"), spec.poly())
+    return trim(padd(pmul(zn, mech), pmul(np.array([act.Bl ** 2, 0.0]), zd)))
 
 
 @dataclass(frozen=True)
@@ -82,8 +99,16 @@ class PlantSS:
 
 
 def plant_state_space(act: EMActuator, spec: Specimen | None = None) -> PlantSS:
-    """States [x, x', i] of actuator + rigid specimen; input coil voltage; outputs [x, F]."""
+    """States [x, x', i] of actuator + rigid specimen; input coil voltage; outputs [x, F].
+
+    A lossy coil adds the states z of its loss branch after i
+    (:meth:`hid.models.coil.CoilImpedance.branch_state_space`):
+    ``L di/dt = u - Bl x' - (R + D_b) i - C_b z`` and ``z' = A_b z + B_b i``.
+    """
     spec = spec or Specimen()
+    coil = coil_impedance(act)
+    if not coil.plain:
+        return _lossy_plant(act, spec, coil)
     # the actuator's voltage-mode state space with the specimen attached (plain coil)
     loaded = replace(act, L2=None, R2=None, K_s=None, creep=None).with_specimen(
         spec.K, spec.C, spec.M)
@@ -92,6 +117,24 @@ def plant_state_space(act: EMActuator, spec: Specimen | None = None) -> PlantSS:
     # F = M a + C v + K x, with a from the second row of A
     force = spec.M * A[1] + np.array([spec.K, spec.C, 0.0])
     C = np.vstack([[1.0, 0.0, 0.0], force])
+    return PlantSS(A, B, C)
+
+
+def _lossy_plant(act: EMActuator, spec: Specimen, coil) -> PlantSS:
+    """:func:`plant_state_space` with the coil's loss-branch states [x, x', i, z]."""
+    base = plant_state_space(replace(act, L2=None, R2=None, K_s=None, K_e=None), spec)
+    Ab, Bb, Cb, Db = coil.branch_state_space()
+    n = 3 + len(Ab)
+    A = np.zeros((n, n))
+    A[:3, :3] = base.A
+    A[2, 2] -= Db / act.L
+    A[2, 3:] = -Cb[0] / act.L
+    A[3:, 2] = Bb[:, 0]
+    A[3:, 3:] = Ab
+    B = np.zeros((n, 1))
+    B[:3] = base.B
+    C = np.zeros((2, n))
+    C[:, :3] = base.C
     return PlantSS(A, B, C)
 
 
