@@ -126,8 +126,8 @@ def _bounds(sec: Section, result: Any, recordings: list | None) -> None:
     add_bounds(sec, result)
 
 
-register("hid.identification.fit", "FitResult", "Identification", _fit)
-register("hid.design.design", "DesignResult", "Controller design", _design)
+register("hid.identification.fit_result", "FitResult", "Identification", _fit)
+register("hid.design.design_result", "DesignResult", "Controller design", _design)
 register("hid.design.monte_carlo", "DesignMonteCarlo",
          "Controller design over the fit's uncertainty", _design_monte_carlo)
 register("hid.simulation.common", "SimulationResult", "Hybrid simulation", _run)
