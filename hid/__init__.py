@@ -141,4 +141,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY) | set(_SUBPACKAGES))
+    """The public API only (``__all__`` and the subpackages), not the module's helpers."""
+    return sorted(set(__all__) | set(_SUBPACKAGES))

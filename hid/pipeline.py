@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hid.display import Display
 from hid.errors import Advice, HidError
 from hid.io.fileio import check_writable
 
@@ -48,7 +49,7 @@ Progress = Callable[[float, str], None]
 
 
 @dataclass
-class DemoResult:
+class DemoResult(Display):
     """Where the demo's files are, what each step concluded, and how long it took.
 
     Parameters

@@ -12,6 +12,7 @@ import dataclasses
 import sys
 from typing import Any
 
+from hid.display import Display
 from hid.errors import HidError
 
 #: an annotation -> the test a value must pass ("| None" is stripped first)
@@ -19,18 +20,13 @@ _SIMPLE = {"float": "real", "int": "real", "bool": "bool", "str": "str",
            "np.ndarray": "array"}
 
 
-class Result:
-    """``to_dict()``, ``figures()`` and ``plot()`` for a result that has ``summary()``."""
+class Result(Display):
+    """``figures()`` and ``plot()`` besides :class:`Display`'s ``to_dict()``, ``repr``,
+    ``_repr_html_`` and ``report()``, for a result that has ``summary()``; its fields
+    are checked against their annotations when built."""
 
     def __post_init__(self) -> None:
         check_fields(self)
-
-    def summary(self) -> dict[str, Any]:  # pragma: no cover - every result defines it
-        raise NotImplementedError
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-safe dictionary of the result (the same as :meth:`summary`)."""
-        return self.summary()
 
     def figures(self) -> dict[str, Any]:
         """The result's figures by name, as ``hid report`` draws them."""

@@ -87,9 +87,31 @@ def test_results_plot_the_report_figures(chain):
         chain[0].plot("nope")
 
 
-def test_to_dict_is_the_summary(chain):
+def _same(plain, raw) -> bool:
+    """``plain`` is ``raw`` in JSON: numpy as Python, NaN/inf as None, tuples as lists."""
+    import math
+
+    import numpy as np
+
+    if isinstance(raw, dict):
+        return isinstance(plain, dict) and plain.keys() == {str(k) for k in raw} and all(
+            _same(plain[str(k)], v) for k, v in raw.items())
+    if isinstance(raw, list | tuple | np.ndarray):
+        return isinstance(plain, list) and len(plain) == len(raw) and all(
+            _same(p, r) for p, r in zip(plain, raw, strict=True))
+    if isinstance(raw, float | np.floating) and not math.isfinite(raw):
+        return plain is None
+    return plain == raw and type(plain) in (bool, int, float, str, type(None))
+
+
+def test_to_dict_is_the_summary_in_json(chain):
+    """The summary, every value as strict JSON has it (the documented choices)."""
+    import json
+
     for res in chain:
-        assert res.to_dict() == res.summary()
+        d = res.to_dict()
+        assert _same(d, res.summary())
+        assert json.loads(json.dumps(d, allow_nan=False)) == d
 
 
 def test_report_from_results_in_memory(chain, tmp_path):

@@ -34,5 +34,18 @@ class _CallablePackage(types.ModuleType):
     def __call__(self, *args, **kwargs) -> DesignResult:
         return design(*args, **kwargs)
 
+    __call__.__doc__ = design.__doc__
 
-sys.modules[__name__].__class__ = _CallablePackage
+
+def _as_the_function(module: types.ModuleType) -> None:
+    """The callable package shows the function's signature (``inspect.signature``,
+    IPython's ``hid.design?``) and docstring, the package's own text after it."""
+    import inspect
+
+    module.__class__ = _CallablePackage
+    module.__signature__ = inspect.signature(design)
+    module.__doc__ = (inspect.cleandoc(design.__doc__) + "\n\nNotes\n-----\n"
+                      + inspect.cleandoc(module.__doc__ or ""))
+
+
+_as_the_function(sys.modules[__name__])

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from hid.display import Display
 from hid.models.electromagnetic import mechanics_from_poles
 
 UNIT = {"displacement": "m", "velocity": "m/s", "acceleration": "m/s^2"}
@@ -116,7 +117,7 @@ DETERMINED = {"f_d": "Hz", "f_n": "Hz", "zeta": "-", "k_over_m": "1/s^2", "c_ove
 
 
 @dataclass
-class DecayAnalysis:
+class DecayAnalysis(Display):
     """Several decays: each fit, their mean and spread, and c_m, k for a given mass."""
 
     decays: list[DecayFit] = field(default_factory=list)

@@ -350,8 +350,8 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     data : str, os.PathLike, Session, Recording or FRF, or a list of them
         The measurements: recording or FRF files, or data already read.
     known : dict of str to float, optional
-        Fixed SI values by parameter name (e.g. ``{"R": 3.58}``), added to every
-        'known' parameter of ``params_in``; None for none.
+        Fixed values by name, SI (``{"R": 3.58}``; m and delays also as ``"8 g"``,
+        ``"2 ms"``), added to every 'known' parameter of ``params_in``; None for none.
     band : tuple of float, optional
         (lo, hi) frequency band fitted, Hz; also the zero-phase band-pass of the decays.
         None for all lines.
@@ -389,19 +389,19 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     fit_delays : bool, optional
         Fit a pure delay per path: None for FRFs estimated from recordings only, True
         for every FRF, False for none (see :func:`frf_items`).
-    sd : float, optional
-        Cone area, m^2, for Vas in the Thiele-Small output; None omits Vas.
-    mapping : dict, optional
-        Roles and units of a MATLAB file's variables
-        (:func:`hid.io.mat_io.parse_map`); None for other formats.
+    sd : float or str, optional
+        Cone area for Vas, m^2 or a text with a unit (``"103.869 cm^2"``); None omits Vas.
+    mapping : dict, list of str or str, optional
+        A MATLAB file's variable roles: ``["VAR=ROLE:UNIT", ...]`` as ``--map`` takes
+        them, or a dict (:func:`hid.io.mapping_arg.as_mapping`); None for other formats.
 
     Returns
     -------
     FitResult
         The parameters with uncertainties and every diagnostic of the fit.
     """
-    check_fit_args(known, band, added_mass, params_in, actuator, n_starts, max_nfev, sd,
-                   mapping, estimation)
+    known, sd, mapping = check_fit_args(known, band, added_mass, params_in, actuator,
+                                        n_starts, max_nfev, sd, mapping, estimation)
     say = progress or (lambda frac, text="": None)
     if isinstance(params_in, str | os.PathLike):
         from hid.io.paramfile import read_params

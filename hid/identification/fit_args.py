@@ -22,21 +22,33 @@ SD_MAX = 10.0
 
 def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actuator: Any,
                    n_starts: Any, max_nfev: Any, sd: Any, mapping: Any,
-                   estimation: Any = None) -> None:
+                   estimation: Any = None) -> tuple[dict | None, float | None, dict | None]:
     """Raise :class:`SchemaError` naming the first argument of the wrong type or range.
 
     Parameters
     ----------
     known, band, added_mass, params_in, actuator, n_starts, max_nfev, sd, mapping, estimation
         As :func:`hid.identification.fit.fit` takes them.
+
+    Returns
+    -------
+    tuple
+        ``(known, sd, mapping)`` in SI and as the fit takes them: the texts with a unit
+        the command line accepts (``sd="103.869 cm^2"``, ``known={"m": "8 g"}``,
+        ``mapping=["x=displacement:mm"]``) converted.
     """
+    from hid.io.mapping_arg import as_mapping
     from hid.models.params import ParameterSet
 
     _mapping("known", known, "known={'m': 2.275}")
+    known = None if known is None else {k: _known_si(k, v) for k, v in known.items()}
+    sd = _unit_text(sd, "area", "sd")
+    if not isinstance(mapping, list | tuple | str | os.PathLike):   # --map's texts pass
+        _mapping("mapping", mapping, "mapping=['Fe.t=...', 'x=displacement:mm']")
+    mapping = as_mapping(mapping)
     for name, value in (known or {}).items():
         _known_value(name, value)
     _mapping("added_mass", added_mass, "added_mass={'impedance_mass.csv': 0.008017}")
-    _mapping("mapping", mapping, "mapping=hid.io.mat_io.parse_map([...])")
     _mapping("estimation", estimation, "estimation={'nperseg': 1024}")
     _estimation(estimation or {})
     if band is not None:
@@ -53,6 +65,38 @@ def check_fit_args(known: Any, band: Any, added_mass: Any, params_in: Any, actua
     if sd is not None and not (_real(sd) and 0 < sd <= SD_MAX):
         raise SchemaError(_arg("sd"), f" = {sd!r} must be the cone area in m^2, a number > 0 "
                           f"and at most {SD_MAX:g}")
+    return known, sd, mapping
+
+
+def _unit_text(value: Any, quantity: str, name: str | Fix) -> Any:
+    """A text with a unit (``"103.869 cm^2"``, as on the command line) in SI; anything
+    else as it is (checked by the caller)."""
+    if not isinstance(value, str):
+        return value
+    from hid.errors import UnitError
+    from hid.units import parse_quantity
+
+    try:
+        return parse_quantity(value, quantity)
+    except UnitError as exc:
+        raise SchemaError(_arg(name) if isinstance(name, str) else name,
+                          f" = {value!r}: {exc}") from None
+
+
+def _known_si(name: Any, value: Any) -> Any:
+    """A known value given as text: a mass with a unit for ``m``, a time for a delay,
+    else a plain number (as ``--known`` takes them)."""
+    if not isinstance(value, str):
+        return value
+    where = Fix("known", f"['{name}']", str(name), "", sep="")
+    if name == "m" or (isinstance(name, str) and name.startswith("tau_")):
+        return _unit_text(value, "mass" if name == "m" else "time", where)
+    try:
+        return float(value)
+    except ValueError:
+        raise SchemaError(where,
+                          f" = {value!r}: not a number (SI units; a unit is read for m "
+                          "and the delays tau_*)") from None
 
 
 def _known_value(name: Any, value: Any) -> None:

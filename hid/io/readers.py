@@ -62,10 +62,11 @@ def read(path: str | os.PathLike, resample: bool = False, mapping=None) -> Sessi
     resample : bool, default False
         Interpolate non-uniformly sampled time series onto a uniform grid (noted in the
         recording's ``problems``) instead of raising.
-    mapping : dict, optional
-        Roles and units of a MATLAB file's variables, as built by
-        :func:`hid.io.mat_io.parse_map`; ignored for other formats. None reads
-        the roles and units stored in the file.
+    mapping : dict, list of str or str, optional
+        Roles and units of a MATLAB file's variables: ``["VAR=ROLE:UNIT", ...]`` as
+        ``--map`` takes them, a TOML file, or the dict :func:`hid.io.mat_io.parse_map`
+        builds (:func:`hid.io.mapping_arg.as_mapping`); ignored for other formats. None
+        reads the roles and units stored in the file.
 
     Returns
     -------
@@ -73,7 +74,9 @@ def read(path: str | os.PathLike, resample: bool = False, mapping=None) -> Sessi
         The recordings and FRFs in the file, converted to SI units.
     """
     from hid.io.inputfile import regular_file
+    from hid.io.mapping_arg import as_mapping
 
+    mapping = as_mapping(mapping)
     p = regular_file(path, "recording file")
     fmt = detect_format(p)
     if fmt == "mat":

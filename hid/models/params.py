@@ -13,6 +13,7 @@ import numpy as np
 
 from hid.arguments import check_real, check_text, shown
 from hid.errors import SchemaError
+from hid.value import ParameterValue
 
 STATUSES = ("estimated", "known", "assumed", "unidentifiable")
 
@@ -99,6 +100,14 @@ class Parameter:
         check_text(E, "status", self.status, where=where, choices=STATUSES)
         check_text(E, "note", self.note, where=where)
 
+    def as_value(self) -> ParameterValue:
+        """The value as a float that carries std, unit, name and status."""
+        return ParameterValue(self.value, self.std, self.unit, self.name, self.status)
+
+    def ci(self, level: float = 0.95) -> tuple[float, float] | None:
+        """Normal confidence interval at ``level`` (see :meth:`ParameterValue.ci`)."""
+        return self.as_value().ci(level)
+
     def interval95(self) -> tuple[float, float] | None:
         if self.std is None:
             return None
@@ -166,15 +175,16 @@ class ParameterSet:
             raise SchemaError(f"ParameterSet: parameters = {shown(self.parameters)}: give a "
                               "dict of name -> Parameter")
 
-    def __getitem__(self, name: str) -> float:
-        return self.parameters[name].value
+    def __getitem__(self, name: str) -> ParameterValue:
+        """The value of ``name``: a float with ``.std``, ``.unit`` and ``.ci(level)``."""
+        return self.parameters[name].as_value()
 
     def __contains__(self, name: str) -> bool:
         return name in self.parameters
 
     def get(self, name: str, default: float | None = None) -> float | None:
         p = self.parameters.get(name)
-        return default if p is None else p.value
+        return default if p is None else p.as_value()
 
     def set(self, name: str, value: float, unit: str | None = None, std: float | None = None,
             status: str = "estimated", note: str = "") -> None:

@@ -135,8 +135,13 @@ def synthetic(kind: str, f: str = "1", a: float = 0.5, T: float = 10.0, dt: floa
 
 def ground_motion(spec, dt: float = 1e-3) -> GroundMotion:
     """A GroundMotion from a spec string (see the module doc) or pass one through."""
+    from hid.simulation.motion_arg import in_memory
+
     if isinstance(spec, GroundMotion):
         return spec
+    gm = in_memory(spec)   # numpy samples with their dt
+    if gm is not None:
+        return gm
     s = str(spec)
     if s.lower() == "elcentro":
         return el_centro()

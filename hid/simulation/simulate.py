@@ -203,9 +203,10 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
         is half the largest gain that keeps the sampled actuator loop stable (warned).
     structure : Structure or str or os.PathLike, optional
         The structure or structure file; None for the thesis's 3-DOF chain (Fig 7.1).
-    ground_motion : str or GroundMotion, default "elcentro"
+    ground_motion : str, GroundMotion or tuple, default "elcentro"
         ``"elcentro"``, a .AT2/.csv path, ``"sine:..."``, ``"square:..."``,
-        ``"multisine:..."`` or a GroundMotion.
+        ``"multisine:..."``, a GroundMotion, or samples in memory ``(accel, dt)`` /
+        ``(accel, dt, unit)`` (m/s^2 without a unit; :mod:`hid.simulation.motion_arg`).
     gains : Gains or dict, optional
         The controller's scheme, kp, I-modification k_i and PID gains; None (or a field
         left None) takes the design's.

@@ -10,12 +10,14 @@ from typing import Any
 
 import numpy as np
 
+from hid.display import Display
+
 #: samples kept per stored history sample in the result file (4096 Hz -> 128 Hz)
 HISTORY_DECIMATION = 32
 
 
 @dataclass
-class BenchmarkResult:
+class BenchmarkResult(Display):
     """J1-J9, PSI (the partition's) and the controlled loop's delay margin (ms) per case:
     nominal plant, then mean and worst over perturbed plants."""
 
@@ -28,12 +30,16 @@ class BenchmarkResult:
         return all(c["nominal"]["stable"] for c in self.cases)
 
     def to_dict(self, histories: bool = True) -> dict[str, Any]:
+        """JSON-safe (:func:`hid.jsonsafe.jsonable`): the cases, the run's facts and, with
+        ``histories``, the decimated histories."""
+        from hid.jsonsafe import jsonable
+
         out: dict[str, Any] = {"schema": "hid.benchmark-result/1", "benchmark": "vrths",
                                **self.meta, "cases": self.cases}
         if histories:
             out["histories"] = {str(c): {k: np.asarray(v).tolist() for k, v in h.items()}
                                 for c, h in self.histories.items()}
-        return out
+        return jsonable(out)
 
     def write(self, path: str | os.PathLike, force: bool = False) -> Path:
         import json
