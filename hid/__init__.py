@@ -68,6 +68,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "DemoResult": ("hid.pipeline", "DemoResult"),
     "ParameterSet": ("hid.models.params", "ParameterSet"),
     "Parameter": ("hid.models.params", "Parameter"),
+    "ParameterValue": ("hid.value", "ParameterValue"),
     "Session": ("hid.datasets.recording", "Session"),
     "Recording": ("hid.datasets.recording", "Recording"),
     "Channel": ("hid.datasets.recording", "Channel"),
@@ -113,6 +114,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
     )
     from hid.simulation.simulate import simulate
     from hid.simulation.simulate_transfer import TransferResult
+    from hid.value import ParameterValue
 
 __all__ = [
     "__version__", "HidError", "DataFormatError", "UnitError", "MissingChannelError",
@@ -123,7 +125,7 @@ __all__ = [
     "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
     "read_params", "write_params", "read_structure", "read_design",
     "FitResult", "DesignResult", "SimulationResult", "TransferResult",
-    "Histories", "DemoResult", "ParameterSet",
+    "Histories", "DemoResult", "ParameterSet", "ParameterValue",
     "Parameter", "Session", "Recording", "Channel", "FRF", "Structure", "EMActuator",
     "example_session", "example_params", "example_structure", "el_centro",
 ]

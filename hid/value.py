@@ -47,6 +47,10 @@ class ParameterValue(float):
         self.unit, self.name, self.status = str(unit), str(name), str(status)
         return self
 
+    def __init__(self, value: float, std: float | None = None, unit: str = "",
+                 name: str = "", status: str = "") -> None:
+        """Everything is set by ``__new__`` (a float is immutable)."""
+
     @property
     def value(self) -> float:
         """The value as a plain float."""

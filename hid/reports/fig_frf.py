@@ -6,6 +6,8 @@ The thesis's Figures 5.5-5.15 style: one figure per measured path, the model's p
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from hid.datasets.recording import FRF
@@ -39,6 +41,23 @@ def frf_title(frf: FRF) -> str:
     """'xs_c: displacement / stimulus, current mode (name)'."""
     name = f" ({frf.name})" if frf.name else ""
     return f"{frf.path}: {frf.output} / {frf.input}, {MODE_WORD.get(frf.mode, frf.mode)}{name}"
+
+
+def figure_names(frfs: list) -> list[str]:
+    """A figure name per FRF (anything with ``path`` and ``name``): ``frf-<path>``, and
+    ``frf-<path>-<name>`` where several FRFs share a path (impedances with added masses),
+    so every curve has its own figure name."""
+    paths = [f.path for f in frfs]
+    out: list[str] = []
+    for i, f in enumerate(frfs):
+        name = f"frf-{f.path}"
+        if paths.count(f.path) > 1:
+            tag = re.sub(r"[^\w.+-]+", "_", str(f.name or "")).strip("_") or str(i + 1)
+            name += f"-{tag}"
+        while name in out:
+            name += f"-{i + 1}"
+        out.append(name)
+    return out
 
 
 def normalised_residual(measured: FRF, model: np.ndarray) -> tuple[np.ndarray, str]:

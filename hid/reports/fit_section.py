@@ -24,7 +24,7 @@ from hid.reports.fig_decay import (
     decay_rows,
     determined_table,
 )
-from hid.reports.fig_frf import frf_figure, frf_title, normalised_residual
+from hid.reports.fig_frf import figure_names, frf_figure, frf_title, normalised_residual
 from hid.reports.format import fmt
 from hid.reports.params_section import add_identifiability, add_parameters
 
@@ -135,10 +135,10 @@ def add_frfs(sec: Section, ps: ParameterSet, frfs: list[FRF], what: str = "fitte
               frf_quality_rows(frfs, models), align="llrlrr",
               caption="Residuals of the model at the parameter values; white residuals of "
                       "about 1 σ mean the model explains the data to the noise level")
-    for f, m in zip(frfs, models, strict=True):
+    for f, m, name in zip(frfs, models, figure_names(frfs), strict=True):
         sec.figure(frf_figure(f, m, f"model ({what} parameters)", predict_dense(ps, f)),
                    f"{frf_title(f)}: measured (dots) and model (line), coherence and "
-                   "residual.", f"frf-{f.path}")
+                   "residual.", name)
 
 
 def add_fit(sec: Section, ps: ParameterSet, frfs: list[FRF] | None = None,
@@ -262,7 +262,7 @@ def add_fit_frfs(sec: Section, frfs, ps: ParameterSet | None = None) -> None:
                "residuals", "fitted"], fit_quality_rows(frfs), align="llrlrrll",
               caption="Normalised rms of about 1 means the model explains the data to the "
                       "noise level; larger values mean model error or underestimated noise")
-    for ff in frfs:
+    for ff, name in zip(frfs, figure_names(frfs), strict=True):
         meas, model = frffit_pair(ff)
         dense = predict_dense(ps, meas) if ps is not None and _agrees(ps, meas, model) \
             else None
@@ -271,7 +271,7 @@ def add_fit_frfs(sec: Section, frfs, ps: ParameterSet | None = None) -> None:
         resid = np.abs(np.asarray(ff.residual)) / np.sqrt(2)
         sec.figure(frf_figure(meas, model, "fitted model", dense, resid),
                    f"{frf_title(meas)}: measured (dots), fitted model (line), coherence and "
-                   "residual.", f"frf-{ff.path}")
+                   "residual.", name)
 
 
 def add_fit_result(sec: Section, result: FitResult,

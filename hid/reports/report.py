@@ -107,10 +107,10 @@ def _data_section(sec: Section, f: InputFile) -> None:
     session = read_data(f.path)
     add_data(sec, session.recordings, session.frfs)
     if session.frfs:
-        from hid.reports.fig_frf import frf_figure, frf_title
+        from hid.reports.fig_frf import figure_names, frf_figure, frf_title
 
-        for frf in session.frfs:
-            sec.figure(frf_figure(frf), frf_title(frf), f"frf-{frf.path}")
+        for frf, name in zip(session.frfs, figure_names(session.frfs), strict=True):
+            sec.figure(frf_figure(frf), frf_title(frf), name)
 
 
 def _params_section(sec: Section, f: InputFile) -> set[Path]:

@@ -101,6 +101,10 @@ def plot(result: Any, which: str | None = None) -> Any:
     if which is None:
         return next(iter(figs.values()))
     if which not in figs:
+        several = [n for n in figs if n.startswith(f"{which}-")]
+        if several:   # one path, several curves (impedances with added masses)
+            raise HidError(f"which: {which!r} is {len(several)} figures, one per curve; "
+                           "choose one of " + ", ".join(repr(n) for n in several))
         raise HidError(f"which: {which!r} is not a figure of this result; choose one of "
                        + ", ".join(repr(n) for n in figs))
     return figs[which]
