@@ -105,12 +105,15 @@ def _make(kind):
         return run_benchmark(1)
     if kind == "decay":
         return _cached("fit").decays
+    if kind == "params":
+        return _cached("fit").params
     raise KeyError(kind)
 
 
 _CACHE: dict[str, object] = {}
 KINDS = ("fit", "fit-impedance", "design", "simulation", "transfer", "tracking",
-         "simulation-monte-carlo", "design-monte-carlo", "bounds", "vrths", "decay")
+         "simulation-monte-carlo", "design-monte-carlo", "bounds", "vrths", "decay",
+         "params")
 
 
 def _cached(kind):
@@ -236,6 +239,15 @@ def test_existing_float_uses_keep_working():
     assert back == bl and back.std == bl.std and back.unit == bl.unit
 
 
+def test_thiele_small_values_have_ci_too():
+    ts = _cached("fit-impedance").thiele_small
+    z = stats.norm.ppf(0.975)
+    for name in ("fs", "Qts", "Vas"):
+        p = ts[name]
+        assert p.ci(0.95) == pytest.approx((p.value - z * p.std, p.value + z * p.std),
+                                           rel=1e-12)
+
+
 def test_ci_without_std_and_bad_level():
     v = hid.ParameterValue(3.0, None, "ohm", "R", "known")
     assert v.ci() is None and repr(v) == "R = 3 ohm (known)"
@@ -314,6 +326,15 @@ def test_ground_motion_as_an_array_with_its_step():
         with pytest.raises(hid.HidError) as info:
             hid.simulate(ps, ground_motion=bad, **kw)
         assert str(info.value).startswith("ground_motion")
+
+
+def test_vrths_ground_motion_as_an_array():
+    from hid.simulation.vrths import run_benchmark
+
+    gm = hid.el_centro()
+    ref = run_benchmark(1).to_dict(histories=False)["cases"][0]["nominal"]["J"]
+    arr = run_benchmark(1, ground_motion=(gm.accel, gm.dt))
+    assert arr.to_dict(histories=False)["cases"][0]["nominal"]["J"] == ref
 
 
 # -- the package root -------------------------------------------------------------------

@@ -243,6 +243,24 @@ class ThieleSmallParameter:
             out["definition"] = self.definition
         return out
 
+    def ci(self, level: float = 0.95) -> tuple[float, float] | None:
+        """Normal confidence interval at ``level``, as a fitted parameter's
+        (:meth:`hid.value.ParameterValue.ci`).
+
+        Parameters
+        ----------
+        level : float, default 0.95
+            The confidence level, 0 < level < 1.
+
+        Returns
+        -------
+        tuple of float or None
+            (low, high) in ``unit``; None without a standard error.
+        """
+        from hid.value import ParameterValue
+
+        return ParameterValue(self.value, self.std, self.unit, self.name).ci(level)
+
 
 #: the keys of a Thiele–Small dictionary that are not parameters
 TS_EXTRA_KEYS = ("notes", "model", "classic", "disagreements", "uncertainty")

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from hid.arguments import check_real, check_text, shown
+from hid.display import Display
 from hid.errors import SchemaError
 from hid.value import ParameterValue
 
@@ -124,7 +125,7 @@ class Parameter:
 
 
 @dataclass
-class ParameterSet:
+class ParameterSet(Display):
     """The parameters of one actuator, with correlations, sensors and provenance.
 
     Parameters

@@ -150,8 +150,12 @@ def prepare_ground_motion(ground_motion: str | os.PathLike | None, scale: float,
     """The scaled record at the loop rate (linear interpolation), padded with zeros."""
     from hid.datasets.ground_motion import el_centro, read_accel_csv, read_at2
     from hid.io.text import read_text
+    from hid.simulation.motion_arg import in_memory
 
-    if ground_motion is None or str(ground_motion).lower() == "elcentro":
+    gm = None if ground_motion is None else in_memory(ground_motion)   # (accel, dt)
+    if gm is not None:
+        pass
+    elif ground_motion is None or str(ground_motion).lower() == "elcentro":
         gm = el_centro()
     else:
         p = Path(ground_motion)
