@@ -328,6 +328,20 @@ def test_ground_motion_as_an_array_with_its_step():
         assert str(info.value).startswith("ground_motion")
 
 
+def test_tracking_reference_as_an_array():
+    """The sine spec and its samples written here (r = a sin 2 pi f t) give the same run."""
+    ps, des = _no_delays(), {"kp": 1000.0, "scheme": "none", "stiffness": 4028.0}
+    ref = hid.simulate(ps, design=des, reference="sine:a=0.001,f=2,T=1")
+    t = np.arange(1001) * 1e-3
+    arr = hid.simulate(ps, design=des, reference=(0.001 * np.sin(2 * np.pi * 2 * t), 1e-3))
+    mm = hid.simulate(ps, design=des, reference=(np.sin(2 * np.pi * 2 * t), 1e-3, "mm"))
+    for res in (arr, mm):
+        np.testing.assert_allclose(res.histories["x"], ref.histories["x"], rtol=1e-12,
+                                   atol=1e-18)
+    with pytest.raises(hid.HidError, match="^reference: an array of 5 samples needs"):
+        hid.simulate(ps, design=des, reference=np.zeros(5))
+
+
 def test_vrths_ground_motion_as_an_array():
     from hid.simulation.vrths import run_benchmark
 

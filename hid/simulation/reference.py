@@ -47,7 +47,7 @@ class Reference:
     r : numpy.ndarray
         Commanded displacement at t = 0, dt, 2 dt, ..., m.
     kind : str
-        ``square``, ``sine``, ``chirp`` or ``file``.
+        ``square``, ``sine``, ``chirp``, ``file`` or ``array`` (samples in memory).
     name : str
         The spec (or file) it came from.
     band_hz : tuple of float, optional
@@ -120,9 +120,10 @@ def reference(spec: Any, dt: float) -> Reference:
 
     Parameters
     ----------
-    spec : str, os.PathLike or Reference
+    spec : str, os.PathLike, Reference or tuple
         ``square:a=...,f=...,T=...``, ``sine:...``, ``chirp:a=...,f=F0-F1,T=...``, a
-        recording file, or a Reference (returned as it is).
+        recording file, a Reference (returned as it is), or samples in memory ``(r, dt)``
+        / ``(r, dt, unit)`` (m without a unit; :mod:`hid.simulation.motion_arg`).
     dt : float
         The controller step, s.
 
@@ -131,8 +132,14 @@ def reference(spec: Any, dt: float) -> Reference:
     Reference
         The command on the step grid.
     """
+    from hid.simulation.motion_arg import samples
+
     if isinstance(spec, Reference):
         return spec
+    got = samples(spec, "reference")
+    if got is not None:   # numpy samples with their own step: onto the controller's
+        step, r, _ = got
+        return _on_grid(np.arange(len(r)) * step, r, dt, "array", "samples in memory")
     s = str(spec)
     kind, sep, rest = s.partition(":")
     if sep and kind in KEYS:
@@ -174,11 +181,15 @@ def displacement_channel(path: str | Path, command: bool):
 def from_file(path: str | Path, dt: float) -> Reference:
     """The command of a recording file, interpolated linearly onto the step ``dt``."""
     t, r = displacement_channel(path, command=True)
+    return _on_grid(t, r, dt, "file", str(path))
+
+
+def _on_grid(t: np.ndarray, r: np.ndarray, dt: float, kind: str, name: str) -> Reference:
     T = float(t[-1] - t[0])
     n = check_count("steps", np.floor(T / dt + 1e-9) + 1, f"a {T:g} s reference at dt = "
                     f"{dt:g} s")
     grid = np.arange(n) * dt
-    return Reference(dt, np.interp(grid, t - t[0], r), "file", str(path),
+    return Reference(dt, np.interp(grid, t - t[0], r), kind, name,
                      metadata={"T": T, "file_dt": float(np.median(np.diff(t)))})
 
 

@@ -242,10 +242,11 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
     progress : callable, optional
         ``progress(fraction)`` called as the runs advance (fraction 0..1: the purely
         numerical reference run first, then the hybrid run); None for silence.
-    reference : str, os.PathLike or Reference, optional
+    reference : str, os.PathLike, Reference or tuple, optional
         Tracking mode: the actuator alone (no structure) follows this commanded
-        displacement (``square:a=...,f=...,T=...``, ``sine:``, ``chirp:`` or a file; see
-        :func:`hid.simulation.tracking.simulate_tracking`); None for the hybrid test.
+        displacement (``square:a=...,f=...,T=...``, ``sine:``, ``chirp:``, a file or
+        ``(r, dt[, unit])``; see :func:`hid.simulation.tracking.simulate_tracking`); None
+        for the hybrid test.
     limits : HardwareLimits or dict, optional
         Hardware limits (current, voltage, stroke, velocity, force; SI) over the
         parameter file's ``[limits]``; each one passed is listed (LIMIT).
