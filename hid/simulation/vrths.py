@@ -153,11 +153,9 @@ def prepare_ground_motion(ground_motion: str | os.PathLike | None, scale: float,
     from hid.simulation.motion_arg import in_memory
 
     gm = None if ground_motion is None else in_memory(ground_motion)   # (accel, dt)
-    if gm is not None:
-        pass
-    elif ground_motion is None or str(ground_motion).lower() == "elcentro":
+    if gm is None and (ground_motion is None or str(ground_motion).lower() == "elcentro"):
         gm = el_centro()
-    else:
+    elif gm is None:
         p = Path(ground_motion)
         if p.suffix.lower() == ".at2":
             gm = read_at2(p)
@@ -351,7 +349,8 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
     delay margin per case, nominal and ``perturb`` plants.
 
     ``ground_motion``: None or ``"elcentro"`` (bundled), or a two-column time /
-    acceleration file (m/s^2 unless its header names a unit) or a PEER .AT2 file.
+    acceleration file (m/s^2 unless its header names a unit), a PEER .AT2 file, or
+    samples in memory ``(accel, dt[, unit])`` (:mod:`hid.simulation.motion_arg`).
     ``scale`` defaults to the definition's 0.4; 5 s of zeros pad both ends.
     ``transfer_system``: a ``hid.transfer/1`` file replacing the servo-hydraulic plant
     (the partition keeps the benchmark's specimen; not with ``perturb``).
