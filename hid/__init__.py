@@ -84,6 +84,7 @@ _LAZY: dict[str, tuple[str, str]] = {
     "DemoResult": ("hid.pipeline", "DemoResult"),
     "ParameterSet": ("hid.models.params", "ParameterSet"),
     "Parameter": ("hid.models.params", "Parameter"),
+    "ParameterValue": ("hid.value", "ParameterValue"),
     "Session": ("hid.data.recording", "Session"),
     "Recording": ("hid.data.recording", "Recording"),
     "Channel": ("hid.data.recording", "Channel"),
@@ -129,6 +130,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
     )
     from hid.simulation.simulate import simulate
     from hid.simulation.simulate_transfer import TransferResult
+    from hid.value import ParameterValue
 
 __all__ = [
     "__version__", "HidError", "DataFormatError", "UnitError", "MissingChannelError",
@@ -139,7 +141,7 @@ __all__ = [
     "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
     "read_params", "write_params", "read_structure", "read_design",
     "FitResult", "DesignResult", "SimulationResult", "TransferResult",
-    "Histories", "DemoResult", "ParameterSet",
+    "Histories", "DemoResult", "ParameterSet", "ParameterValue",
     "Parameter", "Session", "Recording", "Channel", "FRF", "Structure", "EMActuator",
     "example_session", "example_params", "example_structure", "el_centro",
 ]
@@ -157,4 +159,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY) | set(_SUBPACKAGES))
+    """The public API only (``__all__`` and the subpackages), not the module's helpers."""
+    return sorted(set(__all__) | set(_SUBPACKAGES))

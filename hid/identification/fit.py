@@ -77,8 +77,8 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     data : str, os.PathLike, Session, Recording or FRF, or a list of them
         The measurements: recording or FRF files, or data already read.
     known : dict of str to float, optional
-        Fixed SI values by parameter name (e.g. ``{"R": 3.58}``), added to every
-        'known' parameter of ``params_in``; None for none.
+        Fixed values by name, SI (``{"R": 3.58}``; m and delays also as ``"8 g"``,
+        ``"2 ms"``), added to every 'known' parameter of ``params_in``; None for none.
     band : tuple of float, optional
         (lo, hi) frequency band fitted, Hz; also the zero-phase band-pass of the decays.
         None for all lines.
@@ -116,11 +116,12 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
     fit_delays : bool, optional
         Fit a pure delay per path: None for FRFs estimated from recordings only, True
         for every FRF, False for none (see :func:`frf_items`).
-    sd : float, optional
-        Cone area, m^2, for Vas in the Thiele-Small output; None omits Vas.
-    mapping : dict, optional
-        Roles and units of a MATLAB file's variables
-        (:func:`hid.io.mat_io.parse_map`); None for other formats.
+    sd : float or str, optional
+        Cone area for Vas, m^2 or a text with a unit (``"103.869 cm^2"``); None omits Vas.
+    mapping : dict, list of str or str, optional
+        Roles and units of columns or MATLAB variables the files do not name:
+        ``["V1=stimulus:V", "VAR=ROLE:UNIT", ...]`` as ``--map`` takes them, a TOML file
+        or a dict (:func:`hid.io.columnmap.as_mapping`); None reads the files' own.
     model, solver, reading : FitModel, FitSolver, FitReading or dict, optional
         The same options grouped (:mod:`hid.identification.fit_options`): a group
         replaces its flat keywords (actuator, coil, extended_coil, creep, fit_delays;
@@ -144,8 +145,9 @@ def _checked(data, known, params_in, sd, progress, a: dict[str, Any],
              names: dict[str, str]) -> FitResult:
     """Check the arguments (naming each as given: ``band`` or ``reading.band``), read
     ``params_in`` and run the fit."""
-    check_fit_args(known, a["band"], a["added_mass"], params_in, a["actuator"],
-                   a["n_starts"], a["max_nfev"], sd, a["mapping"], a["estimation"], names)
+    known, sd, a["mapping"] = check_fit_args(
+        known, a["band"], a["added_mass"], params_in, a["actuator"], a["n_starts"],
+        a["max_nfev"], sd, a["mapping"], a["estimation"], names)
     if isinstance(params_in, str | os.PathLike):
         from hid.io.paramfile import read_params
 

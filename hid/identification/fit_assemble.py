@@ -149,7 +149,7 @@ def _combination_values(prob: Problem, post: Identifiability,
 
 
 def assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, options):
-    from hid import __version__
+    from hid.version import __version__
 
     std = si_std(prob.free, prob.values, cov)
     ps = _param_set(prob, std, post, kn, params_in)

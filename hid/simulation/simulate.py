@@ -203,9 +203,10 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
         is half the largest gain that keeps the sampled actuator loop stable (warned).
     structure : Structure or str or os.PathLike, optional
         The structure or structure file; None for the thesis's 3-DOF chain (Fig 7.1).
-    ground_motion : str or GroundMotion, default "elcentro"
+    ground_motion : str, GroundMotion or tuple, default "elcentro"
         ``"elcentro"``, a .AT2/.csv path, ``"sine:..."``, ``"square:..."``,
-        ``"multisine:..."`` or a GroundMotion.
+        ``"multisine:..."``, a GroundMotion, or samples in memory ``(accel, dt)`` /
+        ``(accel, dt, unit)`` (m/s^2 without a unit; :mod:`hid.simulation.motion_arg`).
     gains : Gains or dict, optional
         The controller's scheme, kp, I-modification k_i and PID gains; None (or a field
         left None) takes the design's.
@@ -241,10 +242,11 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
     progress : callable, optional
         ``progress(fraction)`` called as the runs advance (fraction 0..1: the purely
         numerical reference run first, then the hybrid run); None for silence.
-    reference : str, os.PathLike or Reference, optional
+    reference : str, os.PathLike, Reference or tuple, optional
         Tracking mode: the actuator alone (no structure) follows this commanded
-        displacement (``square:a=...,f=...,T=...``, ``sine:``, ``chirp:`` or a file; see
-        :func:`hid.simulation.tracking.simulate_tracking`); None for the hybrid test.
+        displacement (``square:a=...,f=...,T=...``, ``sine:``, ``chirp:``, a file or
+        ``(r, dt[, unit])``; see :func:`hid.simulation.tracking.simulate_tracking`); None
+        for the hybrid test.
     limits : HardwareLimits or dict, optional
         Hardware limits (current, voltage, stroke, velocity, force; SI) over the
         parameter file's ``[limits]``; each one passed is listed (LIMIT).
