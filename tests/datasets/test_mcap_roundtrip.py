@@ -159,7 +159,8 @@ def test_standard_mcap_reader_sees_declared_schemas(tmp_path):
         assert {sc.encoding for sc in summary.schemas.values()} == {"ros2msg"}
         assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
         topics = {c.topic for c in summary.channels.values()}
-        assert topics == {"/recordings/run 1", "/recordings/sim/out", "/frfs/H1 xs_v", "/frfs/Z"}
+        assert topics == {"/recordings/run 1", "/recordings/sim/out", "/frfs/H1 xs_v", "/frfs/Z",
+                          "/plot/run 1", "/plot/sim/out"}   # hid.io.mcap.plot
         got = []
         for schema, _channel, msg in reader.iter_messages(topics=["/recordings/run 1"]):
             got.append(_decode_cdr(schema.data.decode(), msg.data))

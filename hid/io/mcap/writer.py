@@ -18,6 +18,7 @@ from hid.datasets.recording import FRF, Channel, Recording, Session
 from hid.errors import DataFormatError
 from hid.io.fileio import atomic_output
 from hid.io.mcap.cdr import BLOCK_HEAD, encode_arrays
+from hid.io.mcap.plot import PLOT_HZ, PlotBuffer
 from hid.io.mcap.schema import (
     FORMAT,
     FRF_SCHEMA,
@@ -66,7 +67,7 @@ class _RecState:
     """Per-recording state of the streaming writer: buffer, counters and clock."""
 
     def __init__(self, header: dict[str, Any], channel_id: int, chunk: int,
-                 epoch_ns: int) -> None:
+                 epoch_ns: int, plot: PlotBuffer | None = None) -> None:
         self.header = header
         self.channel_id = channel_id
         self.epoch_ns = epoch_ns
@@ -76,6 +77,7 @@ class _RecState:
         self.fill = 0
         self.n_samples = 0
         self.n_blocks = 0
+        self.plot = plot
 
 
 class SessionWriter:
@@ -93,9 +95,14 @@ class SessionWriter:
 
     def __init__(self, path: str | os.PathLike, force: bool = False,
                  chunk_samples: int = DEFAULT_CHUNK_SAMPLES, compression: str = "none",
-                 metadata: dict[str, Any] | None = None) -> None:
+                 metadata: dict[str, Any] | None = None, plot_hz: float | None = PLOT_HZ
+                 ) -> None:
         if chunk_samples < 1:
             raise DataFormatError(f"chunk_samples = {chunk_samples} must be >= 1")
+        if plot_hz is not None and not (isinstance(plot_hz, int | float) and plot_hz > 0):
+            raise DataFormatError(f"plot_hz = {plot_hz!r} must be a number > 0 (the rate of "
+                                  "the plot topics), or None for none")
+        self.plot_hz = plot_hz
         self.path = Path(path)
         self.force = force
         self.chunk_samples = int(chunk_samples)
@@ -145,6 +152,9 @@ class SessionWriter:
         self._writer.add_metadata("hid.session", json_record(self.metadata))
         for name in self._recs:
             self._flush(name)
+        for i, st in enumerate(self._recs.values()):   # after the blocks: chunks of their own
+            if st.plot is not None:
+                st.plot.write(self._writer, i, st.epoch_ns)
         index = {n: {"n_samples": s.n_samples, "n_blocks": s.n_blocks}
                  for n, s in self._recs.items()}
         self._writer.add_metadata("hid.index", json_record(
@@ -182,8 +192,9 @@ class SessionWriter:
         cid = self._writer.register_channel(topic, MESSAGE_ENCODING, sid,
                                             {"hid.recording": name})
         self._writer.add_metadata("hid.recording", json_record(header, name=name, topic=topic))
+        plot = None if self.plot_hz is None else PlotBuffer(header, self.plot_hz)
         self._recs[name] = _RecState(header, cid, self.chunk_samples,
-                                     start_ns(header["metadata"], default=self._epoch_ns))
+                                     start_ns(header["metadata"], default=self._epoch_ns), plot)
 
     def write_block(self, name: str,
                     block: Mapping[str, np.ndarray] | Sequence[np.ndarray] | np.ndarray) -> None:
@@ -226,7 +237,10 @@ class SessionWriter:
         dt = 1.0 / st.header["fs"]
         t0 = st.header["t0"] + st.n_samples * dt
         head = BLOCK_HEAD.pack(t0, dt, st.n_samples)
-        data = encode_arrays(head, [row[:st.fill] for row in st.buf])
+        rows = [row[:st.fill] for row in st.buf]
+        data = encode_arrays(head, rows)
+        if st.plot is not None:
+            st.plot.add(st.n_samples, rows)
         log_time = max(0, st.epoch_ns + int(round(t0 * 1e9)))
         self._writer.add_message(st.channel_id, log_time, data, log_time, st.n_blocks)
         st.n_samples += st.fill
@@ -285,9 +299,11 @@ def start_ns(metadata: Mapping[str, Any], default: datetime | int) -> int:
 
 def write_session(session: Session, path: str | os.PathLike, force: bool = False,
                   chunk_samples: int = DEFAULT_CHUNK_SAMPLES,
-                  compression: str = "none") -> Path:
-    """Write a whole session to an MCAP file atomically; return the path."""
-    with SessionWriter(path, force, chunk_samples, compression, session.metadata) as w:
+                  compression: str = "none", plot_hz: float | None = PLOT_HZ) -> Path:
+    """Write a whole session to an MCAP file atomically; return the path (``plot_hz``:
+    the rate of the per-sample plot topics, :mod:`hid.io.mcap.plot`; None for none)."""
+    with SessionWriter(path, force, chunk_samples, compression, session.metadata,
+                       plot_hz) as w:
         for rec in session.recordings:
             w.add_recording(rec)
         for frf in session.frfs:
