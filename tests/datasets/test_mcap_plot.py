@@ -42,7 +42,7 @@ def test_plot_messages_follow_the_sample_times_and_values(tmp_path):
     rec = _recording(5000, 2000.0)
     p = write_session(Session([rec]), tmp_path / "s.mcap", chunk_samples=1500)
     got = _decoded(p, "/plot/run 1")
-    step = round(rec.fs / PLOT_HZ)                      # 20: every 20th sample at 100 Hz
+    step = round(rec.fs / PLOT_HZ)                      # 40: every 40th sample at 50 Hz
     idx = np.arange(0, rec.n_samples, step)
     assert len(got) == len(idx)
     epoch_ns = round(datetime.fromisoformat(START).timestamp() * 1e6) * 1000
@@ -80,8 +80,8 @@ def test_ragged_streamed_blocks_keep_the_global_sample_step(tmp_path):
         for k in range(0, len(x), 333):
             w.write_block("r", [x[k:k + 333]])
     got = _decoded(p, "/plot/r")
-    np.testing.assert_array_equal([d.x for *_, d in got], x[::10])
-    np.testing.assert_allclose([d.t for *_, d in got], np.arange(0, len(x), 10) / 1000.0)
+    np.testing.assert_array_equal([d.x for *_, d in got], x[::20])      # 1 kHz at 50 Hz
+    np.testing.assert_allclose([d.t for *_, d in got], np.arange(0, len(x), 20) / 1000.0)
 
 
 def test_files_without_plot_topics_read_the_same(tmp_path):

@@ -29,7 +29,7 @@ On-disk layout (format ``hid.session/1``)
   ``chunk_samples`` samples (the last may be shorter).
 * **Plot topics**: one topic ``/plot/<name>`` per recording, schema ``hid_msgs/msg/Plot<i>``:
   one message per kept sample (``float64 t`` and one ``float64`` per channel field), its
-  ``log_time`` the sample's time on the real clock, at 100 samples per second (10 for a
+  ``log_time`` the sample's time on the real clock, at 50 samples per second (10 for a
   long recording; every sample below that rate), written after the blocks in chunks of
   their own so Foxglove's Plot panel draws the channels over time while readers of the
   blocks skip them (:mod:`hid.io.mcap.plot`). Files without them read the same.

@@ -29,8 +29,9 @@ import numpy as np
 
 from hid.io.mcap.schema import MESSAGE_ENCODING, SCHEMA_ENCODING
 
-#: the rate of plot messages of a short recording (10 messages per 0.1 s of record)
-PLOT_HZ = 100.0
+#: the rate of plot messages of a short recording (5 per 0.1 s of record; 100 Hz made
+#: the bundled session 34 % larger and its writing 5x slower: benchmarks/bench_mcap_plot.py)
+PLOT_HZ = 50.0
 #: the lowest rate, for a long recording (one message per 0.1 s of record)
 MIN_PLOT_HZ = 10.0
 #: a recording longer than this many messages at PLOT_HZ is thinned (down to MIN_PLOT_HZ)

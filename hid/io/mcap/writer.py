@@ -152,7 +152,9 @@ class SessionWriter:
         self._writer.add_metadata("hid.session", json_record(self.metadata))
         for name in self._recs:
             self._flush(name)
-        for i, st in enumerate(self._recs.values()):   # after the blocks: chunks of their own
+        if hasattr(self._writer, "flush"):   # end the blocks' chunk: plots in chunks of their own
+            self._writer.flush()
+        for i, st in enumerate(self._recs.values()):
             if st.plot is not None:
                 st.plot.write(self._writer, i, st.epoch_ns)
         index = {n: {"n_samples": s.n_samples, "n_blocks": s.n_blocks}
