@@ -1,69 +1,150 @@
-"""Wall time of `hid demo` (target: under 60 s on a 2-core machine), from the installed CLI.
+"""Wall time of `hid demo` and of `hid report` on the demo's files, as ratios against a
+bare matplotlib figure loop run alongside (target: the demo under 8 s on a 2-core machine).
 
-Runs ``hid demo -o <tmp> --json`` as a fresh subprocess (so import time counts, as for a
-user) REPEATS times and records the wall time, the per-step times the demo reports and the
-machine load. Run: python benchmarks/bench_demo.py -> benchmarks/results/demo.json, demo.md
+Each case is a fresh subprocess (import time counts, as for a user), and the cases are run
+alternately REPEATS times, so other jobs on a shared machine slow them alike:
+
+* ``baseline``: a bare matplotlib loop drawing BASE_FIGURES figures (2 x 2 log-log axes of
+  1000 points, constrained layout, PNG at 140 dpi: about what one report figure is), one
+  after another in one process;
+* ``demo``: ``hid demo -o DIR --json --quiet`` (figures drawn in the usable cores);
+* ``demo jobs=1``: the same with ``HID_JOBS=1`` (one process draws);
+* ``report html`` / ``report pdf``: ``hid report params.toml design.toml run.mcap -o``
+  the demo's report (each re-reads the data and redraws every figure).
+
+The code measured is this checkout's (``PYTHONPATH``), or ``--tree DIR`` (an unpacked
+``git archive`` of another commit, to measure before/after on the same machine state).
+Ratios are a case's best wall time over the best baseline's. Load averages are recorded
+with every run: the machine is shared. Run: python benchmarks/bench_demo.py
+[--tree DIR] [--repeats N] [--label NAME] -> benchmarks/results/demo.json, demo.md
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
 import time
+from datetime import UTC, datetime
 from pathlib import Path
 
 OUT = Path(__file__).resolve().parent / "results"
-REPEATS = 2
-TARGET_S = 60.0
+ROOT = Path(__file__).resolve().parent.parent
+TARGET_S = 8.0
+BASE_FIGURES = 8    # small: on a machine at load 17 the loop of 28 ran for over 12 min
+BASELINE = f"""
+import io
+import numpy as np
+from matplotlib.figure import Figure
+f = np.logspace(0, 3, 1000)
+for k in range({BASE_FIGURES}):
+    fig = Figure(figsize=(7.5, 5.2), layout="constrained")
+    for ax in fig.subplots(2, 2).flat:
+        ax.loglog(f, 1 / np.abs(1 - (f / 30) ** 2 + 0.1j * f / 30))
+        ax.grid(True, which="both")
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("magnitude")
+    fig.savefig(io.BytesIO(), format="png", dpi=140)
+"""
 
 
-def _hid() -> list[str]:
-    exe = shutil.which("hid")
-    return [exe] if exe else [sys.executable, "-m", "hid"]
+def _run(args: list[str], tree: Path, jobs: str | None = None) -> tuple[float, str, list]:
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    env.pop("HID_JOBS", None)
+    if jobs is not None:
+        env["HID_JOBS"] = jobs
+    load = list(os.getloadavg())
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env,
+                          cwd=tempfile.gettempdir())
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{args} failed ({proc.returncode}): {proc.stderr[-2000:]}")
+    return wall, proc.stdout, load
 
 
-def run_once() -> dict:
+def one_round(tree: Path, tmp: Path, k: int, cases: list[str]) -> dict[str, dict]:
+    out: dict[str, dict] = {}
+    wall, _, load = _run(["-c", BASELINE], tree)
+    out["baseline"] = {"wall_s": wall, "load1": load[0]}
+    demo_dir = tmp / f"demo{k}"
+    for name, jobs in (("demo", None), ("demo jobs=1", "1")):
+        if name not in cases and name != "demo":
+            continue
+        wall, stdout, load = _run(["-m", "hid", "demo", "-o", str(demo_dir), "--json",
+                                   "--quiet", "--force"], tree, jobs)
+        summary = json.loads(stdout)
+        out[name] = {"wall_s": wall, "load1": load[0], "steps_s": summary["timings_s"],
+                     "skipped": summary["skipped"]}
+    inputs = [str(demo_dir / n) for n in ("params.toml", "design.toml", "run.mcap")]
+    for suffix in ("html", "pdf"):
+        if f"report {suffix}" not in cases:
+            continue
+        wall, _, load = _run(["-m", "hid", "report", *inputs, "-o",
+                              str(tmp / f"r{k}.{suffix}"), "--force"], tree)
+        out[f"report {suffix}"] = {"wall_s": wall, "load1": load[0]}
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--tree", type=Path, default=ROOT, help="the hid checkout to measure")
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--label", default="", help="a name for this measurement (before/after)")
+    ap.add_argument("--cases", default="demo,demo jobs=1,report html,report pdf",
+                    help="which cases beside the baseline and the demo (comma-separated)")
+    a = ap.parse_args(argv)
+    load0, t0 = os.getloadavg(), time.perf_counter()
+    cases = ["demo", *[c.strip() for c in a.cases.split(",") if c.strip()]]
     with tempfile.TemporaryDirectory(prefix="hid-bench-demo-") as tmp:
-        t0 = time.perf_counter()
-        proc = subprocess.run([*_hid(), "demo", "-o", str(Path(tmp) / "demo"), "--json",
-                               "--quiet"], capture_output=True, text=True, check=True)
-        wall = time.perf_counter() - t0
-        summary = json.loads(proc.stdout)
-        sizes = {k: Path(summary["files"][k]).stat().st_size for k in ("html", "pdf")}
-    return {"wall_s": wall, "steps_s": summary["timings_s"], "skipped": summary["skipped"],
-            "report_bytes": sizes}
-
-
-def main() -> dict:
-    load0 = os.getloadavg()
-    runs = [run_once() for _ in range(REPEATS)]
-    best = min(r["wall_s"] for r in runs)
-    result = {"benchmark": "hid demo wall time", "target_s": TARGET_S, "best_wall_s": best,
-              "meets_target": best < TARGET_S, "runs": runs,
+        rounds = [one_round(a.tree.resolve(), Path(tmp), k, cases) for k in range(a.repeats)]
+    best = {c: min(r[c]["wall_s"] for r in rounds) for c in rounds[0]}
+    ratio = {c: best[c] / best["baseline"] for c in best}
+    result = {"benchmark": "hid demo and hid report vs a bare matplotlib figure loop",
+              "label": a.label, "tree": str(a.tree), "target_s": TARGET_S,
+              "best_wall_s": best, "ratio_to_baseline": ratio,
+              "demo_meets_target": best["demo"] < TARGET_S, "rounds": rounds,
+              "run_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+              "wall_s": time.perf_counter() - t0,
               "machine": {"cpus": os.cpu_count(), "loadavg_1_5_15_at_start": list(load0),
                           "loadavg_1_5_15_at_end": list(os.getloadavg()),
-                          "note": "2 cores shared with other engineers' jobs while measured"}}
+                          "note": "2 cores shared with 8 agents' tests and benchmarks"}}
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "demo.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-    steps = runs[0]["steps_s"]
-    lines = ["# hid demo wall time", "",
-             f"Target: under {TARGET_S:.0f} s. Best of {REPEATS}: **{best:.1f} s** "
-             f"({'meets' if best < TARGET_S else 'MISSES'} the target).", "",
-             "| run | wall [s] | " + " | ".join(steps) + " |",
-             "|---|---|" + "---|" * len(steps)]
-    for i, r in enumerate(runs, 1):
-        lines.append(f"| {i} | {r['wall_s']:.1f} | "
-                     + " | ".join(f"{r['steps_s'][k]:.1f}" for k in steps) + " |")
-    lines += ["", f"CPUs: {os.cpu_count()}; load average at start "
-              f"{', '.join(f'{v:.2f}' for v in load0)} (shared machine: other engineers' "
-              "tests and benchmarks were running).", ""]
-    (OUT / "demo.md").write_text("\n".join(lines), encoding="utf-8")
+    stem = "demo" + (f"_{a.label}" if a.label else "")
+    (OUT / f"{stem}.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    (OUT / f"{stem}.md").write_text(_markdown(result), encoding="utf-8")
     return result
 
 
+def _markdown(r: dict) -> str:
+    cases = list(r["best_wall_s"])
+    label = f" ({r['label']})" if r["label"] else ""
+    lines = [f"# hid demo and hid report vs a bare matplotlib loop{label}", "",
+             f"Target: `hid demo` under {TARGET_S:.0f} s on this 2-core machine; best of "
+             f"{len(r['rounds'])} alternated rounds: **{r['best_wall_s']['demo']:.1f} s** "
+             f"({'meets' if r['demo_meets_target'] else 'MISSES'} it at this load). The "
+             f"baseline draws {BASE_FIGURES} figures in one matplotlib loop.", "",
+             "| case | best wall [s] | ratio to baseline |", "| --- | ---: | ---: |"]
+    lines += [f"| {c} | {r['best_wall_s'][c]:.1f} | {r['ratio_to_baseline'][c]:.2f} |"
+              for c in cases]
+    lines += ["", "Every run (wall s @ 1-minute load average when it started):", "",
+              "| round | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
+    for i, rd in enumerate(r["rounds"], 1):
+        lines.append(f"| {i} | " + " | ".join(f"{rd[c]['wall_s']:.1f} @ {rd[c]['load1']:.1f}"
+                                              for c in cases) + " |")
+    steps = r["rounds"][0]["demo"]["steps_s"]
+    lines += ["", "Demo steps of round 1 [s]: " + ", ".join(f"{k} {v:.1f}"
+                                                           for k, v in steps.items()), ""]
+    m = r["machine"]
+    lines += [f"Machine: {m['cpus']} CPUs, shared ({m['note']}); load average "
+              f"{', '.join(f'{v:.2f}' for v in m['loadavg_1_5_15_at_start'])} at start, "
+              f"{', '.join(f'{v:.2f}' for v in m['loadavg_1_5_15_at_end'])} at end; run "
+              f"{r['run_utc']} ({r['wall_s']:.0f} s); code: {r['tree']}.", ""]
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
-    print(json.dumps(main(), indent=2))
+    print(_markdown(main()))

@@ -123,6 +123,8 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     Refuses to overwrite any of its files unless ``force``. A step that fails with a
     :class:`HidError` is skipped with a visible note in the report and listed in
     ``DemoResult.skipped``; the steps after it that need its output are skipped too.
+    The report's figures are drawn once for its HTML and PDF, in as many processes as
+    the ``HID_JOBS`` environment variable says (default: the usable cores).
 
     Parameters
     ----------
@@ -230,8 +232,14 @@ def _report(st: _State):
     from hid.reports.render import write_document
 
     doc = demo_document(st.result, st.objects)
+    start = STEPS["report"][0]
+
+    def drawn(done: int, total: int) -> None:    # the figures take most of the report
+        st.say(min(PDF_AT, start + (PDF_AT - start) * done / max(total, 1)),
+               f"drawing the figures ({done}/{total})")
+
     try:
-        write_document(doc, st.result.files["html"], force=st.force)
+        write_document(doc, st.result.files["html"], force=st.force, progress=drawn)
         st.say(PDF_AT, "writing the PDF report")
         write_document(doc, st.result.files["pdf"], force=st.force)
     finally:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from hid.cli.common import check_output, err, handle_errors, print_json, warn
+from hid.cli.common import check_output, err, handle_errors, print_json, progress_bar, warn
 
 NAME = "benchmark"
 HELP = ("Run a shared benchmark problem. vrths: the virtual real-time hybrid simulation "
@@ -68,9 +68,11 @@ def command(
                        "--controller designed")
     realism = Realism(converters=not no_converters, noise=not no_noise, limits=not no_limits,
                       force_delay=not no_force_delay)
-    res = run_benchmark(case, ground_motion=ground_motion, scale=scale,
-                        controller=controller, perturb=perturb, seed=seed, realism=realism,
-                        transfer_system=transfer, save_controller=save_controller, force=force)
+    with progress_bar("hid benchmark vrths") as update:   # a rich bar on a terminal
+        res = run_benchmark(case, ground_motion=ground_motion, scale=scale,
+                            controller=controller, perturb=perturb, seed=seed,
+                            realism=realism, transfer_system=transfer,
+                            save_controller=save_controller, force=force, progress=update)
     if output is not None:
         res.write(output, force=force)
     if json_out:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import typer
@@ -24,21 +23,6 @@ HELP = ("Ingest the bundled example session, fit it, design the controller for t
         "report.html and report.pdf into DIR (with session.mcap, params.toml, design.toml "
         "and run.mcap). Prints the report paths on stdout; progress goes to stderr.")
 EPILOG = "Example: hid demo -o hid-demo"
-
-
-def _progress(enabled: bool):
-    """One stderr line per step with the elapsed time, and a bar on a terminal."""
-    t0 = time.perf_counter()
-    last = [""]
-
-    def say(fraction: float, text: str = "") -> None:
-        interrupt.check()
-        if not enabled or text == last[0]:
-            return
-        last[0] = text
-        bar = "#" * int(round(20 * fraction))
-        err(f"[{bar:<20}] {100 * fraction:3.0f}%  {time.perf_counter() - t0:5.1f} s  {text}")
-    return say
 
 
 def _stamps(folder: Path) -> dict[str, tuple[int, int]]:
@@ -63,11 +47,14 @@ def command(
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
 ) -> None:
     """Run the whole pipeline on the bundled example."""
+    from hid.cli.common import progress_bar
     from hid.pipeline import demo
 
     before = _stamps(output)
     try:
-        result = demo(output, force=force, progress=_progress(not quiet))
+        # a rich bar on a terminal, a 'progress:' line per step when piped
+        with progress_bar("hid demo", enabled=not quiet) as update:
+            result = demo(output, force=force, progress=update)
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: say what is left
         left = sorted(n for n, st in _stamps(output).items() if before.get(n) != st)
         what = (f"left {', '.join(left)} in {output} (a rerun needs --force to replace them)"

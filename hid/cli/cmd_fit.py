@@ -74,13 +74,13 @@ def command(
         err(f"error: --actuator {actuator}: use electromagnetic or hydraulic")
         raise typer.Exit(2)
     area = parse_quantity(sd, "area", "--sd") if sd else None
-    with progress_bar("fitting") as update:
+    with progress_bar("hid fit") as update:   # the fit's steps beside a rich bar, lines piped
         result = fit([str(p) for p in data], known=kn, band=rng, added_mass=masses,
                      mapping=_mapping(mapping),
                      params_in=str(params_in) if params_in else None, actuator=actuator,
                      extended_coil=extended_coil, strict=strict, coil=coil, creep=creep,
                      fit_delays=fit_delays, sd=area,
-                     progress=lambda frac, *a: update(frac))
+                     progress=update)
     result.write(output, force)
     for p in result.problems:
         warn(p)

@@ -25,9 +25,11 @@ def command(
     force: bool = typer.Option(False, "--force", help="Overwrite an existing output."),
 ) -> None:
     """Write a report."""
+    from hid.cli.common import progress_bar
     from hid.io.fileio import check_not_input
     from hid.reports.report import report
 
     check_not_input(output, inputs)
-    path = report(inputs, output, force=force)
+    with progress_bar("hid report") as update:   # a rich bar on a terminal, lines when piped
+        path = report(inputs, output, force=force, progress=update)
     typer.echo(str(path))

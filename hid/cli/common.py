@@ -176,11 +176,13 @@ def print_json(obj: Any) -> None:
 
 
 @contextmanager
-def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[float], None]]:
-    """A progress bar on stderr; yields ``update(fraction)`` with fraction in [0, 1].
+def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[..., None]]:
+    """A progress bar on stderr; yields ``update(fraction, text="")`` with fraction in
+    [0, 1] and ``text`` what is being done (shown beside the bar).
 
-    Not on a terminal (a log, CI), a plain ``progress:`` line is printed at most every
-    :data:`PROGRESS_EVERY_S` seconds, so a long run shows it is alive without flooding.
+    Not on a terminal (a log, CI), a plain ``progress:`` line is printed when ``text``
+    changes and otherwise at most every :data:`PROGRESS_EVERY_S` seconds, so a long run
+    shows it is alive without flooding.
     """
     if not enabled:
         yield lambda fraction, *a: interrupt.check()
@@ -195,9 +197,10 @@ def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[[f
             "{task.percentage:>3.0f}%"), TimeElapsedColumn(),
             console=Console(stderr=True), transient=True) as prog:
         task = prog.add_task(description, total=1.0)
-        def update(fraction: float, *a: Any) -> None:
+        def update(fraction: float, text: Any = "", *a: Any) -> None:
             interrupt.check()
-            prog.update(task, completed=min(max(fraction, 0.0), 1.0))
+            shown = f"{description}: {text}" if isinstance(text, str) and text else description
+            prog.update(task, completed=min(max(fraction, 0.0), 1.0), description=shown)
         yield update
 
 
@@ -227,15 +230,25 @@ def _plain_progress(description: str) -> Callable[..., None]:
     import time
 
     t0 = time.monotonic()
-    last = [t0]
+    last = [t0, ""]
 
-    def update(fraction: float, *a: Any) -> None:
+    def update(fraction: float, text: Any = "", *a: Any) -> None:
         interrupt.check()
         now = time.monotonic()
-        if now - last[0] >= PROGRESS_EVERY_S and 0.0 <= fraction < 1.0:
-            last[0] = now
-            err(f"progress: {description} {100 * fraction:3.0f}% ({now - t0:.0f} s)")
+        text = _step(text)
+        if (text != last[1] or now - last[0] >= PROGRESS_EVERY_S) and 0.0 <= fraction < 1.0:
+            last[:] = [now, text]
+            err(f"progress: {description} {100 * fraction:3.0f}% ({now - t0:.0f} s)"
+                + (f" {text}" if text else ""))
     return update
+
+
+def _step(text: Any) -> str:
+    """The step a progress text names, without a running count such as '(3/28)' (a new
+    step gets a line when piped; a count that moves on does not)."""
+    import re
+
+    return re.sub(r"\s*\(\d+/\d+\)$", "", text) if isinstance(text, str) else ""
 
 
 def parse_assignments(items: list[str] | None, what: str) -> dict[str, str]:

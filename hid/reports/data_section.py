@@ -41,8 +41,8 @@ def recording_figure(rec: Recording):
     fig = new_figure(0.9 + 1.15 * len(chans))
     axes = np.atleast_1d(fig.subplots(len(chans), 1, sharex=True))
     t = rec.time
-    sl = decimate(len(t))
     for ax, c in zip(axes, chans, strict=True):
+        sl = decimate(len(t), 4000, [c.data])      # min/max per bucket: no peak lost
         ax.plot(t[sl], c.data[sl], lw=0.7, color=C_MEAS)
         name = c.role if c.name == c.role else f"{c.name} ({c.role})"
         style_axes(ax, ylabel=mpl_text(f"{name}\n[{c.unit}]"))
@@ -57,7 +57,7 @@ def overview_figure(recs: list[Recording]):
     axes = np.atleast_1d(fig.subplots(len(recs), 1))
     for ax, r in zip(axes, recs, strict=True):
         c = next((ch for ch in r.channels if ch.role == "displacement"), r.channels[0])
-        sl = decimate(r.n_samples, 3000)
+        sl = decimate(r.n_samples, 3000, [c.data])
         scale, unit = (1e3, "mm") if c.unit == "m" else (1.0, c.unit)
         ax.plot(r.time[sl], c.data[sl] * scale, lw=0.6, color=C_MEAS)
         ax.set_ylabel(unit, fontsize=7)

@@ -39,7 +39,7 @@ def decay_figure(d: DecayFit, length_unit: str = "m", m_per_unit: float = 1.0) -
     fig = new_figure(4.2)
     ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     t = np.asarray(d.t)
-    sl = decimate(len(t))
+    sl = decimate(len(t), 4000, [d.data, np.asarray(d.data) - np.asarray(d.fit)])
     scale = 1.0 / m_per_unit
     ax.plot(t[sl], np.asarray(d.data)[sl] * scale, ".", ms=1.5, color=C_MEAS, label="measured")
     ax.plot(t[sl], np.asarray(d.fit)[sl] * scale, "-", lw=1.0, color=C_MODEL,

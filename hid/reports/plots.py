@@ -75,9 +75,33 @@ def png_data_uri(block) -> str:
     return "data:image/png;base64," + base64.b64encode(block_png(block)).decode("ascii")
 
 
-def decimate(n: int, limit: int = 4000) -> slice:
-    """A slice that keeps at most about ``limit`` of ``n`` points for plotting."""
-    return slice(None, None, max(1, int(np.ceil(n / limit))))
+def decimate(n: int, limit: int = 4000, keep=()) -> slice | np.ndarray:
+    """The points to plot of ``n``: at most about ``limit`` of them.
+
+    Without ``keep``, a slice taking every k-th point. With ``keep`` (series of length
+    ``n``), the indices of each series' minimum and maximum in every bucket of
+    consecutive points (min/max decimation: a figure ~1000 pixels wide loses no peak,
+    spike or clipping of a long record), with the first and last point.
+    """
+    if not len(keep) or n <= limit:
+        return slice(None, None, max(1, int(np.ceil(n / limit))))
+    buckets = max(1, limit // (2 * len(keep)))
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    size = int(np.max(np.diff(edges)))
+    out = [np.array([0, n - 1])]
+    for y in keep:
+        y = np.asarray(y, dtype=float)[:n]
+        starts = edges[:-1]
+        idx = starts[:, None] + np.arange(size)[None, :]
+        valid = idx < edges[1:, None]
+        pad = np.where(valid, y[np.minimum(idx, n - 1)], np.nan)
+        if np.isnan(pad).all():
+            continue
+        filled = np.where(np.isnan(pad), np.inf, pad)
+        lo = np.argmin(filled, axis=1)
+        hi = np.argmax(np.where(np.isnan(pad), -np.inf, pad), axis=1)
+        out += [starts + lo, starts + hi]
+    return np.unique(np.concatenate(out))
 
 
 def empty_note(ax, text: str) -> None:

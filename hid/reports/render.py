@@ -30,10 +30,18 @@ def check_output(path: str | os.PathLike, force: bool = False) -> Path:
     return fileio.check_output(path, force)
 
 
-def write_document(doc: Document, path: str | os.PathLike, force: bool = False) -> Path:
-    """Render ``doc`` to ``path`` (HTML or PDF by suffix); nothing partial is ever left."""
+def write_document(doc: Document, path: str | os.PathLike, force: bool = False,
+                   jobs: int | None = None, progress=None) -> Path:
+    """Render ``doc`` to ``path`` (HTML or PDF by suffix); nothing partial is ever left.
+
+    Figures not yet drawn are drawn first, once, in up to ``jobs`` processes
+    (:func:`hid.reports.prerender.render_figures`; ``progress(done, total)`` per figure).
+    """
     from hid.reports.html import render_html
     from hid.reports.pdf import render_pdf
+    from hid.reports.prerender import render_figures
+
+    render_figures(doc, jobs, progress)
 
     if output_format(path) == "html":
         return write_text_atomic(path, render_html(doc), force)

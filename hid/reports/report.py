@@ -9,7 +9,7 @@ them get a data section of their own.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -23,7 +23,9 @@ from hid.reports.render import check_output, write_document
 from hid.reports.results import is_result, result_section
 
 
-def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False) -> Path:
+def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False,
+           progress: Callable[[float, str], None] | None = None,
+           jobs: int | None = None) -> Path:
     """Write a report of ``inputs`` to ``output`` (.html or .pdf); returns the path.
 
     Parameters
@@ -38,6 +40,12 @@ def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False
     force
         Overwrite an existing ``output``; otherwise
         :class:`~hid.errors.OutputExistsError`.
+    progress
+        ``progress(fraction, text)`` called as the report advances (fraction 0..1; the
+        figures are most of the time); None for silence.
+    jobs
+        Processes that draw the figures (:func:`hid.reports.prerender.render_figures`);
+        None for the ``HID_JOBS`` environment variable, else the usable cores.
 
     Returns
     -------
@@ -52,11 +60,25 @@ def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False
     if not inputs:
         raise DataFormatError("no inputs: pass params.toml, design.toml, run.mcap or data files")
     check_output(output, force)
+    say = progress or (lambda fraction, text="": None)
+    say(0.0, "reading the inputs")
     doc = build_document(inputs)
+
+    def drawn(done: int, total: int) -> None:
+        say(min(DRAW_TO, DRAW_FROM + (DRAW_TO - DRAW_FROM) * done / max(total, 1)),
+            f"drawing the figures ({done}/{total})")
+
     try:
-        return write_document(doc, output, force)
+        say(DRAW_FROM, "drawing the figures")
+        path = write_document(doc, output, force, jobs=jobs, progress=drawn)
+        say(1.0, "done")
+        return path
     finally:
         doc.close()
+
+
+#: the share of a report's progress before and after the figures are drawn
+DRAW_FROM, DRAW_TO = 0.2, 0.95
 
 
 def _input_name(p: Any) -> str:

@@ -107,7 +107,7 @@ def tracking_figure(run: RunData):
     """Reference against applied displacement, whole record and a zoom (Figure 7.13)."""
     fig = new_figure(5.4)
     ax1, ax2, ax3 = fig.subplots(3, 1, gridspec_kw={"height_ratios": [2, 2, 1.3]})
-    t, sl = run.t, decimate(len(run.t), 6000)
+    t, sl = run.t, decimate(len(run.t), 6000, [run.r, run.x, run.r - run.x])
     ax1.plot(t[sl], run.r[sl] * 1e3, color=C_MEAS, lw=0.8, label="reference r")
     ax1.plot(t[sl], run.x[sl] * 1e3, color=C_MODEL, lw=0.8, ls="--", label="applied x")
     style_axes(ax1, ylabel="displacement [mm]", title="Reference and applied displacement "

@@ -71,7 +71,7 @@ def tracking_figure(run: TrackingRun):
     """Command and response (and the recording), a zoom on one edge, and the error."""
     fig = new_figure(5.6)
     ax1, ax2, ax3 = fig.subplots(3, 1, gridspec_kw={"height_ratios": [2, 2, 1.3]})
-    sl = decimate(len(run.t), 6000)
+    sl = decimate(len(run.t), 6000, [run.r, run.x, run.r - run.x])
     z = _zoom(run)
     for ax, s in ((ax1, sl), (ax2, z)):
         ax.plot(run.t[s], run.r[s] * 1e3, color=C_MEAS, lw=0.9, label="command r")
@@ -100,7 +100,7 @@ def amplifier_figure(run: TrackingRun):
     lim = run.summary.get("limits", {}) or {}
     fig = new_figure(3.4)
     axes = fig.subplots(1, 2)
-    sl = decimate(len(run.t), 6000)
+    sl = decimate(len(run.t), 6000, [y for y in (run.i, run.u_coil) if y is not None])
     for ax, y, key, unit in ((axes[0], run.i, "current", "A"),
                              (axes[1], run.u_coil, "voltage", "V")):
         if y is not None:

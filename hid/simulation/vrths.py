@@ -342,7 +342,7 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
                   definition: str | os.PathLike | None = None,
                   transfer_system: str | os.PathLike | None = None,
                   save_controller: str | os.PathLike | None = None,
-                  force: bool = False) -> BenchmarkResult:
+                  force: bool = False, progress=None) -> BenchmarkResult:
     """Run the vRTHS benchmark: J1-J9, PSI (the partition's) and the controlled loop's
     delay margin per case, nominal and ``perturb`` plants.
 
@@ -354,7 +354,9 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
     ``controller="designed"``: hid designs one from each case's nominal plant model
     (:mod:`hid.simulation.vrths_design`), checked against the perturbed plants;
     ``save_controller`` then writes each (``STEM_caseN.toml`` and ``.c``).
+    ``progress``: ``progress(fraction, text)`` as the cases run; None for silence.
     """
+    say = progress or (lambda fraction, text="": None)
     defn = load_definition(definition)
     cases = [case] if isinstance(case, int) else list(case)
     ctrl, ts = _check_arguments(cases, perturb, controller, transfer_system)
@@ -370,7 +372,9 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
     ag, gm_name = prepare_ground_motion(ground_motion, scale, h,
                                         float(defn["ground_motion"]["pad_s"]))
     out, hist, refs = [], {}, {}
-    for c in cases:
+    share = 0.5 if perturb else 1.0          # the perturbed plants take the other half
+    for k, c in enumerate(cases):
+        say(share * k / len(cases), f"case {c}, nominal plant")
         model = replace(CaseModel.build(defn, c), transfer=ts)
         refs[c] = model.reference_response(ag)
         run = run_case(model, ctrls[c], ag, defn, realism, seed, refs[c], keep=True)
@@ -379,7 +383,9 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
             out[-1]["design"] = designs[c][1].summary()
         hist[c] = decimated(run.histories, h)
     if perturb:
+        say(share, f"{perturb} perturbed plants per case")
         _perturbed(out, refs, ctrls, ag, defn, realism, perturb, seed)
+    say(1.0, "done")
     first = ctrls[cases[0]]
     meta = {"ground_motion": gm_name, "scale": scale,
             "transfer_system": ts.name if ts else "servohydraulic",
