@@ -120,6 +120,12 @@ def _run(sec: Section, result: Any, recordings: list | None) -> None:
     add_run(sec, from_result(result))
 
 
+def _second_order(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.plant_section import add_second_order
+
+    add_second_order(sec, result)
+
+
 def _bounds(sec: Section, result: Any, recordings: list | None) -> None:
     from hid.reports.bounds_section import add_bounds
 
@@ -127,6 +133,8 @@ def _bounds(sec: Section, result: Any, recordings: list | None) -> None:
 
 
 register("hid.identification.fit_result", "FitResult", "Identification", _fit)
+register("hid.identification.second_order_fit", "SecondOrderFit",
+         "Identification: second-order plant", _second_order)
 register("hid.design.design_result", "DesignResult", "Controller design", _design)
 register("hid.design.monte_carlo", "DesignMonteCarlo",
          "Controller design over the fit's uncertainty", _design_monte_carlo)

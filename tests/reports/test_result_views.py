@@ -80,3 +80,24 @@ def test_the_plug_is_set_and_import_hid_result_stays_light():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=120).stdout.split()
     assert out == ["1", "False"]
+
+
+def test_a_second_order_fit_reports_its_own_numbers(tmp_path):
+    """The plant section shows the fitted fn, zeta and gain (from an FRF written here)."""
+    import numpy as np
+    from scipy import signal
+
+    from hid.data.recording import FRF
+    from hid.identification.second_order_fit import fit_second_order
+    from hid.reports.report import report
+
+    fn, zeta, gain = 12.0, 0.05, 2e-3
+    wn = 2 * np.pi * fn
+    f = np.linspace(1, 40, 400)
+    _, h = signal.freqs([gain * wn**2], [1, 2 * zeta * wn, wn**2], 2 * np.pi * f)
+    r = fit_second_order([FRF(f, h * (1 + 1e-3 * np.cos(7 * f)), "stimulus",
+                              "displacement", "voltage", name="plant")])
+    out = report([r], tmp_path / "plant.html")
+    html = out.read_text() if hasattr(out, "read_text") else (tmp_path / "plant.html").read_text()
+    assert "second-order plant" in html
+    assert f"{r.value('fn'):.6g}" in html and abs(r.value("fn") - fn) < 1e-3 * fn
