@@ -26,6 +26,7 @@ import numpy as np
 from hid.simulation.actuator import DiscreteActuator
 from hid.simulation.controller import ControllerSpec
 from hid.simulation.integrators import State, Stepper
+from hid.simulation.loop_linear import linear_map, spectral_radius
 
 #: recorded channels (besides u, v, a of every DOF)
 REGISTERS = ("r", "r_sent", "x", "v_act", "x_meas", "F", "F_meas", "F_fb", "i", "u_coil")
@@ -191,18 +192,7 @@ class HybridLoop:
 
     def lti(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, z0 per unit ag0) of the linear loop, from the step itself."""
-        n = self.lay.size
-        A = np.empty((n, n))
-        B = np.empty((n, 3))
-        zero_w = np.zeros(3)
-        for i in range(n):
-            e = np.zeros(n)
-            e[i] = 1.0
-            A[:, i] = self.step(e, zero_w)
-        for j in range(3):
-            w = np.zeros(3)
-            w[j] = 1.0
-            B[:, j] = self.step(np.zeros(n), w)
+        A, B = linear_map(self.step, self.lay.size, 3)
         return A, B, self.initial(1.0)
 
 
@@ -210,10 +200,6 @@ def _first_exceed(Y: np.ndarray, limit: float) -> int | None:
     bad = ~np.isfinite(Y) | (np.abs(Y) > limit)
     rows = np.nonzero(bad.any(axis=1))[0]
     return None if rows.size == 0 else int(rows[0])
-
-
-def spectral_radius(A: np.ndarray) -> float:
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
 def run_lti(A: np.ndarray, B: np.ndarray, z0: np.ndarray, W: np.ndarray, limit: float,

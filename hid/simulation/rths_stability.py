@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import optimize
 
+from hid.simulation.loop_linear import linear_map, spectral_radius
 from hid.simulation.rths_loop import DiscreteSS, LoopSetup
 
 #: frequency grid (Hz) on which the loop gain is searched for crossovers
@@ -25,20 +26,29 @@ LOOP_FREQS = np.geomspace(0.05, 2000.0, 4000)
 
 
 def loop_setup_radius(setup: LoopSetup) -> float:
-    """Largest |eigenvalue| of the linear closed loop (integer part of the force delay)."""
-    return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(setup)))))
+    """Largest |eigenvalue| of the linear closed loop (as hid.simulation.loop.loop_radius)."""
+    return spectral_radius(closed_loop_matrix(setup))
 
 
-def closed_loop_matrix(s: LoopSetup, delay_samples: int | None = None) -> np.ndarray:
-    """The loop's state-transition matrix without noise and converters."""
-    m = int(round(s.delay_samples)) if delay_samples is None else int(delay_samples)
+def closed_loop_matrix(s: LoopSetup, delay_samples: float | None = None) -> np.ndarray:
+    """The loop's state-transition matrix without noise and converters.
+
+    The force fed back is ``delay_samples`` (default the setup's) late: ``m`` whole samples
+    and a fraction ``alpha`` by linear interpolation, as :func:`run_loop` feeds it
+    (``fin_k = (1 - alpha) fe_(k-m) + alpha fe_(k-m-1)``). Read off the loop's step by
+    :func:`hid.simulation.loop.linear_map`.
+    """
+    delay = s.delay_samples if delay_samples is None else float(delay_samples)
+    m = int(np.floor(delay + 1e-12))
+    alpha = delay - m
+    if alpha <= 1e-12:
+        alpha = 0.0
     blocks = [s.plant, s.numerical, s.pre, s.feedback] + (
         [s.feedforward] if s.feedforward is not None else [])
-    sizes = [b.order for b in blocks] + [m]
+    sizes = [b.order for b in blocks] + [m + (1 if alpha else 0)]
     offs = np.r_[0, np.cumsum(sizes)]
-    N = int(offs[-1])
 
-    def step(x: np.ndarray) -> np.ndarray:
+    def step(x: np.ndarray, _w) -> np.ndarray:
         z = [x[offs[i]:offs[i + 1]] for i in range(len(sizes))]
         zp, zn, zP, zB = z[:4]
         xm, fe = s.plant.C @ zp
@@ -51,16 +61,16 @@ def closed_loop_matrix(s: LoopSetup, delay_samples: int | None = None) -> np.nda
             zF = z[4]
             u += (s.feedforward.C @ zF).sum() + s.feedforward.D[0, 0] * r
             new[4] = s.feedforward.A @ zF + s.feedforward.B[:, 0] * r
-        line = z[-1]
-        fin = fe if m == 0 else line[m - 1]
+        hist = np.r_[fe, z[-1]]                     # fe_k, fe_(k-1), ...
+        fin = (1 - alpha) * hist[m] + (alpha * hist[m + 1] if alpha else 0.0)
         new[0] = s.plant.A @ zp + s.plant.B[:, 0] * u
         new[1] = s.numerical.A @ zn + s.numerical.B[:, 0] * fin
         new[2] = s.pre.A @ zP + s.pre.B[:, 0] * d
         new[3] = s.feedback.A @ zB + s.feedback.B[:, 0] * e
-        new[-1] = np.r_[fe, line[:-1]] if m else np.zeros(0)
+        new[-1] = hist[:sizes[-1]]
         return np.concatenate(new)
 
-    return np.column_stack([step(e) for e in np.eye(N)])
+    return linear_map(step, int(offs[-1]), 1)[0]
 
 
 def loop_gain(s: LoopSetup, freq_hz: np.ndarray, delay_samples: float | None = None

@@ -47,7 +47,9 @@ from hid.simulation.excitation import GroundMotion
 from hid.simulation.histories import Histories
 from hid.simulation.hwlimits import add_exceedances, run_limits
 from hid.simulation.hybrid import REGISTERS, HybridLoop, run_lti, spectral_radius
-from hid.simulation.integrators import Stepper, integrator
+from hid.simulation.integrators import integrator
+from hid.simulation.loop import assemble
+from hid.simulation.loop_builders import hybrid_description
 from hid.simulation.options import (
     ActuatorOptions,
     Gains,
@@ -137,18 +139,10 @@ def build_loop(act: EMActuator | None, structure: Structure, spec_obj, ctrl: Con
                integ, dt: float, extrapolation: int = 0, lead: float = 0.0,
                delay: float | None = None, schedule=None) -> HybridLoop:
     """The assembled hybrid loop (``act`` None: ideal actuator; ``delay`` overrides the
-    parameter set's tau_xs_v; ``schedule``: a gain schedule, hid.simulation.schedule)."""
-    M, C, K_num = structure.numerical()
-    b = structure.physical_vector()
-    stepper = Stepper(integ, M, C, K_num, b, spec_obj.initial_stiffness, dt)
-    lin = spec_obj.linear()
-    dact = None
-    if act is not None:
-        dact = (discretize(act, dt, delay, K=lin.K, C=lin.C, M=lin.M) if lin is not None
-                else discretize(act, dt, delay))
-    R, Bl = (act.R, act.Bl) if act is not None else (1.0, 1.0)
-    return HybridLoop(stepper, M, structure.r, dact, spec_obj, ctrl, R, Bl, extrapolation, lead,
-                      linear_specimen=lin is not None, schedule=schedule)
+    parameter set's tau_xs_v; ``schedule``: a gain schedule, hid.simulation.schedule):
+    :func:`hid.simulation.loop_builders.hybrid_description`, assembled."""
+    return assemble(hybrid_description(act, structure, spec_obj, ctrl, integ, dt,
+                                       extrapolation, lead, delay, schedule))
 
 
 def _run(loop: HybridLoop, ag: np.ndarray, noise, limit: float, fast: bool | None,

@@ -38,11 +38,14 @@ from scipy import signal
 
 from hid.arguments import check_numbers
 from hid.errors import Advice, Fix, SchemaError, SimulationError
+from hid.models.loop_blocks import RK4, Substructure
 from hid.models.structure import Structure
 from hid.models.transfer_system import TransferSystem, read_transfer
 from hid.simulation import vrths_criteria as crit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
 from hid.simulation.histories import Histories
+from hid.simulation.loop import assemble, numerical_rk4, substructure_ss
+from hid.simulation.loop_builders import transfer_description
 from hid.simulation.lti_fast import dlsim_modal, modes
 from hid.simulation.options import (
     ActuatorOptions,
@@ -55,12 +58,9 @@ from hid.simulation.rk4 import linear_rk4
 from hid.simulation.rths_loop import (
     DIVERGED,
     Converters,
-    DiscreteSS,
-    LoopSetup,
     numerical_ag_response,
     numerical_fe_response,
     run_loop,
-    zoh,
 )
 from hid.simulation.rths_stability import loop_setup_radius
 from hid.simulation.runconfig import LabSpecimen, TransferRunConfig
@@ -200,13 +200,7 @@ def _partition(st: Structure, ts: TransferSystem | None, warnings: list[str]
 
 def _state_space(Mn, Cn, Kn, M, r, b) -> tuple[np.ndarray, np.ndarray]:
     """z = [x, v], inputs [a_g, fe]: Mn x'' + Cn x' + Kn x = -M r a_g - b fe."""
-    n = len(b)
-    Minv = np.linalg.inv(Mn)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ Kn, -Minv @ Cn]])
-    B = np.zeros((2 * n, 2))
-    B[n:, 0] = -Minv @ M @ r
-    B[n:, 1] = -Minv @ b
-    return A, B
+    return substructure_ss(Substructure(Mn, Cn, Kn, b, r, RK4, M_load=M))
 
 
 def reference_response(st: Structure, ag: np.ndarray, h: float) -> np.ndarray:
@@ -274,7 +268,8 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
     if ts is None:
         res, radius, stop = _run_ideal(st, ag, dt)
     else:
-        res, radius, stop = _run_loop(ts, ctrl, A, B, b, ag, dt, lab, seed, late)
+        desc = transfer_description(ts, ctrl, Mn, Cn, Kn, b, st.M, st.r, dt, lab)
+        res, radius, stop = _run_loop(desc, ts, ag, lab, seed, late)
     if progress is not None:
         progress(0.9)
     out = _result(st, res, A, B, b, ag, dt, stop, radius, warnings,
@@ -295,22 +290,17 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
     return out
 
 
-def _run_loop(ts, ctrl, A, B, b, ag, dt, lab: Lab, seed: int, late: list[str]):
-    """The vRTHS loop with this structure's numerical block (RK4 at the loop rate)."""
-    n2 = A.shape[0]
-    Phi, G0, Gm, G1 = linear_rk4(A, B, dt)
-    Cout = np.vstack([np.r_[b, np.zeros(len(b))], np.eye(n2)])   # target d, then states
-    num = DiscreteSS.make(Phi, (G0 + Gm + G1)[:, 1], Cout, np.zeros(n2 + 1))
-    pre, fb, ff = ctrl.discrete(dt)
-    plant = zoh(ts.A, ts.B, ts.C, np.zeros((2, 1)), dt)
+def _run_loop(desc, ts, ag, lab: Lab, seed: int, late: list[str]):
+    """The vRTHS loop of the description (RK4 at the loop rate for the numerical part)."""
+    setup = assemble(desc)
+    Phi, G0, Gm, G1 = numerical_rk4(desc.substructure, desc.h)
+    num, Cout = setup.numerical, setup.numerical.C
     try:
-        modes(plant.A)
+        modes(setup.plant.A)
     except SimulationError:
         raise SimulationError(f"transfer_system '{ts.name}': its sampled model is not "
                               "diagonalisable (repeated poles); separate repeated poles by a "
                               "fraction of a percent") from None
-    setup = LoopSetup(dt, plant, num, pre, fb, ff,
-                      lab.converters, lab.disp_v, lab.force_v, lab.force_delay_samples)
     x_ag = numerical_ag_response(Phi, G0, Gm, G1, Cout, ag)
     nx = nf = None
     if lab.noise_rms_v:

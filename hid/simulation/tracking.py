@@ -39,6 +39,8 @@ from hid.simulation.common import Warnings
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius
 from hid.simulation.histories import Histories
 from hid.simulation.hwlimits import limits_of
+from hid.simulation.loop import assemble
+from hid.simulation.loop_builders import tracking_description
 from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise, as_options
 from hid.simulation.reference import Reference, displacement_channel, reference
 from hid.simulation.tracking_metrics import prediction_error, tracking_metrics
@@ -207,10 +209,9 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
     lin = spec_obj.linear()
-    dact = (discretize(act, dt, act_opts.delay, K=lin.K, C=lin.C, M=lin.M) if lin is not None
-            else discretize(act, dt, act_opts.delay))
     probe = discretize(act, dt, act_opts.delay, K=spec_obj.initial_stiffness)
     ctrl = _controller(act, probe, spec_obj, des, gains, None, warnings)
+    dact = assemble(tracking_description(act, spec_obj, ctrl, dt, act_opts.delay)).dact
     radius = actuator_loop_radius(probe, ctrl.scheme, ctrl.kp, ctrl.k_ff, act.R, act.Bl,
                                   spec_obj.initial_stiffness) if not (ctrl.ki or ctrl.kd) else None
     rng = np.random.default_rng(noise.seed)

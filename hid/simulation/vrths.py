@@ -29,7 +29,6 @@ from hid.simulation.lti_fast import dlsim_modal
 from hid.simulation.partition_psi import partition_critical_delay, psi, sensitivity
 from hid.simulation.rk4 import linear_rk4
 from hid.simulation.rths_loop import (
-    Converters,
     DiscreteSS,
     LoopSetup,
     numerical_ag_response,
@@ -134,15 +133,12 @@ class CaseModel:
 
 
 def loop_setup(model: CaseModel, controller: TFController, defn: dict[str, Any],
-               realism: Realism, num_block: DiscreteSS | None = None) -> LoopSetup:
-    pre, fb, ff = controller.discrete(model.h)
-    conv = Converters(int(defn["converters"]["bits"]), float(defn["converters"]["range_v"])) \
-        if realism.converters else None
-    base = float(defn["loop"]["force_delay_samples"]) if realism.force_delay else 0.0
-    return LoopSetup(model.h, model.plant_block(), num_block or model.numerical_block(), pre,
-                     fb, ff, conv, float(defn["sensors"]["displacement_m_per_v"]),
-                     float(defn["sensors"]["force_n_per_v"]),
-                     base + realism.extra_delay / model.h)
+               realism: Realism) -> LoopSetup:
+    """The case's loop (:func:`hid.simulation.loop_builders.vrths_description`, assembled)."""
+    from hid.simulation.loop import assemble
+    from hid.simulation.loop_builders import vrths_description
+
+    return assemble(vrths_description(model, controller, defn, realism))
 
 
 def prepare_ground_motion(ground_motion: str | os.PathLike | None, scale: float, h: float,
@@ -222,7 +218,7 @@ class _Prepared:
 def _prepare(model: CaseModel, controller: TFController, ag: np.ndarray,
              defn: dict[str, Any], realism: Realism, seed: int) -> _Prepared:
     rk = model.numerical_rk4()
-    setup = loop_setup(model, controller, defn, realism, model.numerical_block(rk))
+    setup = loop_setup(model, controller, defn, realism)
     n = model.num.n
     x_ag = numerical_ag_response(*rk, np.hstack([np.eye(n), np.zeros((n, n))]), ag)
     nx = nf = None
@@ -243,7 +239,7 @@ def _finish(p: _Prepared, res, defn: dict[str, Any], realism: Realism, ref: np.n
         floors = np.full((len(res.target), n), np.nan)
         limits: list[str] = []
     else:
-        floors = p.x_ag + numerical_fe_response(p.setup.numerical, res.fe_in)
+        floors = p.x_ag + numerical_fe_response(p.setup.numerical, res.fe_in)[:, 1:n + 1]
         floors[:, 0] = res.xm_meas
         J = criteria(res.target, res.xm_meas, floors, ref, model.h)
         limits = check_limits(model, res.command, defn) if realism.limits else []
