@@ -90,14 +90,19 @@ def transfer_description(ts, tfctrl, Mn, Cn, Kn, b, M, r, dt: float, lab) -> Loo
                            ForceFeedback(delay_samples=lab.force_delay_samples))
 
 
+def vrths_substructure(model) -> Substructure:
+    """The case's numerical substructure (the specimen at floor 1 removed), by RK4."""
+    num = model.num
+    b = np.zeros(num.n)
+    b[0] = 1.0
+    return Substructure(num.M, num.C, num.K, b, np.ones(num.n), RK4, M_load=model.ref.M)
+
+
 def vrths_description(model, tfctrl, defn: dict, realism) -> LoopDescription:
     """A case of the vRTHS benchmark (a vrths.CaseModel) with a controller and its lab."""
     from hid.simulation.rths_loop import Converters
 
-    num, dof = model.num, 0
-    b = np.zeros(num.n)
-    b[dof] = 1.0
-    sub = Substructure(num.M, num.C, num.K, b, np.ones(num.n), RK4, M_load=model.ref.M)
+    sub = vrths_substructure(model)
     if model.transfer is not None:
         t = model.transfer
         plant = StateSpace(t.A, t.B, t.C, np.zeros((2, 1)))

@@ -44,14 +44,7 @@ def _stack(blocks: list[DiscreteSS], rows: int
     return lr, li, cr, ci, D
 
 
-def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray, noise_x: np.ndarray | None,
-                   noise_f: np.ndarray | None) -> list[LoopResult]:
-    """Run ``len(setups)`` loops together; ``xag1``, noises have shape (runs, n).
-
-    All mode slots of a run sit in one row of ``R`` and ``I`` (plant, numerical, pre,
-    feedback, feedforward). One product gives every state-dependent output of the
-    sample; one update advances every slot with its input (S = [u~, fe_in, d, e, r]).
-    """
+def _check(setups: list[LoopSetup]) -> None:
     s0 = setups[0]
     for s in setups[1:]:
         if (s.h, s.delay_samples, s.converters, s.disp_v, s.force_v) != (
@@ -59,14 +52,11 @@ def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray, noise_x: np.ndarra
             raise SimulationError("batched runs must share the rate, delay and converters")
     if any((s.feedforward is None) != (s0.feedforward is None) for s in setups):
         raise SimulationError("batched runs must all have, or all lack, a feedforward")
-    xag1 = np.asarray(xag1, float)
-    P, n = xag1.shape
-    noise = np.zeros((2, P, n))   # one run's record per row: no transposes of big arrays
-    if noise_x is not None:
-        noise[0] = noise_x
-    if noise_f is not None:
-        noise[1] = noise_f
-    ff = s0.feedforward is not None
+
+
+def _modes(setups: list[LoopSetup]) -> dict:
+    """The stacked mode slots of every run (module doc) in the [R | I] form of the step."""
+    P, ff = len(setups), setups[0].feedforward is not None
     num1 = [DiscreteSS(s.numerical.A, s.numerical.B, s.numerical.C[:1], s.numerical.D[:1])
             for s in setups]
     groups = [_stack([s.plant for s in setups], 2), _stack(num1, 1),
@@ -86,46 +76,89 @@ def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray, noise_x: np.ndarra
     G = np.zeros((len(groups), M))                                   # input of each mode
     for j in range(len(groups)):
         G[j, offs[j]:offs[j + 1]] = 1.0
-    dP, dB = groups[2][4][0], groups[3][4][0]
-    dF = groups[4][4][0] if ff else None
-    conv = s0.converters
-    scale = np.array([[s0.disp_v], [s0.force_v]])
-    m = int(np.floor(s0.delay_samples + 1e-12))
-    alpha = s0.delay_samples - m
-    FH = np.zeros((P, n + m + 1))
-    XMM, DT, UC = (np.empty((P, n)) for _ in range(3))
-    stop = np.full(P, n)
-    alive = np.ones(P, bool)
-    S = np.zeros((P, len(groups)))
+    # X = [R | I]: one product for the outputs, one swap-multiply-add for the update
+    return {"C2": np.concatenate([CR, -CI], axis=2),
+            "L1": np.concatenate([Lr, Lr], axis=1), "L2": np.concatenate([-Li, Li], axis=1),
+            "G2": np.concatenate([G, np.zeros_like(G)], axis=1),
+            "swap": np.r_[np.arange(M, 2 * M), np.arange(M)], "M": M, "n_in": len(groups),
+            "dP": groups[2][4][0], "dB": groups[3][4][0],
+            "dF": groups[4][4][0] if ff else None}
 
-    if conv is not None:
-        q = conv.lsb if conv.quantise else 1.0          # work in LSB units
-        hi = conv.range_v / q if conv.saturate else np.inf
-        rnd = conv.quantise
-        meas_in, meas_out = 1.0 / (scale * q), scale * q
-        cmd_in, cmd_out = 1.0 / (s0.disp_v * q), s0.disp_v * q
+
+def _converter(s0: LoopSetup):
+    """``convert(x, into, back)`` of the A/D and D/A in LSB units, and the factors."""
+    conv = s0.converters
+    if conv is None:
+        return None, None
+
+    q = conv.lsb if conv.quantise else 1.0          # work in LSB units
+    hi = conv.range_v / q if conv.saturate else np.inf
+    scale = np.array([[s0.disp_v], [s0.force_v]])
 
     def convert(x: np.ndarray, into, back) -> np.ndarray:
-        if conv is None:
-            return x
         v = x * into
         np.minimum(np.maximum(v, -hi, out=v), hi, out=v)
-        if rnd:
+        if conv.quantise:
             np.rint(v, out=v)
         v *= back
         return v
 
-    # X = [R | I]: one product for the outputs, one swap-multiply-add for the update
-    C2 = np.concatenate([CR, -CI], axis=2)
-    L1, L2 = np.concatenate([Lr, Lr], axis=1), np.concatenate([-Li, Li], axis=1)
-    G2 = np.concatenate([G, np.zeros_like(G)], axis=1)
-    swap = np.r_[np.arange(M, 2 * M), np.arange(M)]
-    X = np.zeros((P, 2 * M))
+    return convert, (1.0 / (scale * q), scale * q, 1.0 / (s0.disp_v * q), s0.disp_v * q)
+
+
+def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray, noise_x: np.ndarray | None,
+                   noise_f: np.ndarray | None) -> list[LoopResult]:
+    """Run ``len(setups)`` loops together; ``xag1``, noises have shape (runs, n).
+
+    All mode slots of a run sit in one row of ``R`` and ``I`` (plant, numerical, pre,
+    feedback, feedforward). One product gives every state-dependent output of the
+    sample; one update advances every slot with its input (S = [u~, fe_in, d, e, r]).
+    """
+    _check(setups)
+    s0 = setups[0]
+    xag1 = np.asarray(xag1, float)
+    P, n = xag1.shape
+    noise = np.zeros((2, P, n))   # one run's record per row: no transposes of big arrays
+    if noise_x is not None:
+        noise[0] = noise_x
+    if noise_f is not None:
+        noise[1] = noise_f
+    m = int(np.floor(s0.delay_samples + 1e-12))
+    alpha = s0.delay_samples - m
+    FH = np.zeros((P, n + m + 1))
+    XMM, DT, UC = (np.empty((P, n)) for _ in range(3))
+    stop = _step_all(_modes(setups), _converter(s0), xag1, noise, m, alpha, FH, XMM, DT, UC)
+    fin_all = (1 - alpha) * FH[:, 1:n + 1] + alpha * FH[:, :n]
+    rows = (XMM, FH[:, m + 1:], fin_all, DT, UC)
+    out = []
+    for i in range(P):
+        cols = [a[i].copy() for a in rows]
+        if stop[i] < n:
+            for c in cols:
+                c[stop[i]:] = np.nan
+        out.append(LoopResult(*cols, int(stop[i])))
+    return out
+
+
+def _step_all(mo: dict, converter, xag1, noise, m: int, alpha: float, FH, XMM, DT, UC
+              ) -> np.ndarray:
+    """Advance every run sample by sample; fills FH, XMM, DT, UC; the stop index per run."""
+    P, n = xag1.shape
+    C2, L1, L2, G2, swap = mo["C2"], mo["L1"], mo["L2"], mo["G2"], mo["swap"]
+    dP, dB, dF = mo["dP"], mo["dB"], mo["dF"]
+    ff = dF is not None
+    convert, factors = converter
+    if convert is not None:
+        meas_in, meas_out, cmd_in, cmd_out = factors
+    stop = np.full(P, n)
+    alive = np.ones(P, bool)
+    S = np.zeros((P, mo["n_in"]))
+    X = np.zeros((P, 2 * mo["M"]))
     with np.errstate(all="ignore"):
         for k in range(n):
             Y = np.einsum("opm,pm->op", C2, X)
             meas = Y[:2] + noise[:, :, k]
-            if conv:
+            if convert is not None:
                 meas = convert(meas, meas_in, meas_out)
             xmm, fem = meas[0], meas[1]
             d = xag1[:, k] + Y[2]
@@ -135,7 +168,7 @@ def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray, noise_x: np.ndarra
             if ff:
                 u = u + dF * r + Y[5]
                 S[:, 4] = r
-            uc = convert(u, cmd_in, cmd_out) if conv else u
+            uc = convert(u, cmd_in, cmd_out) if convert is not None else u
             FH[:, k + m + 1] = fem
             S[:, 0] = uc
             S[:, 1] = FH[:, k + 1] if alpha <= 1e-12 else (
@@ -150,13 +183,4 @@ def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray, noise_x: np.ndarra
                     stop[bad] = k
                     alive &= ~bad
                     X[bad] = 0.0
-    fin_all = (1 - alpha) * FH[:, 1:n + 1] + alpha * FH[:, :n]
-    rows = (XMM, FH[:, m + 1:], fin_all, DT, UC)
-    out = []
-    for i in range(P):
-        cols = [a[i].copy() for a in rows]
-        if stop[i] < n:
-            for c in cols:
-                c[stop[i]:] = np.nan
-        out.append(LoopResult(*cols, int(stop[i])))
-    return out
+    return stop

@@ -25,11 +25,12 @@ from hid.errors import SchemaError, SimulationError
 from hid.models.servohydraulic import ServoHydraulicPlant
 from hid.models.shear_building import ShearBuilding
 from hid.models.transfer_system import TransferSystem, read_transfer
+from hid.simulation.loop import assemble, numerical_rk4
+from hid.simulation.loop_builders import vrths_description, vrths_substructure
 from hid.simulation.lti_fast import dlsim_modal
 from hid.simulation.partition_psi import partition_critical_delay, psi, sensitivity
 from hid.simulation.rk4 import linear_rk4
 from hid.simulation.rths_loop import (
-    DiscreteSS,
     LoopSetup,
     numerical_ag_response,
     numerical_fe_response,
@@ -104,23 +105,8 @@ class CaseModel:
         return cls(ref, num, plant, 1.0 / float(defn["loop"]["rate_hz"]))
 
     def numerical_rk4(self):
-        A, B = self.num.ss(load_mass=self.ref.M)
-        return linear_rk4(A, B, self.h)
-
-    def numerical_block(self, rk=None) -> DiscreteSS:
-        """fe_in (held over the step) -> floor displacements, one RK4 step per sample."""
-        Phi, G0, Gm, G1 = rk or self.numerical_rk4()
-        n = self.num.n
-        Bfe = (G0 + Gm + G1)[:, 1]
-        C = np.hstack([np.eye(n), np.zeros((n, n))])
-        return DiscreteSS.make(Phi, Bfe, C, np.zeros(n))
-
-    def plant_block(self) -> DiscreteSS:
-        if self.transfer is not None:
-            t = self.transfer
-            return zoh(t.A, t.B, t.C, np.zeros((2, 1)), self.h)
-        A, B, C, D = self.plant.ss()
-        return zoh(A, B, C[[0, 2]], D[[0, 2]], self.h)
+        """(Phi, G0, Gm, G1): one RK4 step of the numerical substructure (the loop's)."""
+        return numerical_rk4(vrths_substructure(self), self.h)
 
     def reference_response(self, ag: np.ndarray) -> np.ndarray:
         """Exact (first-order hold) floor displacements of the reference structure."""
@@ -135,9 +121,6 @@ class CaseModel:
 def loop_setup(model: CaseModel, controller: TFController, defn: dict[str, Any],
                realism: Realism) -> LoopSetup:
     """The case's loop (:func:`hid.simulation.loop_builders.vrths_description`, assembled)."""
-    from hid.simulation.loop import assemble
-    from hid.simulation.loop_builders import vrths_description
-
     return assemble(vrths_description(model, controller, defn, realism))
 
 

@@ -1,0 +1,141 @@
+"""Benchmark: the one loop (issue 20) against the two loops it replaced, side by side.
+
+The old code is the commit before the loops were unified (``OLD_COMMIT``, unpacked with
+``git archive`` into a temporary directory); the new one is this worktree. Each case runs
+in a fresh interpreter of each tree in turn (old, new, old, new, ...; best of ``REPEATS``),
+timed inside the process after a warm-up run (numba compilation and imports excluded):
+
+* EM hybrid, El Centro 30 s at dt 1e-3 s, linear specimen (blocked-LTI fast path) and
+  stiffening specimen (compiled per-step kernel): ``simulate`` end to end;
+* vRTHS benchmark case 1, sample controller, full realism, the whole padded record
+  (168 674 samples): ``vrths.run_case``;
+* a tracking test (square wave, 8 s at 1e-3 s): ``simulate`` with ``reference``.
+
+Steps/s = loop samples / wall time. BLAS pinned to one thread; the load average is recorded
+(the machine is shared). Writes benchmarks/results/loop.json and loop.md.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "benchmarks" / "results"
+#: the last commit with the two separate loops
+OLD_COMMIT = "5da34cd"
+REPEATS = 3
+
+CASE_CODE = {
+    "em_linear": """
+from hid.models.params import thesis_parameters
+from hid.simulation.simulate import simulate
+def run():
+    r = simulate(thesis_parameters(), run={"duration": 30.0, "compare_numerical": False,
+                                           "divergence_limit": 10.0})
+    return len(r.t)
+""",
+    "em_stiffening": """
+from hid.models.params import thesis_parameters
+from hid.simulation.simulate import simulate
+def run():
+    r = simulate(thesis_parameters(), specimen="stiffening", run={
+        "duration": 30.0, "compare_numerical": False, "divergence_limit": 10.0})
+    return len(r.t)
+""",
+    "vrths_case1": """
+from hid.simulation import vrths as V
+defn = V.load_definition()
+ctrl = V.read_controller(V.SAMPLE_CONTROLLER)
+model = V.CaseModel.build(defn, 1)
+ag, _ = V.prepare_ground_motion(None, 0.4, model.h, 5.0)
+ref = model.reference_response(ag)
+def run():
+    V.run_case(model, ctrl, ag, defn, V.Realism(), 0, ref)
+    return len(ag)
+""",
+    "tracking": """
+from hid.models.params import thesis_parameters
+from hid.simulation.simulate import simulate
+def run():
+    r = simulate(thesis_parameters(), design={"kp": 1000.0, "scheme": "ff_if",
+                 "stiffness": 1e4}, reference="square:a=0.001,f=0.25,T=8")
+    return len(r.t)
+""",
+}
+
+TIMER = """
+import time
+run()                                   # warm-up: imports, numba compilation
+t0 = time.perf_counter()
+n = run()
+print(n, time.perf_counter() - t0)
+"""
+
+
+def _old_tree(tmp: Path) -> Path:
+    """The old commit's hid/ unpacked into tmp."""
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_COMMIT, "hid"],
+                             check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
+    return tmp
+
+
+def _time(tree: Path, case: str) -> tuple[int, float]:
+    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1",
+           "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    out = subprocess.run([sys.executable, "-c", CASE_CODE[case] + TIMER], env=env,
+                         check=True, capture_output=True, text=True, cwd=tree).stdout
+    n, s = out.split()[-2:]
+    return int(n), float(s)
+
+
+def bench(case: str, old: Path) -> dict:
+    best = {"old": float("inf"), "new": float("inf")}
+    n = 0
+    for _ in range(REPEATS):
+        for name, tree in (("old", old), ("new", ROOT)):
+            n, s = _time(tree, case)
+            best[name] = min(best[name], s)
+    return {"samples": n, "old_s": best["old"], "new_s": best["new"],
+            "old_steps_per_s": n / best["old"], "new_steps_per_s": n / best["new"],
+            "new_over_old_speed": best["old"] / best["new"]}
+
+
+def main() -> None:
+    load0 = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        old = _old_tree(Path(tmp))
+        results = {case: bench(case, old) for case in CASE_CODE}
+    load1 = os.getloadavg()[0]
+    out = {"old_commit": OLD_COMMIT, "repeats": REPEATS, "cases": results,
+           "load_average_before_after": [load0, load1], "cores": os.cpu_count(),
+           "python": sys.version.split()[0], "machine": platform.machine()}
+    OUT.mkdir(exist_ok=True)
+    (OUT / "loop.json").write_text(json.dumps(out, indent=1) + "\n")
+    rows = "\n".join(f"| {c} | {r['samples']} | {r['old_steps_per_s']:.4g} | "
+                     f"{r['new_steps_per_s']:.4g} | {r['new_over_old_speed']:.3f} |"
+                     for c, r in results.items())
+    md = f"""# bench_loop
+
+The one loop (issue 20) beside the two it replaced (commit {OLD_COMMIT}), each case in a
+fresh interpreter of each tree in turn, best of {REPEATS}, after a warm-up run.
+
+| case | samples | old steps/s | new steps/s | new / old speed |
+| --- | --- | --- | --- | --- |
+{rows}
+
+Load average before/after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores shared with
+other jobs; BLAS pinned to one thread.
+"""
+    (OUT / "loop.md").write_text(md)
+    print(md)
+
+
+if __name__ == "__main__":
+    main()
