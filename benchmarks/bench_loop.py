@@ -5,14 +5,17 @@ The old code is the commit before the loops were unified (``OLD_COMMIT``, unpack
 in a fresh interpreter of each tree in turn (old, new, old, new, ...; best of ``REPEATS``),
 timed inside the process after a warm-up run (numba compilation and imports excluded):
 
-* EM hybrid, El Centro 30 s at dt 1e-3 s, linear specimen (blocked-LTI fast path) and
-  stiffening specimen (compiled per-step kernel): ``simulate`` end to end;
-* vRTHS benchmark case 1, sample controller, full realism, the whole padded record
-  (168 674 samples): ``vrths.run_case``;
+* EM hybrid, El Centro 30 s at dt 1e-3 s, K_I = 4900 N/m (stable), linear specimen
+  (blocked-LTI fast path) and stiffening specimen (compiled per-step kernel): ``simulate``
+  end to end;
+* vRTHS benchmark case 1, sample controller, the whole padded record (168 674 samples):
+  ``vrths.run_case`` with full realism (the modal per-sample loop) and without converters
+  (the new code's linear fast path);
 * a tracking test (square wave, 8 s at 1e-3 s): ``simulate`` with ``reference``.
 
-Steps/s = loop samples / wall time. BLAS pinned to one thread; the load average is recorded
-(the machine is shared). Writes benchmarks/results/loop.json and loop.md.
+Steps/s = loop samples / CPU time of the process (the machine is shared: CPU time excludes
+the time other jobs held the cores; the wall-time ratio is recorded beside it). BLAS pinned
+to one thread; the load average is recorded. Writes benchmarks/results/loop.json and loop.md.
 """
 
 from __future__ import annotations
@@ -29,22 +32,22 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results"
 #: the last commit with the two separate loops
 OLD_COMMIT = "5da34cd"
-REPEATS = 3
+REPEATS = 5
 
 CASE_CODE = {
     "em_linear": """
 from hid.models.params import thesis_parameters
 from hid.simulation.simulate import simulate
 def run():
-    r = simulate(thesis_parameters(), run={"duration": 30.0, "compare_numerical": False,
-                                           "divergence_limit": 10.0})
+    r = simulate(thesis_parameters(), gains={"k_i": 4900.0}, run={
+        "duration": 30.0, "compare_numerical": False, "divergence_limit": 10.0})
     return len(r.t)
 """,
     "em_stiffening": """
 from hid.models.params import thesis_parameters
 from hid.simulation.simulate import simulate
 def run():
-    r = simulate(thesis_parameters(), specimen="stiffening", run={
+    r = simulate(thesis_parameters(), specimen="stiffening", gains={"k_i": 4900.0}, run={
         "duration": 30.0, "compare_numerical": False, "divergence_limit": 10.0})
     return len(r.t)
 """,
@@ -57,6 +60,17 @@ ag, _ = V.prepare_ground_motion(None, 0.4, model.h, 5.0)
 ref = model.reference_response(ag)
 def run():
     V.run_case(model, ctrl, ag, defn, V.Realism(), 0, ref)
+    return len(ag)
+""",
+    "vrths_case1_no_converters": """
+from hid.simulation import vrths as V
+defn = V.load_definition()
+ctrl = V.read_controller(V.SAMPLE_CONTROLLER)
+model = V.CaseModel.build(defn, 1)
+ag, _ = V.prepare_ground_motion(None, 0.4, model.h, 5.0)
+ref = model.reference_response(ag)
+def run():
+    V.run_case(model, ctrl, ag, defn, V.Realism(converters=False), 0, ref)
     return len(ag)
 """,
     "tracking": """
@@ -72,9 +86,9 @@ def run():
 TIMER = """
 import time
 run()                                   # warm-up: imports, numba compilation
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 n = run()
-print(n, time.perf_counter() - t0)
+print(n, time.perf_counter() - t0, time.process_time() - c0)
 """
 
 
@@ -86,25 +100,28 @@ def _old_tree(tmp: Path) -> Path:
     return tmp
 
 
-def _time(tree: Path, case: str) -> tuple[int, float]:
+def _time(tree: Path, case: str) -> tuple[int, float, float]:
     env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1",
            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     out = subprocess.run([sys.executable, "-c", CASE_CODE[case] + TIMER], env=env,
                          check=True, capture_output=True, text=True, cwd=tree).stdout
-    n, s = out.split()[-2:]
-    return int(n), float(s)
+    n, wall, cpu = out.split()[-3:]
+    return int(n), float(wall), float(cpu)
 
 
 def bench(case: str, old: Path) -> dict:
-    best = {"old": float("inf"), "new": float("inf")}
+    wall = {"old": float("inf"), "new": float("inf")}
+    cpu = dict(wall)
     n = 0
     for _ in range(REPEATS):
         for name, tree in (("old", old), ("new", ROOT)):
-            n, s = _time(tree, case)
-            best[name] = min(best[name], s)
-    return {"samples": n, "old_s": best["old"], "new_s": best["new"],
-            "old_steps_per_s": n / best["old"], "new_steps_per_s": n / best["new"],
-            "new_over_old_speed": best["old"] / best["new"]}
+            n, w, c = _time(tree, case)
+            wall[name], cpu[name] = min(wall[name], w), min(cpu[name], c)
+    return {"samples": n, "old_wall_s": wall["old"], "new_wall_s": wall["new"],
+            "old_cpu_s": cpu["old"], "new_cpu_s": cpu["new"],
+            "old_steps_per_cpu_s": n / cpu["old"], "new_steps_per_cpu_s": n / cpu["new"],
+            "new_over_old_speed_cpu": cpu["old"] / cpu["new"],
+            "new_over_old_speed_wall": wall["old"] / wall["new"]}
 
 
 def main() -> None:
@@ -118,16 +135,16 @@ def main() -> None:
            "python": sys.version.split()[0], "machine": platform.machine()}
     OUT.mkdir(exist_ok=True)
     (OUT / "loop.json").write_text(json.dumps(out, indent=1) + "\n")
-    rows = "\n".join(f"| {c} | {r['samples']} | {r['old_steps_per_s']:.4g} | "
-                     f"{r['new_steps_per_s']:.4g} | {r['new_over_old_speed']:.3f} |"
-                     for c, r in results.items())
+    rows = "\n".join(f"| {c} | {r['samples']} | {r['old_steps_per_cpu_s']:.4g} | "
+                     f"{r['new_steps_per_cpu_s']:.4g} | {r['new_over_old_speed_cpu']:.3f} | "
+                     f"{r['new_over_old_speed_wall']:.3f} |" for c, r in results.items())
     md = f"""# bench_loop
 
 The one loop (issue 20) beside the two it replaced (commit {OLD_COMMIT}), each case in a
 fresh interpreter of each tree in turn, best of {REPEATS}, after a warm-up run.
 
-| case | samples | old steps/s | new steps/s | new / old speed |
-| --- | --- | --- | --- | --- |
+| case | samples | old steps/CPU s | new steps/CPU s | new / old (CPU) | new / old (wall) |
+| --- | --- | --- | --- | --- | --- |
 {rows}
 
 Load average before/after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores shared with

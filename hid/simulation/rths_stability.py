@@ -38,6 +38,19 @@ def closed_loop_matrix(s: LoopSetup, delay_samples: float | None = None) -> np.n
     (``fin_k = (1 - alpha) fe_(k-m) + alpha fe_(k-m-1)``). Read off the loop's step by
     :func:`hid.simulation.loop.linear_map`.
     """
+    step, n, _ = loop_step(s, delay_samples)
+    return linear_map(lambda z, w: step(z, w)[:n], n, 3)[0][:n, :n]
+
+
+#: the recorded values of one sample, after the loop's states in :func:`loop_step`
+REGISTERS = ("xm_meas", "fe_meas", "fe_in", "target", "command")
+
+
+def loop_step(s: LoopSetup, delay_samples: float | None = None):
+    """``(step, n, sizes)``: the loop's sample without converters as a map of its flat state
+    (n states: the blocks, then the force history) and the inputs ``w = [xag1, nx, nf]``
+    (the target's ground-motion share, the sensor noises), returning the next state
+    followed by the sample's :data:`REGISTERS`."""
     delay = s.delay_samples if delay_samples is None else float(delay_samples)
     m = int(np.floor(delay + 1e-12))
     alpha = delay - m
@@ -48,29 +61,30 @@ def closed_loop_matrix(s: LoopSetup, delay_samples: float | None = None) -> np.n
     sizes = [b.order for b in blocks] + [m + (1 if alpha else 0)]
     offs = np.r_[0, np.cumsum(sizes)]
 
-    def step(x: np.ndarray, _w) -> np.ndarray:
+    def step(x: np.ndarray, w) -> np.ndarray:
         z = [x[offs[i]:offs[i + 1]] for i in range(len(sizes))]
         zp, zn, zP, zB = z[:4]
         xm, fe = s.plant.C @ zp
-        d = (s.numerical.C @ zn)[0]
+        xmm, fem = xm + w[1], fe + w[2]
+        d = w[0] + (s.numerical.C @ zn)[0]
         r = (s.pre.C @ zP).sum() + s.pre.D[0, 0] * d
-        e = r - xm
+        e = r - xmm
         u = (s.feedback.C @ zB).sum() + s.feedback.D[0, 0] * e
         new = [None] * len(sizes)
         if s.feedforward is not None:
             zF = z[4]
             u += (s.feedforward.C @ zF).sum() + s.feedforward.D[0, 0] * r
             new[4] = s.feedforward.A @ zF + s.feedforward.B[:, 0] * r
-        hist = np.r_[fe, z[-1]]                     # fe_k, fe_(k-1), ...
+        hist = np.r_[fem, z[-1]]                    # fe_k, fe_(k-1), ...
         fin = (1 - alpha) * hist[m] + (alpha * hist[m + 1] if alpha else 0.0)
         new[0] = s.plant.A @ zp + s.plant.B[:, 0] * u
         new[1] = s.numerical.A @ zn + s.numerical.B[:, 0] * fin
         new[2] = s.pre.A @ zP + s.pre.B[:, 0] * d
         new[3] = s.feedback.A @ zB + s.feedback.B[:, 0] * e
         new[-1] = hist[:sizes[-1]]
-        return np.concatenate(new)
+        return np.concatenate(new + [np.array([xmm, fem, fin, d, u])])
 
-    return linear_map(step, int(offs[-1]), 1)[0]
+    return step, int(offs[-1]), sizes
 
 
 def loop_gain(s: LoopSetup, freq_hz: np.ndarray, delay_samples: float | None = None

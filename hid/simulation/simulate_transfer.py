@@ -55,12 +55,12 @@ from hid.simulation.options import (
     TransferOptions,
 )
 from hid.simulation.rk4 import linear_rk4
+from hid.simulation.rths_linear import run_transfer
 from hid.simulation.rths_loop import (
     DIVERGED,
     Converters,
     numerical_ag_response,
     numerical_fe_response,
-    run_loop,
 )
 from hid.simulation.rths_stability import loop_setup_radius
 from hid.simulation.runconfig import LabSpecimen, TransferRunConfig
@@ -309,7 +309,7 @@ def _run_loop(desc, ts, ag, lab: Lab, seed: int, late: list[str]):
         nf = lab.noise_rms_v * lab.force_v * rng.standard_normal(len(ag))
     from hid.simulation.vrths import saturation_counts
 
-    lr = run_loop(setup, x_ag[:, 0], nx, nf)
+    lr = run_transfer(setup, x_ag[:, 0], nx, nf)
     for channel, count in saturation_counts(lr, setup).items():
         if count:
             late.append(Advice(f"the {channel} converter saturated at "

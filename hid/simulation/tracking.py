@@ -189,7 +189,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     TrackingResult
         Histories, the ``tracking`` metrics, limits passed and the comparison.
     """
-    from hid.simulation.em_setup import _check_flag, _controller, _load_params, load_design
+    from hid.simulation.em_setup import _check_flag, _load_params, load_design
 
     t0 = time.perf_counter()
     gains, act_opts = as_options(Gains, gains, "gains"), as_options(ActuatorOptions, actuator,
@@ -209,11 +209,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
     lin = spec_obj.linear()
-    probe = discretize(act, dt, act_opts.delay, K=spec_obj.initial_stiffness)
-    ctrl = _controller(act, probe, spec_obj, des, gains, None, warnings)
-    dact = assemble(tracking_description(act, spec_obj, ctrl, dt, act_opts.delay)).dact
-    radius = actuator_loop_radius(probe, ctrl.scheme, ctrl.kp, ctrl.k_ff, act.R, act.Bl,
-                                  spec_obj.initial_stiffness) if not (ctrl.ki or ctrl.kd) else None
+    dact, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
     rng = np.random.default_rng(noise.seed)
     nx = rng.normal(0, noise.x, len(r)) if noise.x else None
     nF = rng.normal(0, noise.F, len(r)) if noise.F else None
@@ -231,6 +227,20 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
         res.prediction_error = prediction_error(res.t, H["x"], *meas)
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _tracking_loop(act, spec_obj, des, gains, dt: float, delay, warnings):
+    """(discretised actuator, controller, spectral radius of the sampled P loop or None
+    with PID terms): the controller is checked on the actuator with the specimen's
+    initial stiffness, the loop is the description's (hid.simulation.loop)."""
+    from hid.simulation.em_setup import _controller
+
+    probe = discretize(act, dt, delay, K=spec_obj.initial_stiffness)
+    ctrl = _controller(act, probe, spec_obj, des, gains, None, warnings)
+    dact = assemble(tracking_description(act, spec_obj, ctrl, dt, delay)).dact
+    radius = actuator_loop_radius(probe, ctrl.scheme, ctrl.kp, ctrl.k_ff, act.R, act.Bl,
+                                  spec_obj.initial_stiffness) if not (ctrl.ki or ctrl.kd) else None
+    return dact, ctrl, radius
 
 
 def _result(H: dict[str, np.ndarray], k: int | None, r: np.ndarray, ref: Reference,

@@ -30,11 +30,11 @@ from hid.simulation.loop_builders import vrths_description, vrths_substructure
 from hid.simulation.lti_fast import dlsim_modal
 from hid.simulation.partition_psi import partition_critical_delay, psi, sensitivity
 from hid.simulation.rk4 import linear_rk4
+from hid.simulation.rths_linear import run_transfer
 from hid.simulation.rths_loop import (
     LoopSetup,
     numerical_ag_response,
     numerical_fe_response,
-    run_loop,
     zoh,
 )
 from hid.simulation.rths_stability import loop_delay_margin, loop_setup_radius
@@ -241,7 +241,7 @@ def run_case(model: CaseModel, controller: TFController, ag: np.ndarray,
              ref: np.ndarray | None = None, keep: bool = False) -> CaseRun:
     """Run the hybrid loop for one plant; J1-J9 against the reference response."""
     p = _prepare(model, controller, ag, defn, realism, seed)
-    res = run_loop(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f)
+    res = run_transfer(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f)
     ref = model.reference_response(ag) if ref is None else ref
     return _finish(p, res, defn, realism, ref, keep)
 
@@ -275,7 +275,7 @@ def run_cases_batch(models: list[CaseModel], controller: TFController | list[TFC
     preps = [_prepare(m, c, ag, defn, realism, sd)
              for m, c, sd in zip(models, ctrls, seeds, strict=True)]
     if len(preps) < BATCH_FROM:
-        results = [run_loop(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f) for p in preps]
+        results = [run_transfer(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f) for p in preps]
     else:
         xag = np.array([p.x_ag[:, 0] for p in preps])        # (plants, samples)
         nx = nf = None

@@ -3,8 +3,9 @@ must reproduce to 1e-12 relative to each channel's peak.
 
 ``python tests/simulation/loop_golden.py`` (with the worktree first on PYTHONPATH) writes
 tests/simulation/data/loop_golden.json from the code as it is; it was run on the commit
-before the loop was unified, and tests/simulation/test_loop_golden.py compares the loop
-of today with it.
+before the loop was unified (5da34cd; the em_ki cases were added later, written by that
+commit's code unpacked with git archive), and tests/simulation/test_loop_golden.py compares
+the loop of today with it.
 """
 
 from __future__ import annotations
@@ -59,6 +60,15 @@ def em_cases() -> dict:
            "em_saturated": simulate(thesis_parameters(), run=run, actuator={
                "u_max": 0.3 * float(np.max(np.abs(lin.histories.u_coil)))})}
     design = {"kp": 1000.0, "scheme": "ff_if", "stiffness": 1e4}
+    ki = {"k_i": 4900.0}      # the thesis's Experiment 3 I-modification: stable runs
+    stable = simulate(thesis_parameters(), run=run, gains=ki)
+    out["em_ki_linear"] = stable
+    out["em_ki_linear_slow"] = simulate(thesis_parameters(), run={**run, "fast": False},
+                                        gains=ki)
+    out["em_ki_stiffening"] = simulate(thesis_parameters(), run=run, gains=ki,
+                                       specimen="stiffening")
+    out["em_ki_saturated"] = simulate(thesis_parameters(), run=run, gains=ki, actuator={
+        "u_max": 0.3 * float(np.max(np.abs(stable.histories.u_coil)))})
     out["tracking"] = simulate(thesis_parameters(), design=design,
                                reference="square:a=0.001,f=0.25,T=4")
     out["tracking_contact"] = simulate(thesis_parameters(), design=design, specimen="contact",
@@ -93,7 +103,9 @@ def main() -> None:
     cases = {**em_cases(), **vrths_cases()}
     doc = {name: fingerprint(arrs) for name, arrs in cases.items()}
     OUT.write_text(json.dumps(doc))
-    print(f"wrote {OUT} ({', '.join(f'{k}: {len(v)} channels' for k, v in doc.items())})")
+    import hid
+
+    print(f"hid from {Path(hid.__file__).parent}; wrote {OUT} ({', '.join(f'{k}: {len(v)} channels' for k, v in doc.items())})")
 
 
 if __name__ == "__main__":

@@ -131,3 +131,34 @@ def test_a_tracking_test_needs_the_electromagnetic_actuator():
         assemble(LoopDescription(H, Transfer("state_space", plant=plant)))
     with pytest.raises(SimulationError, match="transfer kind"):
         Transfer("magic")
+
+
+#: the linear fast path and the modal per-sample loop are two roundings of one recurrence
+#: (blocked matrix products against complex first-order modes): 1.2e-12 of the peak was
+#: measured over the whole 41 s record
+LINEAR_PATH_RTOL = 5e-12
+
+
+def test_the_vrths_loop_without_converters_runs_on_the_linear_fast_path():
+    from hid.simulation.rths_linear import run_linear, run_transfer
+    from hid.simulation.rths_loop import run_loop
+
+    defn = V.load_definition()
+    model = V.CaseModel.build(defn, 1)
+    ag, _ = V.prepare_ground_motion(None, 0.4, model.h, 5.0)
+    ag = ag[:4096 * 12]
+    p = V._prepare(model, V.read_controller(V.SAMPLE_CONTROLLER), ag, defn,
+                   V.Realism(converters=False), 0)
+    old = run_loop(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f)
+    new = run_linear(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f)
+    assert new is not None and new.stopped_at == old.stopped_at == len(ag)
+    for name in ("xm_meas", "fe_meas", "fe_in", "target", "command"):
+        a, b = getattr(old, name), getattr(new, name)
+        assert np.max(np.abs(a - b)) <= LINEAR_PATH_RTOL * np.max(np.abs(a)), name
+    with_conv = V._prepare(model, V.read_controller(V.SAMPLE_CONTROLLER), ag, defn,
+                           V.Realism(), 0)
+    assert run_linear(with_conv.setup, with_conv.x_ag[:, 0]) is None   # converters: per step
+    res = run_transfer(with_conv.setup, with_conv.x_ag[:, 0], with_conv.noise_x,
+                       with_conv.noise_f)
+    ref = run_loop(with_conv.setup, with_conv.x_ag[:, 0], with_conv.noise_x, with_conv.noise_f)
+    np.testing.assert_array_equal(res.xm_meas, ref.xm_meas)

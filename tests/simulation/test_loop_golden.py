@@ -27,7 +27,8 @@ def today():
     return {**G.em_cases(), **G.vrths_cases()}
 
 
-CASES = ["em_linear", "em_linear_slow", "em_stiffening", "em_saturated", "tracking",
+CASES = ["em_linear", "em_linear_slow", "em_stiffening", "em_saturated", "em_ki_linear",
+         "em_ki_linear_slow", "em_ki_stiffening", "em_ki_saturated", "tracking",
          "tracking_contact", "vrths_sample", "vrths_designed", "transfer_sample"]
 
 
