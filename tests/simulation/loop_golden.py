@@ -105,7 +105,8 @@ def main() -> None:
     OUT.write_text(json.dumps(doc))
     import hid
 
-    print(f"hid from {Path(hid.__file__).parent}; wrote {OUT} ({', '.join(f'{k}: {len(v)} channels' for k, v in doc.items())})")
+    counts = ", ".join(f"{k}: {len(v)} channels" for k, v in doc.items())
+    print(f"hid from {Path(hid.__file__).parent}; wrote {OUT} ({counts})")
 
 
 if __name__ == "__main__":
