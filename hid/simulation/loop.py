@@ -13,6 +13,14 @@ stepping form, and the loop's one stability analysis.
   :class:`TrackingLoop` (the actuator discretised with the specimen folded in, and the
   controller), run by :func:`hid.simulation.tracking.run_tracking`.
 
+The linear fast path is one for all of them: the blocked LTI kernel
+:func:`hid.simulation.hybrid.run_lti` runs the electromagnetic loop with a linear specimen
+and, through :func:`hid.simulation.rths_linear.run_transfer`, the transfer-system loop
+without converters. The per-step engines are still two: the flat-state step (compiled by
+numba in :mod:`hid.simulation.compiled`) for the Newmark-family loop, and the generated
+modal loop of :mod:`hid.simulation.rths_loop` (batched in :mod:`hid.simulation.rths_batch`)
+for converters and quantisation.
+
 Stability is one analysis for all of them: the loop without noise, converters and
 saturation is a linear map ``z' = A z + B w`` of its flat state, read off the loop's own
 step by :func:`linear_map` (the step applied to unit vectors); :func:`loop_radius` is the
