@@ -124,11 +124,15 @@ def bench(case: str, old: Path) -> dict:
             "new_over_old_speed_wall": wall["old"] / wall["new"]}
 
 
-def main() -> None:
+def main(only: list[str]) -> None:
+    """Every case, or re-run only the named ones (the others kept from loop.json)."""
     load0 = os.getloadavg()[0]
+    results = {}
+    if only and (OUT / "loop.json").exists():
+        results = json.loads((OUT / "loop.json").read_text())["cases"]
     with tempfile.TemporaryDirectory() as tmp:
         old = _old_tree(Path(tmp))
-        results = {case: bench(case, old) for case in CASE_CODE}
+        results.update({case: bench(case, old) for case in (only or CASE_CODE)})
     load1 = os.getloadavg()[0]
     out = {"old_commit": OLD_COMMIT, "repeats": REPEATS, "cases": results,
            "load_average_before_after": [load0, load1], "cores": os.cpu_count(),
@@ -155,4 +159,4 @@ other jobs; BLAS pinned to one thread.
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -17,7 +17,7 @@ from hid.errors import SimulationError
 from hid.models.control import SCHEMES, coil_voltage
 from hid.models.digital import bisect_gain_limit
 from hid.simulation.actuator import DiscreteActuator
-from hid.simulation.loop_linear import linear_map, spectral_radius
+from hid.simulation.loop_linear import spectral_radius
 
 #: fraction of the largest stable gain used when no gain is given
 DEFAULT_GAIN_FRACTION = 0.5
@@ -63,17 +63,19 @@ def actuator_loop_radius(dact: DiscreteActuator, scheme: str, kp: float, k_ff: f
 
 def actuator_loop_matrix(dact: DiscreteActuator, scheme: str, kp: float, k_ff: float,
                          R: float, Bl: float, K_spec: float) -> np.ndarray:
-    """The sampled actuator loop's matrix (state q, then s_{n-1} ... s_{n-d-1}), read off
-    its step by :func:`hid.simulation.loop.linear_map`."""
+    """The sampled actuator loop's matrix (state q, then s_{n-1} ... s_{n-d-1}), written out
+    (the gain bisection calls it often); equal to :func:`hid.simulation.loop.linear_map` of
+    the step (tests/simulation/test_loop.py)."""
     d = dact.d
-    g = coil_voltage(scheme, kp, 0.0, 1.0, K_spec, k_ff, R, Bl) / dact.G_v
-
-    def step(z: np.ndarray, _w) -> np.ndarray:
-        q, line = z[:3], z[3:]
-        full = np.r_[g * q[0], line]            # s_n = coil(0, x_n, K x_n) / G_v
-        return np.r_[dact.Phi @ q + (dact.G0 * full[d] + dact.G1 * full[d + 1]), full[:d + 1]]
-
-    return linear_map(step, 3 + d + 1, 1)[0]
+    n = 3 + d + 1
+    T = np.zeros((n, n))
+    ctrl = np.zeros(n)     # s_n = coil(0, x_n, K x_n) / G_v, linear in q
+    ctrl[0] = (coil_voltage(scheme, kp, 0.0, 1.0, K_spec, k_ff, R, Bl)) / dact.G_v
+    full = np.vstack([ctrl, np.eye(n)[3:]])  # rows: s_n, s_{n-1}, ..., s_{n-d-1}
+    T[:3, :3] = dact.Phi
+    T[:3] += np.outer(dact.G0, full[d]) + np.outer(dact.G1, full[d + 1])
+    T[3:] = full[:d + 1]
+    return T
 
 
 def tracking_loop_matrix(loop) -> np.ndarray:

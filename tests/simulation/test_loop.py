@@ -41,6 +41,22 @@ def test_linear_map_reads_a_linear_step_exactly():
     np.testing.assert_allclose(B2, B, rtol=0, atol=1e-15)
 
 
+def test_the_actuator_loop_matrix_is_the_linear_map_of_its_step():
+    from hid.simulation.controller import actuator_loop_matrix
+
+    loop = assemble(_tracking(0.0023))
+    d, g = loop.dact.d, KP * -1.0 / loop.dact.G_v     # scheme none: u = kp (0 - x)
+
+    def step(z, _w):
+        q, line = z[:3], z[3:]
+        full = np.r_[g * q[0], line]
+        return np.r_[loop.dact.Phi @ q + loop.dact.G0 * full[d] + loop.dact.G1 * full[d + 1],
+                     full[:d + 1]]
+
+    T = actuator_loop_matrix(loop.dact, "none", KP, 0.0, loop.R, loop.Bl, K_SPRING)
+    np.testing.assert_allclose(T, linear_map(step, 3 + d + 1, 1)[0], rtol=1e-14, atol=1e-14)
+
+
 def _oracle_radius(act: EMActuator, kp: float, d: int) -> float:
     """P loop u = -kp x (coil volts) around the voice coil and a spring (states x, x', i;
     section 3.4), ZOH by scipy, the command d whole samples late."""
