@@ -39,6 +39,8 @@ from hid.simulation.common import Warnings
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius
 from hid.simulation.histories import Histories
 from hid.simulation.hwlimits import limits_of
+from hid.simulation.loop import assemble
+from hid.simulation.loop_builders import tracking_description
 from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise, as_options
 from hid.simulation.reference import Reference, displacement_channel, reference
 from hid.simulation.tracking_metrics import prediction_error, tracking_metrics
@@ -187,7 +189,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     TrackingResult
         Histories, the ``tracking`` metrics, limits passed and the comparison.
     """
-    from hid.simulation.em_setup import _check_flag, _controller, _load_params, load_design
+    from hid.simulation.em_setup import _check_flag, _load_params, load_design
 
     t0 = time.perf_counter()
     gains, act_opts = as_options(Gains, gains, "gains"), as_options(ActuatorOptions, actuator,
@@ -207,12 +209,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
     lin = spec_obj.linear()
-    dact = (discretize(act, dt, act_opts.delay, K=lin.K, C=lin.C, M=lin.M) if lin is not None
-            else discretize(act, dt, act_opts.delay))
-    probe = discretize(act, dt, act_opts.delay, K=spec_obj.initial_stiffness)
-    ctrl = _controller(act, probe, spec_obj, des, gains, None, warnings)
-    radius = actuator_loop_radius(probe, ctrl.scheme, ctrl.kp, ctrl.k_ff, act.R, act.Bl,
-                                  spec_obj.initial_stiffness) if not (ctrl.ki or ctrl.kd) else None
+    dact, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
     rng = np.random.default_rng(noise.seed)
     nx = rng.normal(0, noise.x, len(r)) if noise.x else None
     nF = rng.normal(0, noise.F, len(r)) if noise.F else None
@@ -230,6 +227,20 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
         res.prediction_error = prediction_error(res.t, H["x"], *meas)
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _tracking_loop(act, spec_obj, des, gains, dt: float, delay, warnings):
+    """(discretised actuator, controller, spectral radius of the sampled P loop or None
+    with PID terms): the controller is checked on the actuator with the specimen's
+    initial stiffness, the loop is the description's (hid.simulation.loop)."""
+    from hid.simulation.em_setup import _controller
+
+    probe = discretize(act, dt, delay, K=spec_obj.initial_stiffness)
+    ctrl = _controller(act, probe, spec_obj, des, gains, None, warnings)
+    dact = assemble(tracking_description(act, spec_obj, ctrl, dt, delay)).dact
+    radius = actuator_loop_radius(probe, ctrl.scheme, ctrl.kp, ctrl.k_ff, act.R, act.Bl,
+                                  spec_obj.initial_stiffness) if not (ctrl.ki or ctrl.kd) else None
+    return dact, ctrl, radius
 
 
 def _result(H: dict[str, np.ndarray], k: int | None, r: np.ndarray, ref: Reference,

@@ -26,16 +26,16 @@ from hid.io.transferfile import read_transfer
 from hid.models.servohydraulic import ServoHydraulicPlant
 from hid.models.shear_building import ShearBuilding
 from hid.models.transfer_system import TransferSystem
+from hid.simulation.loop import assemble, numerical_rk4
+from hid.simulation.loop_builders import vrths_description, vrths_substructure
 from hid.simulation.lti_fast import dlsim_modal
 from hid.simulation.partition_psi import partition_critical_delay, psi, sensitivity
 from hid.simulation.rk4 import linear_rk4
+from hid.simulation.rths_linear import run_transfer
 from hid.simulation.rths_loop import (
-    Converters,
-    DiscreteSS,
     LoopSetup,
     numerical_ag_response,
     numerical_fe_response,
-    run_loop,
     zoh,
 )
 from hid.simulation.rths_stability import loop_delay_margin, loop_setup_radius
@@ -106,23 +106,8 @@ class CaseModel:
         return cls(ref, num, plant, 1.0 / float(defn["loop"]["rate_hz"]))
 
     def numerical_rk4(self):
-        A, B = self.num.ss(load_mass=self.ref.M)
-        return linear_rk4(A, B, self.h)
-
-    def numerical_block(self, rk=None) -> DiscreteSS:
-        """fe_in (held over the step) -> floor displacements, one RK4 step per sample."""
-        Phi, G0, Gm, G1 = rk or self.numerical_rk4()
-        n = self.num.n
-        Bfe = (G0 + Gm + G1)[:, 1]
-        C = np.hstack([np.eye(n), np.zeros((n, n))])
-        return DiscreteSS.make(Phi, Bfe, C, np.zeros(n))
-
-    def plant_block(self) -> DiscreteSS:
-        if self.transfer is not None:
-            t = self.transfer
-            return zoh(t.A, t.B, t.C, np.zeros((2, 1)), self.h)
-        A, B, C, D = self.plant.ss()
-        return zoh(A, B, C[[0, 2]], D[[0, 2]], self.h)
+        """(Phi, G0, Gm, G1): one RK4 step of the numerical substructure (the loop's)."""
+        return numerical_rk4(vrths_substructure(self), self.h)
 
     def reference_response(self, ag: np.ndarray) -> np.ndarray:
         """Exact (first-order hold) floor displacements of the reference structure."""
@@ -135,15 +120,9 @@ class CaseModel:
 
 
 def loop_setup(model: CaseModel, controller: TFController, defn: dict[str, Any],
-               realism: Realism, num_block: DiscreteSS | None = None) -> LoopSetup:
-    pre, fb, ff = controller.discrete(model.h)
-    conv = Converters(int(defn["converters"]["bits"]), float(defn["converters"]["range_v"])) \
-        if realism.converters else None
-    base = float(defn["loop"]["force_delay_samples"]) if realism.force_delay else 0.0
-    return LoopSetup(model.h, model.plant_block(), num_block or model.numerical_block(), pre,
-                     fb, ff, conv, float(defn["sensors"]["displacement_m_per_v"]),
-                     float(defn["sensors"]["force_n_per_v"]),
-                     base + realism.extra_delay / model.h)
+               realism: Realism) -> LoopSetup:
+    """The case's loop (:func:`hid.simulation.loop_builders.vrths_description`, assembled)."""
+    return assemble(vrths_description(model, controller, defn, realism))
 
 
 def prepare_ground_motion(ground_motion: str | os.PathLike | None, scale: float, h: float,
@@ -225,7 +204,7 @@ class _Prepared:
 def _prepare(model: CaseModel, controller: TFController, ag: np.ndarray,
              defn: dict[str, Any], realism: Realism, seed: int) -> _Prepared:
     rk = model.numerical_rk4()
-    setup = loop_setup(model, controller, defn, realism, model.numerical_block(rk))
+    setup = loop_setup(model, controller, defn, realism)
     n = model.num.n
     x_ag = numerical_ag_response(*rk, np.hstack([np.eye(n), np.zeros((n, n))]), ag)
     nx = nf = None
@@ -246,7 +225,7 @@ def _finish(p: _Prepared, res, defn: dict[str, Any], realism: Realism, ref: np.n
         floors = np.full((len(res.target), n), np.nan)
         limits: list[str] = []
     else:
-        floors = p.x_ag + numerical_fe_response(p.setup.numerical, res.fe_in)
+        floors = p.x_ag + numerical_fe_response(p.setup.numerical, res.fe_in)[:, 1:n + 1]
         floors[:, 0] = res.xm_meas
         J = criteria(res.target, res.xm_meas, floors, ref, model.h)
         limits = check_limits(model, res.command, defn) if realism.limits else []
@@ -265,7 +244,7 @@ def run_case(model: CaseModel, controller: TFController, ag: np.ndarray,
              ref: np.ndarray | None = None, keep: bool = False) -> CaseRun:
     """Run the hybrid loop for one plant; J1-J9 against the reference response."""
     p = _prepare(model, controller, ag, defn, realism, seed)
-    res = run_loop(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f)
+    res = run_transfer(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f)
     ref = model.reference_response(ag) if ref is None else ref
     return _finish(p, res, defn, realism, ref, keep)
 
@@ -299,7 +278,7 @@ def run_cases_batch(models: list[CaseModel], controller: TFController | list[TFC
     preps = [_prepare(m, c, ag, defn, realism, sd)
              for m, c, sd in zip(models, ctrls, seeds, strict=True)]
     if len(preps) < BATCH_FROM:
-        results = [run_loop(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f) for p in preps]
+        results = [run_transfer(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f) for p in preps]
     else:
         xag = np.array([p.x_ag[:, 0] for p in preps])        # (plants, samples)
         nx = nf = None
