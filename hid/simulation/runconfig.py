@@ -15,8 +15,8 @@ from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from hid.simulation.simulate_transfer import Lab
     from hid.simulation.tfcontroller import TFController
+    from hid.simulation.transfer_lab import Lab
 
 
 def _plain(value: Any) -> Any:

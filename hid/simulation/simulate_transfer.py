@@ -30,7 +30,7 @@ from __future__ import annotations
 import numbers
 import os
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -59,13 +59,13 @@ from hid.simulation.rk4 import linear_rk4
 from hid.simulation.rths_linear import run_transfer
 from hid.simulation.rths_loop import (
     DIVERGED,
-    Converters,
     numerical_ag_response,
     numerical_fe_response,
 )
 from hid.simulation.rths_stability import loop_setup_radius
 from hid.simulation.runconfig import LabSpecimen, TransferRunConfig
 from hid.simulation.tfcontroller import TFController, read_controller
+from hid.simulation.transfer_lab import Lab  # noqa: F401  (users import it from here)
 
 IDEAL = "ideal"
 #: the default loop rate (Hz): the vRTHS benchmark's
@@ -73,37 +73,6 @@ DEFAULT_RATE_HZ = 4096.0
 #: the specimen of the transfer system and the structure's marked spring differ when
 #: their stiffness (or damping) differs by more than this fraction
 SPECIMEN_MATCH_RTOL = 0.01
-
-
-@dataclass(frozen=True)
-class Lab:
-    """Converters, sensor factors, sensor noise and the force delay of the loop."""
-
-    converters: Converters | None = None
-    disp_v: float = 7.89e-3       # m per V (displacement channel and command)
-    force_v: float = 1096.0       # N per V
-    noise_rms_v: float = 0.0      # on each channel, white at the loop rate
-    force_delay_samples: float = 1.0
-
-    @classmethod
-    def benchmark(cls, converters: bool = True, noise: bool = True,
-                  force_delay: bool = True) -> Lab:
-        """The vRTHS benchmark's lab (``benchmark.toml``), each effect switchable."""
-        from hid.simulation.vrths import load_definition
-
-        d = load_definition()
-        conv = Converters(int(d["converters"]["bits"]), float(d["converters"]["range_v"]))
-        return cls(conv if converters else None, float(d["sensors"]["displacement_m_per_v"]),
-                   float(d["sensors"]["force_n_per_v"]),
-                   float(d["sensors"]["noise_rms_v"]) if noise else 0.0,
-                   float(d["loop"]["force_delay_samples"]) if force_delay else 0.0)
-
-    def to_dict(self) -> dict[str, Any]:
-        c = self.converters
-        return {"converters": None if c is None else {"bits": c.bits, "range_v": c.range_v},
-                "displacement_m_per_v": self.disp_v, "force_n_per_v": self.force_v,
-                "noise_rms_v": self.noise_rms_v,
-                "force_delay_samples": self.force_delay_samples}
 
 
 class TransferResult(SimulationResult):
