@@ -10,6 +10,7 @@ controller gains and feedforward, rehearse the hybrid test in simulation and rep
     st = hid.example_structure()                            # or hid.read_structure(path)
     des = hid.design(fit, structure=st, dt=1e-3)            # DesignResult
     run = hid.simulate(fit, design=des, structure=st)       # SimulationResult
+    run = hid.simulate_plan(hid.TestPlan.read("rehearsal.toml"))   # a test plan (hid.plan/1)
     run.plot(); hid.report([fit, des, run], "report.html")
 
 The verbs and result types are imported on first use, so ``import hid`` (and
@@ -45,6 +46,8 @@ _LAZY: dict[str, tuple[str, str]] = {
     "simulate": ("hid.simulation.simulate", "simulate"),
     "design_monte_carlo": ("hid.design.monte_carlo", "design_monte_carlo"),
     "simulate_monte_carlo": ("hid.simulation.monte_carlo", "simulate_monte_carlo"),
+    "simulate_plan": ("hid.simulation.testplan", "simulate_plan"),
+    "TestPlan": ("hid.simulation.testplan", "TestPlan"),
     # the options of simulate
     "Gains": ("hid.simulation.options", "Gains"),
     "ActuatorOptions": ("hid.simulation.options", "ActuatorOptions"),
@@ -113,13 +116,14 @@ if TYPE_CHECKING:  # for type checkers and IDEs; nothing is imported at run time
     )
     from hid.simulation.simulate import simulate
     from hid.simulation.simulate_transfer import TransferResult
+    from hid.simulation.testplan import TestPlan, simulate_plan
 
 __all__ = [
     "__version__", "HidError", "DataFormatError", "UnitError", "MissingChannelError",
     "SchemaError", "ConvergenceError", "IdentifiabilityError", "DesignError",
     "SimulationError", "OutputExistsError",
     "read", "fit", "design", "simulate", "report", "demo", "integrator_properties",
-    "design_monte_carlo", "simulate_monte_carlo",
+    "design_monte_carlo", "simulate_monte_carlo", "simulate_plan", "TestPlan",
     "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
     "read_params", "write_params", "read_structure", "read_design",
     "FitResult", "DesignResult", "SimulationResult", "TransferResult",

@@ -28,7 +28,9 @@ class Fix:
     A field of an option object is named by its path, ``Fix("gains.k_i", "K_I")``, and
     worded as the flag of the field's name (``--k-i``) unless ``flags`` says otherwise.
     ``flag`` names a flag of the command being run that sets what ``command`` sets from
-    Python: ``Fix("steps", "N", command="hid.limits.raised", flag="--max-steps")``.
+    Python: ``Fix("steps", "N", command="hid.limits.raised", flag="--max-steps")``. A
+    command whose ``flags`` map an argument (or such a flag) to ``--set KEY=`` words it
+    as that plan field: ``--set structure.dt=1e-3`` (``hid simulate``).
     """
 
     argument: str          #: the Python argument, e.g. ``known``
@@ -47,9 +49,18 @@ class Fix:
 
     def cli(self, flags: dict[str, str] | None = None) -> str:
         # an option object's field (``gains.k_i``) is set by the flag of the field's name
-        flag = self.flag or (flags or {}).get(self.argument) or \
+        flags = flags or {}
+        mapped = flags.get(self.argument)
+        if self.command and mapped and mapped.endswith("="):   # not another command's
+            mapped = None
+        flag = flags.get(self.flag, self.flag) or mapped or \
             "--" + self.argument.rpartition(".")[2].replace("_", "-")
         value = self.flag_value
+        if flag.endswith("="):   # a field of a plan file, set as --set KEY=VALUE
+            value = value or self.value
+            value = value.lower() if value in ("True", "False") else value
+            call = flag + value if value else flag[:-1]
+            return _join(self.text, call)
         if not value and self.value in ("True", "False"):  # a switch is the bare flag
             flag = flag if self.value == "True" else "--no-" + flag.removeprefix("--")
         elif not value:

@@ -32,24 +32,30 @@ def err(msg: str) -> None:
     typer.echo(msg, err=True)
 
 
-def handle_errors(func: Callable) -> Callable:
+def handle_errors(func: Callable | None = None, *,
+                  flags: dict[str, str] | None = None) -> Callable:
     """Turn hid errors into one stderr line and exit code 2, never a traceback.
 
-    Set HID_DEBUG=1 to see the traceback of an unexpected error.
+    Set HID_DEBUG=1 to see the traceback of an unexpected error. ``flags`` (argument ->
+    flag) words the messages for a command whose flags differ from :data:`FLAGS`
+    (``@handle_errors(flags=...)``).
     """
+    if func is None:
+        return functools.partial(handle_errors, flags=flags)
+    words_as = FLAGS if flags is None else flags
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         previous = interrupt.install()
         try:
-            with warnings.catch_warnings(), cli_wording(FLAGS):
+            with warnings.catch_warnings(), cli_wording(words_as):
                 warnings.simplefilter("always", HidNote)
                 warnings.showwarning = functools.partial(_show_note, warnings.showwarning)
                 return func(*args, **kwargs)
         except typer.Exit:
             raise
         except HidError as exc:
-            err(f"error: {_one_line(exc.cli_message(FLAGS))}")
+            err(f"error: {_one_line(exc.cli_message(words_as))}")
             raise typer.Exit(EXIT_BAD_INPUT) from None
         except BrokenPipeError:
             _quiet_stdout()
@@ -87,7 +93,9 @@ def handle_errors(func: Callable) -> Callable:
 def words(message: object) -> str:
     """A library message (warning, problem, note, error) in the command line's words: each
     Python argument it names (an :class:`hid.errors.Advice` or HidError fix) as its flag."""
-    return cli_words(message, FLAGS)
+    from hid.errors import _CLI_FLAGS
+
+    return cli_words(message, _CLI_FLAGS.get() or FLAGS)   # the running command's flags
 
 
 def warn(message: object, kind: str = "warning") -> None:

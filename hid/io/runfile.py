@@ -3,7 +3,9 @@
 The MCAP file is a ``hid.session/1`` session (:func:`hid.io.mcap.write_session`,
 viewable in Foxglove) with one recording ``hybrid`` holding every time history and, when
 the purely numerical solution was computed, a recording ``numerical``. The session
-metadata holds the run's ``summary()``. CSV files (one per recording) go into a
+metadata holds the run's ``summary()`` and, for a run of a test plan, the plan
+(``hid.plan``: :meth:`hid.simulation.testplan.TestPlan.record`, read back by
+:func:`read_run_plan`). CSV files (one per recording) go into a
 directory on request; they are written before the MCAP, each atomically.
 """
 
@@ -67,7 +69,28 @@ def to_session(res) -> Session:
                               metadata={"kind": "purely numerical solution (ideal actuator)"}))
     recs += getattr(res, "extra_recordings", list)()   # a tracking run's lab recording
     meta = {k: v for k, v in res.summary().items() if k != "config"}
-    return Session(recs, list(res.frfs), {"hid.simulation": meta}, "hid simulate")
+    session_meta = {"hid.simulation": meta}
+    if getattr(res, "plan", None) is not None:   # the test plan it ran (hid simulate)
+        session_meta["hid.plan"] = res.plan
+    return Session(recs, list(res.frfs), session_meta, "hid simulate")
+
+
+def read_run_plan(path: str | os.PathLike) -> dict | None:
+    """The test plan a run file recorded (``hid.plan`` in its metadata), None if none.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The run file (MCAP) ``hid simulate`` wrote.
+
+    Returns
+    -------
+    dict or None
+        ``{"plan": document, "inputs": {key: {"path", "sha256"}}}``.
+    """
+    from hid.io.mcap.reader import read_index
+
+    return read_index(path).metadata.get("hid.plan")
 
 
 def write_csv(session: Session, directory: str | os.PathLike, force: bool = False) -> list[Path]:

@@ -6,7 +6,8 @@
 behind ``hid integrators``. With a ``reference`` it runs a tracking test instead
 (:func:`simulate_tracking`, a :class:`TrackingResult`); :func:`check_plan` checks a
 planned tracking test against the hardware limits; ``simulate_monte_carlo`` rehearses
-the run over draws of the fit's uncertainty.
+the run over draws of the fit's uncertainty; :func:`simulate_plan` runs a test plan
+(:class:`TestPlan`, a ``hid.plan/1`` file), as ``hid simulate PLAN.toml`` does.
 """
 
 from hid.simulation.amplification import Properties, integrator_properties, stability_limit
@@ -26,6 +27,7 @@ from hid.simulation.reference import Reference
 from hid.simulation.runconfig import RunConfig, TransferRunConfig
 from hid.simulation.simulate import simulate
 from hid.simulation.simulate_transfer import TransferResult
+from hid.simulation.testplan import TestPlan, simulate_plan
 from hid.simulation.tracking import simulate_tracking
 from hid.simulation.tracking_result import TrackingResult
 
@@ -35,4 +37,4 @@ __all__ = ["simulate", "simulate_monte_carlo", "SimulationMonteCarlo", "Simulati
            "Gains", "ActuatorOptions", "RunOptions", "SensorNoise", "TransferOptions",
            "integrator_properties", "Properties", "stability_limit", "integrator", "Stepper",
            "METHODS", "simulate_tracking", "TrackingResult", "Reference", "check_plan",
-           "PlanCheck"]
+           "PlanCheck", "TestPlan", "simulate_plan"]
