@@ -41,8 +41,8 @@ COMMANDS = {"ingest": "hid ingest {example} -o {session}",
             "fit": "hid fit {session} -o {params}",
             "design": "hid design {params} --structure {structure} --dt {dt} "
                       "--stiffness-error {err} -o {design}",
-            "simulate": "hid simulate {params} --design {design} --structure {structure} "
-                        "--ground-motion elcentro -o {run}"}
+            "simulate": "hid simulate {params} --design {design} "
+                        "--set structure.file={structure} --ground-motion elcentro -o {run}"}
 
 Progress = Callable[[float, str], None]
 

@@ -333,9 +333,10 @@ def test_cli_numeric_options_exit_0_or_2(tmp_path):
 
     @fast(N_CLI)
     @given(cmd=st.sampled_from([
-        ("simulate", "--dt"), ("simulate", "--kp"), ("simulate", "--scale"),
-        ("simulate", "--delay"), ("simulate", "--duration"), ("simulate", "--u-max"),
-        ("simulate", "--noise-x"), ("synth", "--fs"), ("synth", "--k3"),
+        ("simulate", "structure.dt"), ("simulate", "--kp"), ("simulate", "--scale"),
+        ("simulate", "actuator.delay"), ("simulate", "--duration"),
+        ("simulate", "actuator.u_max"), ("simulate", "realism.noise_x"),
+        ("simulate", "excitation.scale"), ("synth", "--fs"), ("synth", "--k3"),
         ("synth", "--friction"), ("integrators", "--zeta"), ("integrators", "--points")]),
         value=NUMBER)
     def check(cmd, value):
@@ -347,9 +348,11 @@ def test_cli_numeric_options_exit_0_or_2(tmp_path):
             out = tmp_path / "o.mcap"
             extra = ["--duration", "0.05"] if name == "simulate" and opt != "--duration" else []
             # only the refusals are run: a valid value would start a full run
-            res = runner.invoke(app, [name, str(params), "-o", str(out), opt, value, *extra,
-                                      "--max-steps" if name == "simulate" else "--max-samples",
-                                      "1"])
+            limit = (["--set", "limits.max_steps=1"] if name == "simulate" else
+                     ["--max-samples", "1"])
+            given_as = [opt, value] if opt.startswith("--") else ["--set", f"{opt}={value}"]
+            res = runner.invoke(app, [name, str(params), "-o", str(out), *given_as, *extra,
+                                      *limit])
             if out.exists():
                 out.unlink()
         _one_line_or_ok(res)

@@ -141,15 +141,17 @@ def test_new_simulate_options_exit_0_or_2(tmp_path):
     before = params.read_bytes()
 
     @fast(120)
-    @given(opt=st.sampled_from(["--current-limit", "--voltage-limit", "--stroke-limit",
-                                "--velocity-limit", "--force-limit", "--monte-carlo",
-                                "--perturb", "--gain-schedule", "--reference"]),
+    @given(opt=st.sampled_from(["limits.current", "limits.voltage", "limits.stroke",
+                                "limits.velocity", "limits.force", "monte_carlo.draws",
+                                "transfer.perturb", "controller.gain_schedule", "--reference",
+                                "excitation.reference"]),
            value=st.one_of(NUMBER, st.sampled_from(["law", "online", "square:a=nan,f=1,T=1",
                                                     "chirp:a=1,f=50-1,T=2", "sine:"])))
     def check(opt, value):
         out = tmp_path / "o.mcap"
-        res = runner.invoke(app, ["simulate", str(params), "-o", str(out), opt, value,
-                                  "--duration", "0.05", "--max-steps", "1"])
+        given_as = [opt, value] if opt.startswith("--") else ["--set", f"{opt}={value}"]
+        res = runner.invoke(app, ["simulate", str(params), "-o", str(out), *given_as,
+                                  "--duration", "0.05", "--set", "limits.max_steps=1"])
         if out.exists():
             out.unlink()
         _one_line_or_ok(res)

@@ -30,7 +30,7 @@ EPILOG = ("Example: hid design params.toml --structure hid/datasets/examples/str
           "the actuator's own k. Kp is --kp-fraction of the lowest limit computed "
           "(continuous, sampled at --dt, with --delay, hybrid interval); a recommended loop "
           "that is unstable is printed with an UNSTABLE line and flagged in the file, which "
-          "hid simulate --design then refuses unless --allow-unstable.")
+          "hid simulate --design then refuses unless --set controller.allow_unstable=true.")
 
 
 @handle_errors

@@ -23,21 +23,24 @@ NAME = "simulate"
 HELP = ("Rehearse a test plan (hid.plan/1: structure, integrator, actuator or transfer "
         "system, controller, specimen, excitation, realism, limits, seed) in software and "
         "write the time histories to MCAP.")
-EPILOG = ("Example: hid simulate hid/datasets/examples/rehearsal.toml -o run.mcap (the "
-          "README's rehearsal, from the repository root). A parameter file stands for the "
-          "default plan with it as actuator.params: hid simulate params.toml --design "
-          "design.toml --set structure.file=hid/datasets/examples/structure.toml -o "
-          "run.mcap --json. Any plan field is set with --set KEY=VALUE (repeatable; the "
-          "keys and their meaning: hid.io.planfile.FIELDS), e.g. --set "
-          "transfer.system=hid/datasets/benchmarks/vrths/transfer_servohydraulic.toml "
-          "--set transfer.controller=hid/datasets/benchmarks/vrths/sample_controller.toml "
-          "(a transfer system instead of the actuator, with J1-J3), --set "
+EPILOG = ("Example: hid simulate params.toml --design design.toml --set "
+          "structure.file=hid/datasets/examples/structure.toml --ground-motion elcentro -o "
+          "run.mcap --json  (from the repository root; params.toml and design.toml from the "
+          "hid fit and hid design examples; a parameter file stands for the default plan "
+          "with it as actuator.params). The README's rehearsal as a test plan: hid simulate "
+          "hid/datasets/examples/rehearsal.toml -o run.mcap. Every plan field is set with "
+          "--set KEY=VALUE (repeatable; the keys: hid.io.planfile.FIELDS), e.g. --set "
           "limits.current=8, --set monte_carlo.draws=100, --set "
-          "controller.allow_unstable=true (a design flagged UNSTABLE is refused otherwise; "
-          "a run that diverges prints UNSTABLE first, a hardware limit passed LIMIT). "
-          "--write-plan PLAN.toml saves the plan the command line implies and does not run "
-          "it; hid simulate PLAN.toml -o run.mcap then runs it bit for bit. The run file "
-          "records its plan: hid simulate run.mcap --replay -o again.mcap reruns it.")
+          "controller.allow_unstable=true (a design flagged UNSTABLE is refused otherwise; a "
+          "run that diverges prints UNSTABLE first, a hardware limit passed LIMIT). A "
+          "servo-hydraulic (or any linear) transfer system with a controller file (plan "
+          "fields transfer.system and transfer.controller) instead of the parameter file: "
+          "hid simulate hid/datasets/examples/vrths_case1.toml -o run.mcap (the vRTHS "
+          "benchmark's case 1, at 4096 Hz with its lab: converters, sensor noise, "
+          "one-sample force delay; prints J1-J3). --write-plan PLAN.toml saves the plan a "
+          "command line implies and does not run it; hid simulate PLAN.toml -o run.mcap "
+          "then runs it bit for bit. The run file records its plan: hid simulate run.mcap "
+          "--replay -o again.mcap reruns it exactly.")
 
 #: the flags kept, and the plan key each sets (every other key: --set KEY=VALUE)
 KEPT = {"--design": "controller.design", "--ground-motion": "excitation.ground_motion",
@@ -77,7 +80,7 @@ def command(
                                   "chirp:a=...,f=1-50,T=20 (a in m) or a recording file."),
     scale: float = typer.Option(None, "--scale", help="Scale factor on the ground motion."),
     kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V per m."),
-    seed: int = typer.Option(None, "--seed", help="Seed of the noise and of the draws."),
+    seed: int = typer.Option(None, "--seed", min=0, help="Seed of the noise and the draws."),
     duration: float = typer.Option(None, "--duration", help="Simulate only this long (s)."),
     sets: list[str] = typer.Option(None, "--set", help="KEY=VALUE: set one plan field, e.g. "
                                    "structure.dt=1e-3 (repeatable)."),

@@ -25,9 +25,10 @@ reach the command attenuated. Actuator limits (stroke, velocity, force) depend o
 record: the hybrid run checks them.
 
 The result writes a ``hid.controller/1`` file (z-domain blocks at the design rate) that
-``hid benchmark vrths --controller`` and ``hid simulate --transfer-system ... --controller``
-run unchanged, and beside it the C function (:mod:`hid.design.ccode`) of the same
-difference equations with inputs ``u[0] = d``, ``u[1] = xm`` and output the command.
+``hid benchmark vrths --controller`` and ``hid simulate`` (a test plan's
+``transfer.controller``) run unchanged, and beside it the C function
+(:mod:`hid.design.ccode`) of the same difference equations with inputs ``u[0] = d``,
+``u[1] = xm`` and output the command.
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ Shape (SI; keys whose value does not exist are omitted, TOML has no null)::
     k_i = 4028.0                    # N/m, I-modification stiffness (0 = off)
     dt = 0.001                      # optional, controller step, s
     unstable = false                # true: the recommended loop is UNSTABLE (hid simulate
-    unstable_reason = "UNSTABLE: ..."   # refuses it without --allow-unstable)
+    unstable_reason = "UNSTABLE: ..."   # refuses it without controller.allow_unstable)
     kp_lab = 1.123                  # optional, controller volts per sensor unit
     lab_unit = "V/in"               # optional
 

@@ -93,7 +93,7 @@ FIELDS: dict[str, Field] = {
     "actuator.delay": Field("float", None, "actuator.delay", "loop delay tau_xs_v, s (none: "
                             "the parameter file's)", (0, None, False)),
     "actuator.u_max": Field("float", None, "actuator.u_max", "amplifier limit on the coil "
-                            "voltage, V (saturation)", (0, None, True)),
+                            "voltage, V (saturation)"),   # its range: ActuatorOptions
     "actuator.extrapolation": Field("int", 0, "actuator.extrapolation", "Lagrange "
                                     "extrapolation order of the command (0: off)",
                                     (0, None, False)),
@@ -215,7 +215,8 @@ def check_value(key: str, value: Any, where: str) -> Any:
             rng = " and ".join(s for s in (
                 "" if lo is None else f"{'>' if lo_open else '>='} {lo:g}",
                 "" if hi is None else f"<= {hi:g}") if s)
-            raise SchemaError(f"{where} = {value}: must be {rng} ({f.doc}); fix the value")
+            raise SchemaError(f"{where} = {value}: must be {rng} ({f.doc}); fix the value"
+                              + (" or leave it out" if f.default is None else ""))
     return os.fspath(value) if f.kind in ("path", "source") else value
 
 

@@ -1,6 +1,6 @@
 """Read and write ``hid.specimen/1`` files: a specimen identified from its force-
-displacement record (:mod:`hid.identification.specimen_fit`), for ``hid simulate
---specimen FILE``.
+displacement record (:mod:`hid.identification.specimen_fit`), for ``hid simulate`` (a
+test plan's ``specimen.kind = FILE``, ``--set specimen.kind=FILE``).
 
 Shape (SI)::
 

@@ -1,6 +1,6 @@
 """``simulate_monte_carlo()``: the hybrid test rehearsed over the fit's uncertainty.
 
-The library behind ``hid simulate --monte-carlo N``. The run at the point estimate is
+The library behind a plan's ``monte_carlo.draws``. The run at the point estimate is
 :func:`hid.simulation.simulate.simulate` as always (it fixes the gains, the divergence
 limit and the excitation). Then ``n`` actuators are drawn from the fit's covariance
 (:mod:`hid.design.draws`); each drawn actuator is the *plant* of the same loop, while the

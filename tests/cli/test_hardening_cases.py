@@ -83,7 +83,8 @@ def frf_table(tmp_path, name="frf.csv", coherence=None, variance=None, freq=None
     lambda t, s, p, st: ["design", p, "--structure", st, "-o", st],
     lambda t, s, p, st: ["fit", s, "--params", p, "-o", p],
     lambda t, s, p, st: ["synth", s, "-o", s],
-    lambda t, s, p, st: ["simulate", p, "--structure", st, "-o", t / "r.mcap", "--csv", t],
+    lambda t, s, p, st: ["simulate", p, "--set", f"structure.file={st}", "-o", t / "r.mcap",
+                         "--csv", t],
     lambda t, s, p, st: ["ingest", s, "-o", s],
     lambda t, s, p, st: ["report", p, "-o", t / "link.html"],
 ])
@@ -268,7 +269,7 @@ def test_bad_m_per_unit_is_refused(tmp_path, value):
 def test_bad_structure_fields(tmp_path, params, structure, edit, key, cmd):
     structure.write_text(structure.read_text().replace(*edit))
     argv = ["design", params, "--structure", structure] if cmd == "design" else [
-        "simulate", params, "--structure", structure, "-o", tmp_path / "r.mcap",
+        "simulate", params, "--set", f"structure.file={structure}", "-o", tmp_path / "r.mcap",
         "--duration", "0.2"]
     bad(run(*argv), str(structure), key)
 
@@ -294,7 +295,7 @@ physical_stiffness = {ks}
 def test_bad_matrix_structure_in_simulate(tmp_path, params, M, dofs, ks, key):
     p = tmp_path / "m.toml"
     p.write_text(MATRIX.format(M=M, dofs=dofs, ks=ks))
-    bad(run("simulate", params, "--structure", p, "-o", tmp_path / "r.mcap",
+    bad(run("simulate", params, "--set", f"structure.file={p}", "-o", tmp_path / "r.mcap",
             "--duration", "0.2"), str(p), key)
 
 
@@ -317,13 +318,15 @@ def test_std_inf_in_parameter_file_is_refused(tmp_path, params):
     bad(run("design", p, "--stiffness", "4028"), "std")
 
 
-@pytest.mark.parametrize("opt,val", [("--kp", "0"), ("--kp", "-5"), ("--kp", "nan"),
-                                     ("--dt", "0"), ("--dt", "nan"), ("--scale", "nan"),
-                                     ("--duration", "-1"), ("--noise-x", "-1"),
-                                     ("--u-max", "0"), ("--delay", "-0.1"),
-                                     ("--k-i", "nan")])
-def test_simulate_bad_numeric_options(tmp_path, params, opt, val):
-    word = opt.lstrip("-").split("-")[0]  # the library names noise_x, u_max, duration
+@pytest.mark.parametrize("opt,val,word", [
+    ("--kp", "0", "--kp"), ("--kp", "-5", "--kp"), ("--kp", "nan", "--kp"),
+    ("--set", "structure.dt=0", "--set structure.dt"),
+    ("--set", "structure.dt=nan", "--set structure.dt"), ("--scale", "nan", "--scale"),
+    ("--duration", "-1", "--duration"), ("--set", "realism.noise_x=-1", "realism.noise_x"),
+    ("--set", "actuator.u_max=0", "actuator.u_max"),
+    ("--set", "actuator.delay=-0.1", "actuator.delay"),
+    ("--set", "controller.k_i=nan", "controller.k_i")])
+def test_simulate_bad_numeric_options(tmp_path, params, opt, val, word):
     bad(run("simulate", params, "-o", tmp_path / "r.mcap", "--duration", "0.2", opt, val), word)
     assert not (tmp_path / "r.mcap").exists()
 
@@ -421,8 +424,9 @@ def test_bad_ground_motion_specs(tmp_path, params, gm, word):
 
 
 def test_simulate_tiny_dt_is_refused_before_allocating(tmp_path, params):
-    line = bad(run("simulate", params, "-o", tmp_path / "r.mcap", "--dt", "1e-7"), "steps")
-    assert "--max-steps" in line
+    line = bad(run("simulate", params, "-o", tmp_path / "r.mcap", "--set", "structure.dt=1e-7"),
+               "steps")
+    assert "--set limits.max_steps=N" in line
 
 
 def test_synth_huge_fs_is_refused_before_allocating(tmp_path, params):
@@ -431,7 +435,8 @@ def test_synth_huge_fs_is_refused_before_allocating(tmp_path, params):
 
 
 def test_simulate_huge_delay_is_refused(tmp_path, params):
-    bad(run("simulate", params, "-o", tmp_path / "r.mcap", "--delay", "1000"), "--delay")
+    bad(run("simulate", params, "-o", tmp_path / "r.mcap", "--set", "actuator.delay=1000"),
+        "--set actuator.delay")
 
 
 def test_integrators_too_many_points(tmp_path):

@@ -151,7 +151,8 @@ def test_absurd_structures_are_refused(tmp_path, edit, words, command):
     st = tmp_path / "st.toml"
     st.write_text(text.replace(*edit))
     out = tmp_path / ("d.toml" if command == "design" else "r.mcap")
-    one_error(run(command, PARAMS, "--structure", st, "-o", out), "st.toml", words)
+    structure = ["--structure", st] if command == "design" else ["--set", f"structure.file={st}"]
+    one_error(run(command, PARAMS, *structure, "-o", out), "st.toml", words)
 
 
 def test_design_file_gain_far_outside_physics(tmp_path):
@@ -166,7 +167,7 @@ def test_design_file_gain_far_outside_physics(tmp_path):
 
 
 def test_duration_beyond_the_record_warns_what_was_done(tmp_path):
-    res = run("simulate", PARAMS, "--structure", STRUCT, "-o", tmp_path / "r.mcap",
+    res = run("simulate", PARAMS, "--set", f"structure.file={STRUCT}", "-o", tmp_path / "r.mcap",
               "--ground-motion", "sine:f=1,a=0.1,T=0.2", "--duration", "1e7")
     assert res.exit_code == 0, res.stderr
     assert "--duration = 1e+07 s is longer than the ground motion" in res.stderr

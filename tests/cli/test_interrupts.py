@@ -30,9 +30,10 @@ REACH_S = 120.0
 pytestmark = pytest.mark.skipif(not Path("/proc/self/status").exists(),
                                 reason="reads signal dispositions from /proc (Linux)")
 
-LONG = ["--specimen", "stiffening", "--k-i", "4900", "--ground-motion",
+LONG = ["--set", "specimen.kind=stiffening", "--set", "controller.k_i=4900", "--ground-motion",
         "sine:f=1,a=0.1,T=600"]                    # the per-step loop, minutes long
-BIG_WRITE = ["--k-i", "4900", "--ground-motion", "sine:f=1,a=0.1,T=40"]  # 10 MB + 20 MB CSV
+BIG_WRITE = ["--set", "controller.k_i=4900", "--ground-motion",
+             "sine:f=1,a=0.1,T=40"]                # 10 MB + 20 MB CSV
 
 
 @pytest.fixture(scope="module")

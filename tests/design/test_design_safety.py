@@ -148,12 +148,13 @@ def test_a_given_kp_beyond_a_limit_is_unstable_everywhere_the_user_looks(params,
     add_design(sec, r)
     assert any(getattr(b, "kind", "") == "warning" and b.text.startswith("UNSTABLE")
                for b in sec.blocks)
-    sim = ["simulate", str(params), "--design", str(out), "--structure", str(st),
-           "--delay", "0.1", "--duration", "2", "-o", str(tmp_path / "r.mcap")]
+    sim = ["simulate", str(params), "--design", str(out), "--set", f"structure.file={st}",
+           "--set", "actuator.delay=0.1", "--duration", "2", "-o", str(tmp_path / "r.mcap")]
     refused = runner.invoke(app, sim)
     assert refused.exit_code == 2 and "UNSTABLE" in refused.stderr
-    assert "--allow-unstable" in refused.stderr and not (tmp_path / "r.mcap").exists()
-    ran = runner.invoke(app, [*sim, "--allow-unstable"])
+    fix = "--set controller.allow_unstable=true"   # the advice, a command that works
+    assert fix in refused.stderr and not (tmp_path / "r.mcap").exists()
+    ran = runner.invoke(app, [*sim, *fix.split()])
     assert ran.exit_code == 0 and "UNSTABLE" in ran.stderr
 
 

@@ -140,11 +140,12 @@ def test_cli_gain_schedule(tmp_path):
 
     p = tmp_path / "params.toml"
     write_params(thesis_parameters(), p)
-    args = ["simulate", str(p), "--kp", f"{KP1}", "--k-i", "0", "--scheme", "none",
+    args = ["simulate", str(p), "--kp", f"{KP1}", "--set", "controller.k_i=0",
+            "--set", "controller.scheme=none",
             "--ground-motion", "sine:f=1,a=0.5,T=1", "-o", str(tmp_path / "r.mcap"), "--json"]
-    r = CliRunner().invoke(app, [*args, "--gain-schedule", "online"])
+    r = CliRunner().invoke(app, [*args, "--set", "controller.gain_schedule=online"])
     assert r.exit_code == 0, r.stderr
     assert json.loads(r.stdout)["config"]["gain_schedule"] == "online"
-    bad = CliRunner().invoke(app, [*args, "--gain-schedule", "maybe", "--force"])
-    assert bad.exit_code == 2 and "--gain-schedule" in bad.stderr and "Traceback" not in (
-        bad.stdout + bad.stderr)
+    bad = CliRunner().invoke(app, [*args, "--set", "controller.gain_schedule=maybe", "--force"])
+    assert bad.exit_code == 2 and "--set controller.gain_schedule" in bad.stderr
+    assert "Traceback" not in bad.stdout + bad.stderr

@@ -30,8 +30,8 @@ def _bad(result, *words):
 
 def test_simulate_el_centro_ff_if_i_modification_json_and_mcap(params, tmp_path):
     out = tmp_path / "run.mcap"
-    r = runner.invoke(app, ["simulate", str(params), "--k-i", "4900", "--kp", "925", "-o",
-                            str(out), "--json", "--csv", str(tmp_path / "csv")])
+    r = runner.invoke(app, ["simulate", str(params), "--set", "controller.k_i=4900", "--kp",
+                            "925", "-o", str(out), "--json", "--csv", str(tmp_path / "csv")])
     assert r.exit_code == 0, r.stderr
     s = json.loads(r.stdout)
     assert s["stable"] is True and s["diverged_at"] is None
@@ -73,8 +73,9 @@ def test_at2_with_missing_samples_is_exit_2(params, tmp_path):
 def test_dt_not_dividing_the_record_step_resamples_with_a_warning(params, tmp_path):
     res = simulate(params, run={"dt": 3e-3, "duration": 2.0}, gains={"k_i": 4900.0, "kp": 925.0})
     assert any("does not divide" in w and "resampled" in w for w in res.warnings)
-    r = runner.invoke(app, ["simulate", str(params), "--dt", "3e-3", "--duration", "2",
-                            "--k-i", "4900", "--kp", "925", "-o", str(tmp_path / "r.mcap")])
+    r = runner.invoke(app, ["simulate", str(params), "--set", "structure.dt=3e-3",
+                            "--duration", "2", "--set", "controller.k_i=4900", "--kp", "925",
+                            "-o", str(tmp_path / "r.mcap")])
     assert r.exit_code == 0 and "does not divide" in r.stderr
 
 
@@ -84,8 +85,9 @@ def test_integrator_unstable_at_omega_warns_before_running(params, tmp_path):
                    actuator={"kind": "ideal"}, on_warning=seen.append)
     assert seen and "unstable at Omega" in seen[0]     # reported first, during set-up
     assert not res.stable and res.diverged_at is not None
-    r = runner.invoke(app, ["simulate", str(params), "--integrator", "cd", "--dt", "0.05",
-                            "--duration", "3", "--actuator", "ideal", "-o",
+    r = runner.invoke(app, ["simulate", str(params), "--set", "structure.integrator=cd",
+                            "--set", "structure.dt=0.05", "--duration", "3",
+                            "--set", "actuator.kind=ideal", "-o",
                             str(tmp_path / "r.mcap")])
     assert r.exit_code == 0
     first = r.stderr.splitlines()[0]
@@ -111,14 +113,14 @@ def test_design_for_another_parameter_file_is_exit_2(params, tmp_path):
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--integrator", "rk4"], ["unknown integrator", "caa"]),
-    (["--actuator", "perfect"], ["perfect", "ideal"]),
-    (["--scheme", "pd"], ["unknown scheme"]),
+    (["--set", "structure.integrator=rk4"], ["unknown integrator", "caa"]),
+    (["--set", "actuator.kind=perfect"], ["perfect", "ideal"]),
+    (["--set", "controller.scheme=pd"], ["unknown scheme"]),
     (["--ground-motion", "nofile.csv"], ["nofile.csv"]),
     (["--ground-motion", "sine:f=x"], ["sine:f=x"]),
-    (["--dt", "-1e-3"], ["dt"]),
-    (["--noise-x", "-1"], ["--noise-x", ">= 0"]),
-    (["--extrapolation", "-2"], ["extrapolation"]),
+    (["--set", "structure.dt=-1e-3"], ["dt"]),
+    (["--set", "realism.noise_x=-1"], ["--set realism.noise_x", ">= 0"]),
+    (["--set", "actuator.extrapolation=-2"], ["extrapolation"]),
 ])
 def test_other_bad_options_are_exit_2(params, tmp_path, args, words):
     r = runner.invoke(app, ["simulate", str(params), *args, "-o", str(tmp_path / "r.mcap")])
@@ -182,9 +184,10 @@ def test_bad_synthetic_ground_motions_are_exit_2(params, tmp_path, spec, words):
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--integrator", "caa", "--alpha", "0.1"], ["caa takes no alpha", "hht"]),
+    (["--set", "structure.integrator=caa", "--set", "structure.alpha=0.1"],
+     ["caa takes no alpha", "hht"]),
     (["--duration", "0"], ["duration", "> 0", "whole record"]),
-    (["--u-max", "0"], ["--u-max", "> 0", "no amplifier limit"]),
+    (["--set", "actuator.u_max=0"], ["--set actuator.u_max", "> 0", "no amplifier limit"]),
 ])
 def test_options_that_would_be_silently_wrong_are_exit_2(params, tmp_path, args, words):
     r = runner.invoke(app, ["simulate", str(params), *args, "-o", str(tmp_path / "r.mcap")])

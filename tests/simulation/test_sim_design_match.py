@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from hid.cli.cmd_simulate import SIM_FLAGS
 from hid.cli.main import app
 from hid.models.structure import thesis_structure
 from hid.simulation.options import Gains
@@ -60,14 +61,15 @@ def test_progress_is_monotone_and_covers_both_runs(params, specimen):
 
 def test_unstable_without_i_modification_says_what_to_try(params):
     """The default 3-DOF chain diverges without K_I (the actuator lag adds energy, so the
-    energy error is positive); the hint names gains.k_i (the CLI: --k-i), and with K_I the
+    energy error is positive); the hint names gains.k_i (hid simulate: --set controller.k_i),
+    and with K_I the
     same run is stable."""
     bare = simulate(params, gains=Gains(kp=925.0), run={"duration": 10.0})
     assert bare.stable is False and bare.energy_error() > 0
     assert "give gains.k_i=" in bare.message and "design(structure=" in bare.message
     assert "--" not in bare.message                    # Python words from Python
-    cli = bare.message.cli_message()
-    assert "--k-i" in cli and "hid design --structure" in cli
+    cli = bare.message.cli_message(SIM_FLAGS)
+    assert "--set controller.k_i=K_I" in cli and "hid design --structure FILE" in cli
     fixed = simulate(params, gains=Gains(kp=925.0, k_i=4900.0), run={"duration": 10.0})
     assert fixed.stable is True and fixed.message in ("", None)
     ideal = simulate(params, gains=Gains(kp=925.0), actuator={"kind": "ideal"},

@@ -75,10 +75,12 @@ def test_the_estimate_is_the_nominal_run(mc):
 def test_cli_json(tmp_path):
     p = tmp_path / "p.toml"
     write_params(_params(), p)
-    res = runner.invoke(app, ["simulate", str(p), "--structure", STRUCTURE, "--kp", "1840",
-                              "--k-i", "4028", "--scheme", "ff_if", "--duration", "4",
-                              "--monte-carlo", "8", "--seed", "5", "--scheduler",
-                              "synchronous", "-o", str(tmp_path / "run.mcap"), "--json"])
+    res = runner.invoke(app, ["simulate", str(p), "--set", f"structure.file={STRUCTURE}",
+                              "--kp", "1840", "--set", "controller.k_i=4028",
+                              "--set", "controller.scheme=ff_if", "--duration", "4",
+                              "--set", "monte_carlo.draws=8", "--seed", "5", "--set",
+                              "monte_carlo.scheduler=synchronous", "-o",
+                              str(tmp_path / "run.mcap"), "--json"])
     assert res.exit_code == 0, res.output
     s = json.loads(res.stdout)
     m = s["monte_carlo"]

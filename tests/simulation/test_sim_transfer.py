@@ -96,9 +96,10 @@ def test_fast_transfer_system_converges_to_the_whole_structure_in_h():
 
 def test_cli_benchmark_problem_matches_hid_benchmark_vrths(tmp_path):
     out = tmp_path / "run.mcap"
-    sim = runner.invoke(app, ["simulate", "--transfer-system", TS, "--controller", CTRL,
-                              "--structure", STRUCT, "--scale", "0.4", "--pad", "5",
-                              "--seed", "0", "-o", str(out), "--json"])
+    sim = runner.invoke(app, ["simulate", "--set", f"transfer.system={TS}",
+                              "--set", f"transfer.controller={CTRL}",
+                              "--set", f"structure.file={STRUCT}", "--scale", "0.4",
+                              "--set", "transfer.pad=5", "--seed", "0", "-o", str(out), "--json"])
     assert sim.exit_code == 0, sim.output
     bench = runner.invoke(app, ["benchmark", "vrths", "--case", "1", "--seed", "0",
                                 "--json"])
@@ -124,9 +125,10 @@ def test_unstable_run_says_unstable_first(tmp_path):
     hot = tmp_path / "hot.toml"
     hot.write_text('schema = "hid.controller/1"\n[feedback]\nnum = [2000.0]\nden = [1.0]\n')
     out = tmp_path / "run.mcap"
-    res = runner.invoke(app, ["simulate", "--transfer-system", TS, "--controller", str(hot),
-                              "--structure", STRUCT, "--ground-motion", SINE, "-o", str(out),
-                              "--json"])
+    res = runner.invoke(app, ["simulate", "--set", f"transfer.system={TS}",
+                              "--set", f"transfer.controller={hot}",
+                              "--set", f"structure.file={STRUCT}", "--ground-motion", SINE,
+                              "-o", str(out), "--json"])
     assert res.exit_code == 0, res.output
     assert res.stderr.startswith("UNSTABLE")
     assert json.loads(res.stdout)["stable"] is False
@@ -135,18 +137,23 @@ def test_unstable_run_says_unstable_first(tmp_path):
     assert "UNSTABLE" in html.read_text()
 
 
+_TS = ["--set", f"transfer.system={TS}", "--set", f"transfer.controller={CTRL}"]
+
+
 @pytest.mark.parametrize("argv, words", [
-    (["--transfer-system", TS], "controller"),
-    (["--transfer-system", PARAMS, "--controller", CTRL], "hid.transfer/1"),
-    ([PARAMS, "--transfer-system", TS, "--controller", CTRL], "cannot be combined"),
-    (["--transfer-system", TS, "--controller", CTRL, "--kp", "1"], "kp"),
-    (["--transfer-system", TS, "--controller", CTRL, "--integrator", "newmark"], "rk4"),
-    ([PARAMS, "--pad", "5"], "--transfer-system"),
-    ([], "--transfer-system FILE"),        # the CLI names the flag, not transfer
+    (["--set", f"transfer.system={TS}"], "controller"),
+    (["--set", f"transfer.system={PARAMS}", "--set", f"transfer.controller={CTRL}"],
+     "hid.transfer/1"),
+    ([PARAMS, *_TS], "cannot be combined"),
+    ([*_TS, "--kp", "1"], "kp"),
+    ([*_TS, "--set", "structure.integrator=newmark"], "rk4"),
+    ([PARAMS, "--set", "transfer.pad=5"], "--set transfer.system=FILE"),
+    ([], "--set transfer.system=FILE"),   # the CLI names the plan field, not transfer
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, argv, words):
     out = tmp_path / "run.mcap"
-    res = runner.invoke(app, ["simulate", *argv, "--structure", STRUCT, "-o", str(out)])
+    res = runner.invoke(app, ["simulate", *argv, "--set", f"structure.file={STRUCT}", "-o",
+                              str(out)])
     assert res.exit_code == 2, res.output
     assert words in res.stderr and "Traceback" not in res.output
     assert len(res.stderr.strip().splitlines()) == 1
@@ -162,8 +169,9 @@ def test_help_example_of_the_transfer_path_runs_as_printed(tmp_path, monkeypatch
 
     text = cmd_simulate.EPILOG.split("instead of the parameter file: ", 1)[1]
     words = shlex.split(text.split(" (the vRTHS")[0])
-    assert words[:2] == ["hid", "simulate"] and "--transfer-system" in words
+    assert words[:2] == ["hid", "simulate"] and words[2].endswith(".toml")
     monkeypatch.chdir(Path(hid.__file__).parents[1])
+    assert hid.TestPlan.read(words[2])["transfer.system"] == TS
     words[words.index("-o") + 1] = str(tmp_path / "run.mcap")
     res = runner.invoke(app, words[1:])
     assert res.exit_code == 0, res.output

@@ -19,9 +19,10 @@ BENCH_RTOL = 1e-9
 
 
 def test_perturbed_simulate_runs_equal_the_benchmark_perturbed_runs(tmp_path):
-    sim = runner.invoke(app, ["simulate", "--transfer-system", TS, "--controller",
-                              str(V.SAMPLE_CONTROLLER), "--structure", STRUCT, "--scale",
-                              "0.4", "--pad", "5", "--seed", "1", "--perturb", "2", "-o",
+    sim = runner.invoke(app, ["simulate", "--set", f"transfer.system={TS}", "--set",
+                              f"transfer.controller={V.SAMPLE_CONTROLLER}", "--set",
+                              f"structure.file={STRUCT}", "--scale", "0.4", "--set",
+                              "transfer.pad=5", "--seed", "1", "--set", "transfer.perturb=2", "-o",
                               str(tmp_path / "r.mcap"), "--json"])
     assert sim.exit_code == 0, sim.output
     p = json.loads(sim.stdout)["perturbed"]
@@ -40,8 +41,9 @@ def test_perturb_needs_a_servohydraulic_file(tmp_path):
     ts.write_text('schema = "hid.transfer/1"\nkind = "tf"\nnum = [1e9]\n'
                   'den = [1.0, 3100.0, 3.14e6, 1.04e9]\n[specimen]\nme = 29.13\nce = 114.2\n'
                   'ke = 1.19e6\n')
-    res = runner.invoke(app, ["simulate", "--transfer-system", str(ts), "--controller",
-                              str(V.SAMPLE_CONTROLLER), "--structure", STRUCT, "--duration",
-                              "1", "--perturb", "2", "-o", str(tmp_path / "r.mcap")])
+    res = runner.invoke(app, ["simulate", "--set", f"transfer.system={ts}", "--set",
+                              f"transfer.controller={V.SAMPLE_CONTROLLER}", "--set",
+                              f"structure.file={STRUCT}", "--duration", "1",
+                              "--set", "transfer.perturb=2", "-o", str(tmp_path / "r.mcap")])
     assert res.exit_code == 2 and "servohydraulic" in res.output
     assert "Traceback" not in res.output

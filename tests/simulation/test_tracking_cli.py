@@ -53,12 +53,12 @@ def test_tracking_json_and_run_file(files, tmp_path):
 def test_stroke_limit_on_the_command_line_says_limit(files, tmp_path):
     p, d = files
     args = ["simulate", str(p), "--design", str(d), "--reference", SQUARE, "--force"]
-    r = runner.invoke(app, [*args, "-o", str(tmp_path / "a.mcap"), "--stroke-limit", "3e-4"])
+    r = runner.invoke(app, [*args, "-o", str(tmp_path / "a.mcap"), "--set", "limits.stroke=3e-4"])
     assert r.exit_code == 0, r.stderr
     assert "LIMIT" in r.stderr and "stroke" in r.stderr
     meta = read_session(tmp_path / "a.mcap").metadata["hid.simulation"]
     assert [e["quantity"] for e in meta["limits_exceeded"]] == ["stroke"]
-    r = runner.invoke(app, [*args, "-o", str(tmp_path / "b.mcap"), "--stroke-limit", "0.01"])
+    r = runner.invoke(app, [*args, "-o", str(tmp_path / "b.mcap"), "--set", "limits.stroke=0.01"])
     assert r.exit_code == 0 and "LIMIT" not in r.stderr
 
 
@@ -78,15 +78,16 @@ def test_parameter_file_limits_are_read_and_the_command_line_wins(files, tmp_pat
     assert "LIMIT" in r.stderr
     assert np.max(np.abs(read_session(tmp_path / "c.mcap").recordings[0].channel("current").data)) \
         <= 0.05 * 1.02
-    r = runner.invoke(app, [*args, "--current-limit", "5"])
+    r = runner.invoke(app, [*args, "--set", "limits.current=5"])
     assert json.loads(r.stdout)["limits_exceeded"] == []
 
 
 def test_bad_limits_are_one_line_errors(files, tmp_path):
     p, d = files
     r = runner.invoke(app, ["simulate", str(p), "--design", str(d), "--reference", SQUARE,
-                            "-o", str(tmp_path / "x.mcap"), "--current-limit", "-1"])
-    assert r.exit_code == 2 and "--current-limit" in r.stderr and "Traceback" not in r.stderr
+                            "-o", str(tmp_path / "x.mcap"), "--set", "limits.current=-1"])
+    assert r.exit_code == 2 and "--set limits.current" in r.stderr
+    assert "Traceback" not in r.stderr
     p.write_text(p.read_text() + "\n[limits]\namps = 3\n")
     r = runner.invoke(app, ["simulate", str(p), "--reference", SQUARE,
                             "-o", str(tmp_path / "y.mcap")])

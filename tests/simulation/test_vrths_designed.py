@@ -144,11 +144,12 @@ def test_cli_designs_saves_and_the_file_runs_unchanged(tmp_path):
     J0, J1 = doc["cases"][0]["nominal"]["J"], json.loads(again.stdout)["cases"][0]["nominal"]["J"]
     for k in J0:
         assert J1[k] == pytest.approx(J0[k], rel=1e-12)
-    sim = runner.invoke(app, ["simulate", "--transfer-system",
-                              str(DATA / "transfer_servohydraulic.toml"), "--controller",
-                              str(saved), "--structure", str(DATA / "structure_case1.toml"),
-                              "--scale", "0.4", "--pad", "5", "-o", str(tmp_path / "r.mcap"),
-                              "--json"])
+    sim = runner.invoke(app, ["simulate", "--set",
+                              f"transfer.system={DATA / 'transfer_servohydraulic.toml'}",
+                              "--set", f"transfer.controller={saved}",
+                              "--set", f"structure.file={DATA / 'structure_case1.toml'}",
+                              "--scale", "0.4", "--set", "transfer.pad=5",
+                              "-o", str(tmp_path / "r.mcap"), "--json"])
     assert sim.exit_code == 0, sim.output
     Js = json.loads(sim.stdout)["J"]
     for k in J0:
