@@ -81,6 +81,17 @@ def command(
         for r in rows:
             typer.echo("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)))
         typer.echo(LEGEND)
+    _case_lines(res)
+    if output is not None:
+        err(f"wrote {output}")
+    if save_controller is not None:
+        for c in res.cases:
+            stem = save_controller.with_name(f"{save_controller.stem}_case{c['case']}")
+            err(f"wrote {stem}.toml and {stem}.c")
+
+
+def _case_lines(res) -> None:
+    """Each case's designed-controller margins, UNSTABLE and limit lines on stderr."""
     for c in res.cases:
         for w in c.get("design", {}).get("warnings", []):
             warn(f"case {c['case']}: designed controller: {w}")
@@ -102,9 +113,3 @@ def command(
         if pert and pert["n_stable"] < pert["n"]:
             err(f"UNSTABLE: case {c['case']}: {pert['n'] - pert['n_stable']} of "
                 f"{pert['n']} perturbed plants diverged")
-    if output is not None:
-        err(f"wrote {output}")
-    if save_controller is not None:
-        for c in res.cases:
-            stem = save_controller.with_name(f"{save_controller.stem}_case{c['case']}")
-            err(f"wrote {stem}.toml and {stem}.c")
