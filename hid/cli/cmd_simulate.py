@@ -56,6 +56,11 @@ def _sim_flags() -> dict[str, str]:
     out = dict(FLAGS)
     for key, f in FIELDS.items():
         out[key] = out[f.argument] = by_key.get(key, f"--set {key}=")
+    # the transfer-system path's own arguments (shared with hid benchmark vrths)
+    out.update({"controller": "--set transfer.controller=",
+                "converters": "--set realism.converters=", "noise": "--set realism.lab_noise=",
+                "force_delay": "--set realism.force_delay=", "pad": "--set transfer.pad=",
+                "perturb": "--set transfer.perturb="})
     out.update({"transfer": "--set transfer.system=", "replay": "--replay",
                 "--max-steps": "--set limits.max_steps=",
                 "--max-samples": "--set limits.max_samples="})

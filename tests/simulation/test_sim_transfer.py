@@ -109,6 +109,7 @@ def test_cli_benchmark_problem_matches_hid_benchmark_vrths(tmp_path):
     for k in ("J1", "J2", "J3", "J4", "J5", "J6", "J7", "J8", "J9"):
         assert J[k] == pytest.approx(Jb[k], rel=BENCH_RTOL), k
     assert "force converter saturated" in sim.stderr
+    assert "or pass --set realism.converters=false)" in sim.stderr   # advice that works
     from hid.io.mcap import read_session
 
     hy = {r.name: r for r in read_session(out).recordings}["hybrid"]
@@ -141,7 +142,7 @@ _TS = ["--set", f"transfer.system={TS}", "--set", f"transfer.controller={CTRL}"]
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--set", f"transfer.system={TS}"], "controller"),
+    (["--set", f"transfer.system={TS}"], "give --set transfer.controller=FILE"),
     (["--set", f"transfer.system={PARAMS}", "--set", f"transfer.controller={CTRL}"],
      "hid.transfer/1"),
     ([PARAMS, *_TS], "cannot be combined"),

@@ -213,3 +213,25 @@ def test_advice_names_a_command_that_works(files, tmp_path):
     assert fix in line
     r = runner.invoke(app, [str(a) for a in sim] + fix.split())
     assert r.exit_code == 0 and "UNSTABLE" in r.stderr, r.output
+
+
+def test_fixes_word_plan_fields_only_for_hid_simulate():
+    """A removed flag's argument is worded --set KEY=VALUE in hid simulate; another
+    command's fix (hid design --structure) and the global wording stay as they were."""
+    from hid.cli.cmd_simulate import SIM_FLAGS
+    from hid.cli.common import FLAGS
+    from hid.errors import Fix, HidError
+
+    exc = HidError("x", fixes=[Fix("gains.k_i", "K_I", text=""),
+                               Fix("allow_unstable", "True", text=""),
+                               Fix("converters", "False", text=""),
+                               Fix("structure", "FILE", text="", command="design"),
+                               Fix("steps", "N", text="", command="hid.limits.raised",
+                                   flag="--max-steps")])
+    assert exc.cli_message(SIM_FLAGS) == (
+        "x; --set controller.k_i=K_I or --set controller.allow_unstable=true or "
+        "--set realism.converters=false or hid design --structure FILE or "
+        "--set limits.max_steps=N")
+    assert exc.cli_message(FLAGS) == (
+        "x; --k-i K_I or --allow-unstable or --no-converters or hid design --structure FILE "
+        "or --max-steps N")
