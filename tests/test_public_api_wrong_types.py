@@ -45,6 +45,7 @@ def valid():
     ses = hid.example_session()
     ch = ses.recordings[0].channels[0]
     ps = hid.example_params()
+    pfile = str(Path(hid.__file__).parent / "datasets" / "examples" / "example_params.toml")
     return {
         hid.Recording: dict(name="r", fs=1000.0, channels=[ch]),
         hid.Channel: dict(name="c", role="current", data=np.zeros(5), unit="A",
@@ -72,6 +73,10 @@ def valid():
         hid.Session: dict(recordings=[]),
         hid.design_monte_carlo: dict(params=_uncertain(ps), n=4, stiffness=4028.0),
         hid.simulate_monte_carlo: dict(params=_uncertain(ps), n=2, run={"duration": 0.02}),
+        hid.TestPlan: dict(values={"actuator.params": pfile,
+                                   "excitation.duration": 0.02}),
+        hid.simulate_plan: dict(plan=hid.TestPlan({"actuator.params": pfile,
+                                                   "excitation.duration": 0.02})),
     }
 
 
@@ -90,7 +95,8 @@ def _cases():
              "RunOptions", "ActuatorOptions", "SensorNoise", "read", "read_params",
              "read_structure", "read_design", "write_params", "report",
              "integrator_properties", "fit", "design", "simulate", "TransferOptions",
-             "Session", "design_monte_carlo", "simulate_monte_carlo", "EMActuator"]
+             "Session", "design_monte_carlo", "simulate_monte_carlo", "EMActuator",
+             "TestPlan", "simulate_plan"]
     for name in names:
         target = getattr(hid, name)
         if name == "design":   # the callable module: its signature is the function's

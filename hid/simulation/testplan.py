@@ -57,6 +57,12 @@ class TestPlan:
     source: str = "plan"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.values, Mapping):
+            raise SchemaError(f"values: a {type(self.values).__name__} is not a mapping of "
+                              "plan keys to values ({'controller.kp': 900.0, ...})")
+        if not isinstance(self.source, str):
+            raise SchemaError(f"source: a {type(self.source).__name__} is not a str (where "
+                              "the plan came from, for messages)")
         full = planfile.defaults()
         for key, value in dict(self.values).items():
             full[key] = planfile._resolve(key, planfile.check_value(key, value, key),
