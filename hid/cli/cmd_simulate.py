@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import typer
@@ -48,7 +49,8 @@ KEPT = {"--design": "controller.design", "--ground-motion": "excitation.ground_m
         "--kp": "controller.kp", "--seed": "seed", "--duration": "excitation.duration"}
 
 
-def _sim_flags() -> dict[str, str]:
+@functools.cache
+def sim_flags() -> dict[str, str]:
     """Argument (of simulate, or a plan key) -> how this command sets it."""
     from hid.io.planfile import FIELDS
 
@@ -67,10 +69,7 @@ def _sim_flags() -> dict[str, str]:
     return out
 
 
-SIM_FLAGS = _sim_flags()
-
-
-@handle_errors(flags=SIM_FLAGS)
+@handle_errors(flags=sim_flags)
 def command(
     plan: Path = typer.Argument(None, help="Test plan (hid.plan/1); or a parameter file "
                                 "(hid.params/1) for the default plan with that actuator; "

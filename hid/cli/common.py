@@ -33,19 +33,19 @@ def err(msg: str) -> None:
 
 
 def handle_errors(func: Callable | None = None, *,
-                  flags: dict[str, str] | None = None) -> Callable:
+                  flags: Callable[[], dict[str, str]] | None = None) -> Callable:
     """Turn hid errors into one stderr line and exit code 2, never a traceback.
 
-    Set HID_DEBUG=1 to see the traceback of an unexpected error. ``flags`` (argument ->
-    flag) words the messages for a command whose flags differ from :data:`FLAGS`
-    (``@handle_errors(flags=...)``).
+    Set HID_DEBUG=1 to see the traceback of an unexpected error. ``flags()`` (argument ->
+    flag, called when the command runs, so ``--help`` stays light) words the messages for
+    a command whose flags differ from :data:`FLAGS` (``@handle_errors(flags=...)``).
     """
     if func is None:
         return functools.partial(handle_errors, flags=flags)
-    words_as = FLAGS if flags is None else flags
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        words_as = FLAGS if flags is None else flags()
         previous = interrupt.install()
         try:
             with warnings.catch_warnings(), cli_wording(words_as):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from hid.cli.cmd_simulate import SIM_FLAGS
+from hid.cli.cmd_simulate import sim_flags
 from hid.cli.main import app
 from hid.models.structure import thesis_structure
 from hid.simulation.options import Gains
@@ -68,7 +68,7 @@ def test_unstable_without_i_modification_says_what_to_try(params):
     assert bare.stable is False and bare.energy_error() > 0
     assert "give gains.k_i=" in bare.message and "design(structure=" in bare.message
     assert "--" not in bare.message                    # Python words from Python
-    cli = bare.message.cli_message(SIM_FLAGS)
+    cli = bare.message.cli_message(sim_flags())
     assert "--set controller.k_i=K_I" in cli and "hid design --structure FILE" in cli
     fixed = simulate(params, gains=Gains(kp=925.0, k_i=4900.0), run={"duration": 10.0})
     assert fixed.stable is True and fixed.message in ("", None)

@@ -218,7 +218,7 @@ def test_advice_names_a_command_that_works(files, tmp_path):
 def test_fixes_word_plan_fields_only_for_hid_simulate():
     """A removed flag's argument is worded --set KEY=VALUE in hid simulate; another
     command's fix (hid design --structure) and the global wording stay as they were."""
-    from hid.cli.cmd_simulate import SIM_FLAGS
+    from hid.cli.cmd_simulate import sim_flags
     from hid.cli.common import FLAGS
     from hid.errors import Fix, HidError
 
@@ -228,7 +228,7 @@ def test_fixes_word_plan_fields_only_for_hid_simulate():
                                Fix("structure", "FILE", text="", command="design"),
                                Fix("steps", "N", text="", command="hid.limits.raised",
                                    flag="--max-steps")])
-    assert exc.cli_message(SIM_FLAGS) == (
+    assert exc.cli_message(sim_flags()) == (
         "x; --set controller.k_i=K_I or --set controller.allow_unstable=true or "
         "--set realism.converters=false or hid design --structure FILE or "
         "--set limits.max_steps=N")
