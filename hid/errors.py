@@ -8,10 +8,16 @@ message as one line on stderr and exits with code 2.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
+
+#: command name -> its flag map (argument -> flag, or ``--set KEY=`` for a plan field);
+#: each CLI command that words arguments its own way registers here, so advice that names
+#: an argument of *another* command (``Fix(..., command="simulate")``) uses that
+#: command's flags
+COMMAND_FLAGS: dict[str, Callable[[], dict[str, str]]] = {}
 
 
 @dataclass(frozen=True)
@@ -50,8 +56,11 @@ class Fix:
     def cli(self, flags: dict[str, str] | None = None) -> str:
         # an option object's field (``gains.k_i``) is set by the flag of the field's name
         flags = flags or {}
+        if self.command in COMMAND_FLAGS and not self.flag:    # another command's words
+            flags = COMMAND_FLAGS[self.command]()
         mapped = flags.get(self.argument)
-        if self.command and mapped and mapped.endswith("="):   # not another command's
+        if self.command and mapped and mapped.endswith("=") \
+                and self.command not in COMMAND_FLAGS:          # not another command's
             mapped = None
         flag = flags.get(self.flag, self.flag) or mapped or \
             "--" + self.argument.rpartition(".")[2].replace("_", "-")
@@ -60,6 +69,8 @@ class Fix:
             value = value or self.value
             value = value.lower() if value in ("True", "False") else value
             call = flag + value if value else flag[:-1]
+            if self.command and not self.flag:
+                call = f"hid {self.command} ... {call}"
             return _join(self.text, call)
         if not value and self.value in ("True", "False"):  # a switch is the bare flag
             flag = flag if self.value == "True" else "--no-" + flag.removeprefix("--")

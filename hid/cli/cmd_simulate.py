@@ -18,7 +18,7 @@ from hid.cli.common import (
     progress_bar,
     warn,
 )
-from hid.errors import HidError
+from hid.errors import COMMAND_FLAGS, HidError
 
 NAME = "simulate"
 HELP = ("Rehearse a test plan (hid.plan/1: structure, integrator, actuator or transfer "
@@ -67,6 +67,9 @@ def sim_flags() -> dict[str, str]:
                 "--max-steps": "--set limits.max_steps=",
                 "--max-samples": "--set limits.max_samples="})
     return out
+
+
+COMMAND_FLAGS["simulate"] = sim_flags   # advice from other commands words simulate's
 
 
 @handle_errors(flags=sim_flags)

@@ -190,7 +190,8 @@ def progress_bar(description: str, enabled: bool = True) -> Iterator[Callable[..
 
     Not on a terminal (a log, CI), a plain ``progress:`` line is printed when ``text``
     changes and otherwise at most every :data:`PROGRESS_EVERY_S` seconds, so a long run
-    shows it is alive without flooding.
+    shows it is alive without flooding; none in the first :data:`PROGRESS_QUIET_S`
+    seconds, so a quick command's error stays one line.
     """
     if not enabled:
         yield lambda fraction, *a: interrupt.check()
@@ -232,6 +233,9 @@ def partial_on_interrupt(json_out: bool, text: Callable[[Any], str]) -> Iterator
 
 #: seconds between two plain progress lines when stderr is not a terminal
 PROGRESS_EVERY_S = 10.0
+#: no plain progress line in a command's first seconds: a quick command (an answer, or a
+#: one-line error) prints nothing else
+PROGRESS_QUIET_S = 2.0
 
 
 def _plain_progress(description: str) -> Callable[..., None]:
@@ -244,6 +248,8 @@ def _plain_progress(description: str) -> Callable[..., None]:
         interrupt.check()
         now = time.monotonic()
         text = _step(text)
+        if now - t0 < PROGRESS_QUIET_S:
+            return
         if (text != last[1] or now - last[0] >= PROGRESS_EVERY_S) and 0.0 <= fraction < 1.0:
             last[:] = [now, text]
             err(f"progress: {description} {100 * fraction:3.0f}% ({now - t0:.0f} s)"

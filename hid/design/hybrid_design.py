@@ -152,7 +152,7 @@ def _hybrid_unstable(res: DesignResult, hb: HybridBounds) -> str:
     lo, hi = hb.ki_bounds
     if np.isfinite(lo):
         todo.append(Advice(f"apply an I-modification K_I in [{lo:.4g}, {hi:.4g}] N/m (",
-                           Fix("k_i", "K_I", text="", command="simulate"), "), or ",
+                           Fix("gains.k_i", "K_I", text="", command="simulate"), "), or ",
                            STIFFNESS_ERROR, " (percent) or less (the stiffness known that "
                            "well) so hid applies it"))
     good = [(a, b) for (a, b), s in zip(hb.kp_intervals, hb.kp_slivers(), strict=True)

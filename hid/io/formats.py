@@ -13,9 +13,10 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from hid.data.recording import Session
+if TYPE_CHECKING:   # the registry is read by --help: no numpy until a file is read
+    from hid.data.recording import Session
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,7 @@ def _csv(p: Path, resample: bool, mapping: Any) -> Session:
 
 
 def _zma(p: Path, resample: bool, mapping: Any) -> Session:
+    from hid.data.recording import Session
     from hid.io.frf_io import read_zma
 
     return Session(frfs=[read_zma(p)], source=str(p))
@@ -50,6 +52,7 @@ def _zma(p: Path, resample: bool, mapping: Any) -> Session:
 
 def _tool(tool: str) -> Callable[[Path, bool, Any], Session]:
     def read(p: Path, resample: bool, mapping: Any) -> Session:
+        from hid.data.recording import Session
         from hid.io.impedance_text import read_impedance_text
 
         return Session(frfs=[read_impedance_text(p, tool, mapping)], source=str(p))

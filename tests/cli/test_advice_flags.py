@@ -89,6 +89,15 @@ def test_the_walk_finds_the_advice():
 def test_every_fix_names_a_flag_the_parser_accepts(site):
     module, line, fx = site
     words = fx.cli(FLAGS)
+    if module.startswith("simulation/") and not all(
+            any(f in opts for opts in OPTIONS.values()) for f in _flags(words)):
+        # raised inside a rehearsal: hid simulate words it with its own flags (plan keys)
+        from hid.cli.cmd_simulate import sim_flags
+
+        words = fx.cli(sim_flags())
+        assert all(f in OPTIONS["simulate"] for f in _flags(words)), \
+            f"{module}:{line}: '{words}': hid simulate has no {_flags(words)}"
+        return
     for flag in _flags(words):
         if fx.command and not fx.flag:
             accepted = OPTIONS.get(fx.command.replace(".", " "), set())

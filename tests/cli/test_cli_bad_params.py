@@ -28,6 +28,8 @@ def test_bad_parameter_file(params, tmp_path, what, command):
     text = res.output + (res.stderr if res.stderr_bytes is not None else "")
     assert res.exit_code == 2, text
     assert "Traceback" not in text
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    # the error is one line (a 'progress:' line of a slow, piped run is not part of it)
+    lines = [ln for ln in res.stderr.splitlines()
+             if ln.strip() and not ln.startswith("progress: ")]
     assert len(lines) == 1 and key in lines[0] and str(bad) in lines[0], lines
     assert not any(p.name.startswith("out") for p in tmp_path.iterdir())

@@ -264,7 +264,8 @@ def test_cli_bad_transducer_input_one_line_exit_2(tmp_path, args, needles):
     (z,) = _files(tmp_path, Woofer(), np.random.default_rng(15), masses=(0.0,))
     res, text = _cli(z, "-o", tmp_path / "p.toml", *args)
     assert res.exit_code == 2, text
-    assert "Traceback" not in text and len(text.strip().splitlines()) == 1, text
+    error = [ln for ln in text.strip().splitlines() if not ln.startswith("progress: ")]
+    assert "Traceback" not in text and len(error) == 1, text   # progress lines aside
     for n in needles:
         assert n in text, text
     assert not (tmp_path / "p.toml").exists()

@@ -97,7 +97,7 @@ def test_hid_report_prints_progress_lines_when_piped(tmp_path):
     res = CliRunner().invoke(app, ["report", str(example_session_path()), "-o", str(out)])
     assert res.exit_code == 0, res.output
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("progress: hid report")]
-    assert any("reading the inputs" in ln for ln in lines), res.stderr
+    # the first seconds are quiet (a quick error stays one line); the figures take longer
     assert any("drawing the figures" in ln for ln in lines), res.stderr
     assert out.read_text(encoding="utf-8").count("<img ") >= 1
 
