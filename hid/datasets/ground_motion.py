@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.errors import DataFormatError
+from hid.errors import DataFormatError, Fix
 from hid.units import QUANTITIES
 
 #: standard gravity used to convert records given in g (m/s^2)
@@ -200,8 +200,10 @@ def read_accel_csv(path: str | os.PathLike, unit: str | None = None, fs: float |
     unit = unit or (_header_unit(cols[j]) if j < len(cols) else None)
     if unit is None:
         raise DataFormatError(f"{p}: the acceleration unit is not stated; name the column "
-                              "'accel [g]' (or [m/s^2]), or give the unit (unit='g' from "
-                              "Python)")
+                              "'accel [g]' (or [m/s^2]), or give the unit: ",
+                              Fix("PATH, unit", "'g'", "g", "",
+                                  "hid.simulation.excitation.ground_motion",
+                                  flag="--set excitation.ground_motion_unit="))
     a = rows[:, j]
     if fs is not None:
         if not (isinstance(fs, int | float) and 0 < fs < np.inf):

@@ -128,6 +128,16 @@ FIELDS: dict[str, Field] = {
     "excitation.ground_motion": Field("source", "elcentro", "ground_motion", "elcentro, a "
                                       ".AT2 or .csv file, sine:f=1,a=0.5,T=10, square:..., "
                                       "multisine:f=0.5-20,a=0.5,T=20"),
+    "excitation.ground_motion_unit": Field("str", None, "ground_motion.unit", "the "
+                                           "acceleration unit of a .csv ground motion "
+                                           "whose header states none: g, m/s^2, cm/s^2, "
+                                           "gal"),
+    "excitation.ground_motion_fs": Field("float", None, "ground_motion.fs", "the sample "
+                                         "rate, Hz, of a .csv ground motion without time "
+                                         "column", (0, 1e7, True)),
+    "excitation.ground_motion_column": Field("str", None, "ground_motion.column", "the "
+                                             "acceleration column of a .csv ground motion: "
+                                             "its header name or its position from 1"),
     "excitation.scale": Field("float", 1.0, "run.scale", "factor on the ground motion",
                               (-1e3, 1e3, False)),
     "excitation.duration": Field("float", None, "run.duration", "simulate only this long, s"),

@@ -266,7 +266,7 @@ class TestPlan:
                                                 "force") if v[f"limits.{q}"] is not None}
         return {"params": v["actuator.params"], "design": v["controller.design"],
                 "structure": v["structure.file"],
-                "ground_motion": v["excitation.ground_motion"],
+                "ground_motion": self._ground_motion(),
                 "specimen": v["specimen.kind"], "gains": Gains(**g),
                 "actuator": ActuatorOptions(**a),
                 "run": RunOptions(dt=v["structure.dt"], duration=v["excitation.duration"],
@@ -278,6 +278,24 @@ class TestPlan:
                 "transfer": self._transfer(), "allow_unstable": v["controller.allow_unstable"],
                 "reference": v["excitation.reference"], "measured": v["excitation.measured"],
                 "limits": limits or None}
+
+    def _ground_motion(self):
+        """The ground motion spec; a .csv record read with the plan's unit, sample rate
+        and column when one of them is given."""
+        v = self.values
+        spec = v["excitation.ground_motion"]
+        how = {k: v[f"excitation.ground_motion_{k}"] for k in ("unit", "fs", "column")}
+        if all(x is None for x in how.values()):
+            return spec
+        given = [f"excitation.ground_motion_{k}" for k, x in how.items() if x is not None]
+        if spec is None or not Path(spec).is_file() or Path(spec).suffix.lower() == ".at2":
+            raise SimulationError(f"{self.source}: {', '.join(given)} apply to a .csv "
+                                  "record only; give ",
+                                  Fix("excitation.ground_motion", "RECORD.csv", text=""),
+                                  f" (it is {spec!r}) or leave them out")
+        from hid.simulation.excitation import read_record
+
+        return read_record(spec, **how)
 
     def _transfer(self):
         from hid.simulation.options import TransferOptions
