@@ -25,6 +25,7 @@ class InputFile:
     path: Path
     kind: str
     notes: list[str] = field(default_factory=list)
+    mapping: Any = None   #: a data file's column roles and sample rate (hid.read's)
 
 
 def _toml_schema(p: Path) -> str:
@@ -113,12 +114,14 @@ def check_inputs(prov: dict[str, Any], referrer: Path) -> tuple[list[Path], list
     return found, warnings
 
 
-def read_data(path: Path):
-    """Read any supported data file (or session MCAP) into a Session."""
+def read_data(path: Path, mapping: Any = None):
+    """Read any supported data file (or session MCAP) into a Session; ``mapping`` as
+    :func:`hid.io.readers.read` takes it (the roles, units and sample rate a file does
+    not state)."""
     from hid.data.recording import Session
     from hid.io.readers import read
 
-    got = read(path)
+    got = read(path, mapping=mapping)
     if isinstance(got, Session):
         return got
     from hid.data.recording import FRF

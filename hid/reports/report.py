@@ -25,7 +25,7 @@ from hid.version import __version__
 
 def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False,
            progress: Callable[[float, str], None] | None = None,
-           jobs: int | None = None) -> Path:
+           jobs: int | None = None, mapping: Any = None, fs: float | None = None) -> Path:
     """Write a report of ``inputs`` to ``output`` (.html or .pdf); returns the path.
 
     Parameters
@@ -46,6 +46,13 @@ def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False
     jobs
         Processes that draw the figures (:func:`hid.reports.prerender.render_figures`);
         None for the ``HID_JOBS`` environment variable, else the usable cores.
+    mapping
+        How the data files given are read (:func:`hid.io.readers.read`'s ``mapping``:
+        ``["V1=stimulus:V"]``, a dict, a TOML file; with ``fs``, a file without time
+        column); None reads the roles and units the files state. The data a parameter
+        file lists are read as its fit read them.
+    fs
+        The sample rate in Hz of data files without time column (as :func:`hid.read`).
 
     Returns
     -------
@@ -60,9 +67,12 @@ def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False
     if not inputs:
         raise DataFormatError("no inputs: pass params.toml, design.toml, run.mcap or data files")
     check_output(output, force)
+    from hid.io.columnmap import as_mapping
+
+    mapping = as_mapping(mapping, fs)   # a bad item is refused before anything is read
     say = progress or (lambda fraction, text="": None)
     say(0.0, "reading the inputs")
-    doc = build_document(inputs)
+    doc = build_document(inputs, mapping)
 
     def drawn(done: int, total: int) -> None:
         say(min(DRAW_TO, DRAW_FROM + (DRAW_TO - DRAW_FROM) * done / max(total, 1)),
@@ -92,13 +102,15 @@ def new_document(title: str, inputs: Sequence[Any]) -> Document:
                                   ("written", datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))])
 
 
-def build_document(inputs: Sequence[Any]) -> Document:
+def build_document(inputs: Sequence[Any], mapping: Any = None) -> Document:
     """Classify the inputs and add one section per result and per parameter, design, run
-    and data file."""
+    and data file (the data files read with ``mapping``)."""
     from hid.io.fileio import as_path
 
     files = [classify(as_path(p, "inputs", "a file path or a FitResult, DesignResult or "
                               "SimulationResult")) for p in inputs if not is_result(p)]
+    for f in files:
+        f.mapping = mapping if f.kind == "data" else None
     doc = new_document("hid report", inputs)
     for r in (p for p in inputs if is_result(p)):
         doc.sections.append(result_section(r))
@@ -126,7 +138,7 @@ def build_document(inputs: Sequence[Any]) -> Document:
 def _data_section(sec: Section, f: InputFile) -> None:
     from hid.reports.data_section import add_data
 
-    session = read_data(f.path)
+    session = read_data(f.path, f.mapping)
     add_data(sec, session.recordings, session.frfs)
     if session.frfs:
         from hid.reports.fig_frf import figure_names, frf_figure, frf_title
@@ -224,7 +236,8 @@ def _measured_closed_loops(files: list[InputFile]) -> list:
     for f in files:
         if f.kind == "data":
             try:
-                out += [frf for frf in read_data(f.path).frfs if is_closed_loop(frf)]
+                out += [frf for frf in read_data(f.path, f.mapping).frfs
+                        if is_closed_loop(frf)]
             except DataFormatError:
                 continue        # reported in the file's own data section
     return out

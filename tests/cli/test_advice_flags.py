@@ -26,11 +26,12 @@ ROOT = Path(hid.__file__).resolve().parent
 FLAG = re.compile(r"(?<![\w-])--[a-z][a-z0-9-]*|(?<![\w-])-o\b")
 FIELDS = ("argument", "value", "flag_value", "text", "command", "sep", "flag")
 #: the commands that read recordings with hid.read and name --map / --fs in their advice
-READING = ("info", "ingest", "fit")
+READING = ("info", "ingest", "fit", "report")
 #: reading commands whose --map / --fs wiring belongs to another helper's module
-NOT_YET = {"simulate": "cmd_simulate.py (plan-file helper): --measured/--reference/"
-                       "--ground-motion readers need --map/--fs",
-           "report": "cmd_report.py reads the input files of a parameter file's provenance"}
+#: (the ground motion's unit, sample rate and column are plan fields, --set
+#: excitation.ground_motion_unit=g; hid simulate takes no new flags)
+NOT_YET = {"simulate": "cmd_simulate.py: the --measured/--reference recording readers' "
+                       "--map/--fs advice has no plan field yet"}
 runner = CliRunner()
 
 
