@@ -82,6 +82,12 @@ def test_without_the_unit_the_advice_is_one_line_and_it_works(record, params, tm
     run = hid.read(out)
     assert "hid.plan" in run.metadata
     assert run.metadata["hid.plan"]["plan"]["excitation"]["ground_motion_unit"] == "g"
+    again = tmp_path / "again.mcap"                  # the recorded plan reruns exactly
+    r = runner.invoke(app, ["simulate", str(out), "--replay", "-o", str(again)])
+    assert r.exit_code == 0, r.output
+    for a, b in zip(run.recordings, hid.read(again).recordings, strict=True):
+        for x, y in zip(a.channels, b.channels, strict=True):
+            assert np.array_equal(x.data, y.data), f"{a.name}/{x.name}"
 
 
 def test_from_python_the_advice_names_the_python_argument(record):
