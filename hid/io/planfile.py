@@ -205,8 +205,7 @@ def check_value(key: str, value: Any, where: str) -> Any:
         Naming ``where``, what was given, and what is allowed.
     """
     if key not in FIELDS:
-        raise SchemaError(f"{where}: unknown plan key {key!r}; the keys of {SCHEMA} are "
-                          f"{', '.join(FIELDS)}")
+        raise SchemaError(f"{where}: unknown plan key {key!r}{_near(key)}")
     f = FIELDS[key]
     if value is None:
         return None
@@ -277,12 +276,20 @@ def from_document(doc: Mapping[str, Any], where: str, base: Path) -> dict[str, A
             items = [(name, value)]
         for key, v in items:
             if key not in FIELDS:
-                near = [k for k in FIELDS if k.rpartition(".")[2] == key.rpartition(".")[2]]
-                hint = f"; did you mean {near[0]}?" if near else \
-                    f"; the keys are {', '.join(FIELDS)}"
-                raise SchemaError(f"{where}: unknown key {key!r}{hint}")
+                raise SchemaError(f"{where}: unknown key {key!r}{_near(key)}")
             flat[key] = _resolve(key, check_value(key, v, f"{where}: {key}"), base)
     return flat
+
+
+def _near(key: str) -> str:
+    """'; did you mean K?' for the plan key nearest a misspelt one (the same name in
+    another section, else the closest spelling), else the list of every key."""
+    import difflib
+
+    near = [k for k in FIELDS if k.rpartition(".")[2] == key.rpartition(".")[2]]
+    near = near or difflib.get_close_matches(key, list(FIELDS), n=1, cutoff=0.75)
+    return (f"; did you mean {near[0]}?" if near
+            else f"; the keys of {SCHEMA} are {', '.join(FIELDS)}")
 
 
 def read_plan(path: str | os.PathLike) -> dict[str, Any]:

@@ -235,3 +235,14 @@ def test_fixes_word_plan_fields_only_for_hid_simulate():
     assert exc.cli_message(FLAGS) == (
         "x; --k-i K_I or --allow-unstable or --no-converters or hid design --structure FILE "
         "or --max-steps N")
+
+
+@pytest.mark.parametrize("key, near", [("controller.kpp", "controller.kp"),
+                                       ("realism.kp", "controller.kp"),
+                                       ("limits.stroak", "limits.stroke")])
+def test_a_misspelt_key_names_the_nearest_one(key, near):
+    from hid.errors import SchemaError
+    from hid.io.planfile import check_value
+
+    with pytest.raises(SchemaError, match=f"did you mean {near}"):
+        check_value(key, 1.0, f"--set {key}")
