@@ -17,17 +17,20 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 
-def jsonable(obj: Any) -> Any:
+def jsonable(obj: Any, text: Callable[[str], str] = str) -> Any:
     """``obj`` with every value a plain JSON value (see the module doc for the choices).
 
     Parameters
     ----------
     obj : object
         A result's dictionary (or any value in one).
+    text : callable, default str
+        How a ``str`` subclass (an :class:`~hid.errors.Advice`) becomes text: its Python
+        wording by default; the command line passes its own (the flags' wording).
 
     Returns
     -------
@@ -38,28 +41,28 @@ def jsonable(obj: Any) -> Any:
     if obj is None or type(obj) in (bool, str):
         return obj
     if isinstance(obj, str):   # Advice and other str subclasses: their text
-        return str(obj)
+        return text(obj)
     if isinstance(obj, int):
         return int(obj)
     if isinstance(obj, float):
         return float(obj) if math.isfinite(obj) else None
     if isinstance(obj, complex):
-        return {"re": jsonable(obj.real), "im": jsonable(obj.imag)}
+        return {"re": jsonable(obj.real, text), "im": jsonable(obj.imag, text)}
     if isinstance(obj, Mapping):
-        return {str(k): jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v, text) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
+        return [jsonable(v, text) for v in obj]
     if isinstance(obj, set | frozenset):
-        return [jsonable(v) for v in sorted(obj, key=str)]
+        return [jsonable(v, text) for v in sorted(obj, key=str)]
     if isinstance(obj, os.PathLike):
         return os.fspath(obj)
     np = sys.modules.get("numpy")
     if np is not None:
         if isinstance(obj, np.ndarray):
-            return jsonable(obj.tolist())
+            return jsonable(obj.tolist(), text)
         if isinstance(obj, np.generic):
-            return jsonable(obj.item())
+            return jsonable(obj.item(), text)
     to_dict = getattr(obj, "to_dict", None)
     if callable(to_dict):
-        return jsonable(to_dict())
+        return jsonable(to_dict(), text)
     return str(obj)

@@ -20,7 +20,7 @@ from typing import Any
 import typer
 
 from hid import interrupt
-from hid.errors import Advice, HidError, HidNote, cli_wording, cli_words
+from hid.errors import HidError, HidNote, cli_wording, cli_words
 from hid.io.fileio import check_output  # noqa: F401 - the commands import it from here
 
 EXIT_BAD_INPUT = 2
@@ -158,29 +158,11 @@ def _one_line(exc: BaseException | str) -> str:
     return " ".join(text.split()) or type(exc).__name__
 
 
-def _jsonable(obj: Any) -> Any:
-    np = sys.modules.get("numpy")  # numpy values can only exist if numpy was imported
-    if isinstance(obj, Advice):
-        return words(obj)
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if np is not None:
-        if isinstance(obj, np.ndarray):
-            return _jsonable(obj.tolist())
-        if isinstance(obj, np.generic):
-            return _jsonable(obj.item())
-    if isinstance(obj, complex):
-        return {"re": obj.real, "im": obj.imag}
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def print_json(obj: Any) -> None:
     """Print a result summary as JSON on stdout (NaN/inf become null)."""
-    sys.stdout.write(json.dumps(_jsonable(obj), indent=2) + "\n")
+    from hid.jsonsafe import jsonable
+
+    sys.stdout.write(json.dumps(jsonable(obj, words), indent=2) + "\n")
 
 
 @contextmanager
