@@ -33,6 +33,8 @@ class Fix:
     subscript: ``Fix("known", "['R']", "R", "", sep="")`` is ``known['R']``, ``--known R``.
     A field of an option object is named by its path, ``Fix("gains.k_i", "K_I")``, and
     worded as the flag of the field's name (``--k-i``) unless ``flags`` says otherwise.
+    ``items=("A", "B")`` are several values of a repeatable flag: ``--map A --map B``, or
+    ``--set KEY=A,B`` for a plan field.
     ``flag`` names a flag of the command being run that sets what ``command`` sets from
     Python: ``Fix("steps", "N", command="hid.limits.raised", flag="--max-steps")``. A
     command whose ``flags`` map an argument (or such a flag) to ``--set KEY=`` words it
@@ -46,6 +48,7 @@ class Fix:
     command: str = ""      #: the function (and CLI command) the argument belongs to
     sep: str = "="         #: between argument and value in Python (``""``: ``known['R']``)
     flag: str = ""         #: the flag of the command being run, where it is not the argument
+    items: tuple = ()      #: several values of a repeatable flag (``--map A --map B``)
 
     def python(self) -> str:
         call = f"{self.argument}{self.sep}{self.value}" if self.value else self.argument
@@ -65,6 +68,9 @@ class Fix:
         flag = flags.get(self.flag, self.flag) or mapped or \
             "--" + self.argument.rpartition(".")[2].replace("_", "-")
         value = self.flag_value
+        if self.items:   # a repeated flag, or one plan field of comma-separated items
+            value = ",".join(self.items) if flag.endswith("=") else \
+                f" {flag} ".join(self.items)
         if flag.endswith("="):   # a field of a plan file, set as --set KEY=VALUE
             value = value or self.value
             value = value.lower() if value in ("True", "False") else value

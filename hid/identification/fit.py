@@ -92,10 +92,8 @@ def fit(data, known: dict[str, Any] | None = None, band: tuple[float, float] | N
         electromagnetic.
     extended_coil : bool, default False
         Fit the L2R2 coil (the same as ``coil="L2R2"``).
-    n_starts : int, default 3
-        Number of starting points of the multi-start least squares.
-    max_nfev : int, default 400
-        Cap on function evaluations of each least-squares run.
+    n_starts, max_nfev : int, default 3 and 400
+        Starting points of the multi-start least squares; its cap on evaluations per run.
     strict : bool, default False
         Raise :class:`~hid.errors.IdentifiabilityError` if any parameter is not
         determined, instead of marking it unidentifiable.

@@ -46,8 +46,8 @@ FRF_ROLES = ROLES + ("voltage",)
 #: the argument (``--map`` on the command line)
 MAP = Fix("mapping", text="")
 #: an example of it
-EXAMPLE = Fix("mapping", "['V1=stimulus:V', 'V2=displacement:mm']",
-              "V1=stimulus:V --map V2=displacement:mm", "")
+EXAMPLE = Fix("mapping", "['V1=stimulus:V', 'V2=displacement:mm']", text="",
+              items=("V1=stimulus:V", "V2=displacement:mm"))
 
 
 def parse_map(items: list[str] | tuple[str, ...] | str) -> dict[str, Any]:

@@ -170,7 +170,7 @@ def _raise_unknown(head: CsvHead, names: list[str], unknown: list[str]) -> None:
     timed = any(_TIME.match(n) for n in names)
     which = (f"column '{unknown[0]}' has an unknown role" if len(unknown) == 1 else
              f"columns {', '.join(repr(c) for c in unknown)} have unknown roles")
-    fixes = [Fix("mapping", repr(items), " --map ".join(items), "")]
+    fixes = [Fix("mapping", repr(items), text="", items=tuple(items))]
     if not timed:
         fixes.append(Fix("fs", "HZ", text=""))
     raise UnitError(

@@ -155,7 +155,7 @@ def _role(meta: dict[str, Any], key: str, head: CsvHead) -> str:
                               f"{' and no '.join(repr(f'# {k}: <role>') for k in keys)} line; "
                               f"state the FRF's {' and '.join(keys)} role, one of: "
                               f"{', '.join(FRF_ROLES)} (add the line, or give ",
-                              Fix("mapping", repr(items), " --map ".join(items), ""), ")")
+                              Fix("mapping", repr(items), text="", items=tuple(items)), ")")
     role = str(meta.pop(key)).strip().lower()
     if role not in FRF_ROLES:
         raise UnitError(f"{head.path}: {key} role '{role}' is unknown; use one of: "

@@ -72,7 +72,7 @@ def example(names: dict[str, tuple[int, ...]]) -> Fix:
     last = var.rpartition(".")[2].lower()
     role = next((r for key, r in _GUESS if key in last), "ROLE:UNIT")
     items = [f"{spec}={role}"] + ([f"time={times[0]}"] if times else ["fs=HZ"])
-    return Fix("mapping", repr(items), " --map ".join(items), "")
+    return Fix("mapping", repr(items), text="", items=tuple(items))
 
 
 # -- loading ----------------------------------------------------------------------------

@@ -148,6 +148,11 @@ FIELDS: dict[str, Field] = {
                                   "sine:..., chirp:a=...,f=1-50,T=20 or a recording file"),
     "excitation.measured": Field("path", None, "measured", "with reference: a recorded lab "
                                  "response to compare with"),
+    "excitation.map": Field("str", None, "mapping", "roles and units of the reference or "
+                            "measured file's columns it does not name: COLUMN=ROLE:UNIT, "
+                            "comma-separated (V1=displacement:mm,V2=skip)"),
+    "excitation.fs": Field("float", None, "fs", "the sample rate, Hz, of a reference or "
+                           "measured file without a time column", (0, 1e7, True)),
     "realism.noise_x": Field("float", 0.0, "noise.x", "displacement sensor noise std, m",
                              (None, 1.0, False)),
     "realism.noise_f": Field("float", 0.0, "noise.F", "load-cell noise std, N",

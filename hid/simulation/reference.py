@@ -157,16 +157,18 @@ def reference(spec: Any, dt: float) -> Reference:
     return from_file(s, dt)
 
 
-def displacement_channel(path: str | Path, command: bool):
+def displacement_channel(path: str | Path, command: bool, mapping: Any = None,
+                         fs: float | None = None):
     """(time, displacement) of a recording file: the command channel (named command /
-    reference) when ``command``, else the response (any other displacement channel)."""
+    reference) when ``command``, else the response (any other displacement channel);
+    ``mapping`` and ``fs`` as :func:`hid.io.readers.read` takes them."""
     from hid.io.readers import read
 
     p = Path(path)
     if not p.exists():
         raise DataFormatError(f"{p}: no such file; give square:a=...,f=...,T=..., sine:..., "
                               "chirp:... or a recording with a displacement channel")
-    session = read(p)
+    session = read(p, mapping=mapping, fs=fs)
     for rec in session.recordings:
         disp = [c for c in rec.channels if c.role == "displacement"]
         named = [c for c in disp if c.name.lower() in COMMAND_NAMES]
@@ -178,9 +180,11 @@ def displacement_channel(path: str | Path, command: bool):
                           "a column like 'displacement [mm]' beside 'time [s]'")
 
 
-def from_file(path: str | Path, dt: float) -> Reference:
-    """The command of a recording file, interpolated linearly onto the step ``dt``."""
-    t, r = displacement_channel(path, command=True)
+def from_file(path: str | Path, dt: float, mapping: Any = None,
+              fs: float | None = None) -> Reference:
+    """The command of a recording file, interpolated linearly onto the step ``dt``
+    (``mapping`` and ``fs`` as :func:`hid.io.readers.read` takes them)."""
+    t, r = displacement_channel(path, command=True, mapping=mapping, fs=fs)
     return _on_grid(t, r, dt, "file", str(path))
 
 

@@ -191,90 +191,57 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
         The identified electromagnetic actuator (a set, a fit result or its parameter
         file); required unless ``transfer`` is given (then it must be None).
     design : str, os.PathLike, DesignResult, DesignGains or dict, optional
-        A design file, a :class:`~hid.design.design.DesignResult` (in memory), or its
-        gains (:class:`~hid.simulation.designinput.DesignGains` or a dict of its
-        fields); a design flagged UNSTABLE raises unless ``allow_unstable``. None: Kp
-        is half the largest gain that keeps the sampled actuator loop stable (warned).
+        A design file, a :class:`~hid.design.design.DesignResult` or its gains; a design
+        flagged UNSTABLE raises unless ``allow_unstable``. None: Kp is half the largest
+        gain that keeps the sampled actuator loop stable (warned).
     structure : Structure or str or os.PathLike, optional
-        The structure or structure file; None for the thesis's 3-DOF chain (Fig 7.1).
+        The structure or its file; None for the thesis's 3-DOF chain (Fig 7.1).
     ground_motion : str, GroundMotion or tuple, default "elcentro"
         ``"elcentro"``, a .AT2/.csv path, ``"sine:..."``, ``"square:..."``,
-        ``"multisine:..."``, a GroundMotion, or samples in memory ``(accel, dt)`` /
-        ``(accel, dt, unit)`` (m/s^2 without a unit; :mod:`hid.simulation.motion_arg`).
-    gains : Gains or dict, optional
-        The controller's scheme, kp, I-modification k_i and PID gains; None (or a field
-        left None) takes the design's.
-    actuator : ActuatorOptions or dict, optional
-        ``"model"`` or ``"ideal"`` actuator, its delay, voltage limit and the command's
-        extrapolation; None for the identified actuator as it is.
-    run : RunOptions or dict, optional
-        Step, duration, scale, integrator (alpha, rho), the kernel and the divergence
-        check; None for the defaults (dt 1e-3 s, the whole record, caa).
-    noise : SensorNoise or dict, optional
-        Displacement and load-cell noise and their seed; None for none (seed 0).
+        ``"multisine:..."``, a GroundMotion or ``(accel, dt[, unit])`` in memory
+        (m/s^2 without a unit; :mod:`hid.simulation.motion_arg`).
+    gains, actuator, run, noise : Gains, ActuatorOptions, RunOptions, SensorNoise or dict
+        The controller's scheme and gains (None fields take the design's); the actuator
+        model, delay, voltage limit and extrapolation; step, duration, scale, integrator
+        and kernel (default dt 1e-3 s, the whole record, caa); sensor noise and its seed.
+        None for the defaults (:mod:`hid.simulation.options`).
     specimen : str or specimen object, optional
-        ``"spring"`` (the default for None), ``"msd"``, ``"stiffening"``,
-        ``"contact"``, ``"friction"``, or a specimen object; the stiffness is the
-        structure's physical spring.
+        ``"spring"`` (None), ``"msd"``, ``"stiffening"``, ``"contact"``, ``"friction"``
+        or any registered specimen; its stiffness is the structure's physical spring.
     specimen_options : dict, optional
-        Options of a named specimen (e.g. ``m``, ``c`` for msd; ``x_ref``; ``gap``;
-        ``F_c``, ``v_s``, ``c``; SI); None for defaults.
+        A named specimen's options (``m``, ``c``; ``x_ref``; ``gap``; ``F_c``...; SI).
     transfer : TransferOptions, dict, str, os.PathLike or TransferSystem, optional
         Run the structure through a linear transfer system instead
-        (:func:`hid.simulation.simulate_transfer.simulate_transfer`); a file, a
-        TransferSystem or ``"ideal"`` alone stands for ``TransferOptions(system=...)``.
-        The options of the electromagnetic path are then refused. None for the
-        electromagnetic path.
-    allow_unstable : bool, default False
-        Run a design flagged UNSTABLE instead of raising
-        :class:`~hid.errors.SimulationError`.
-    on_warning : callable, optional
-        ``on_warning(msg)`` called with each warning as soon as it arises, so problems
-        found while setting up (an integrator unstable at the chosen Omega, resampling)
-        are reported before the run starts; all warnings are also in
-        ``result.warnings``.
-    progress : callable, optional
-        ``progress(fraction)`` called as the runs advance (fraction 0..1: the purely
-        numerical reference run first, then the hybrid run); None for silence.
-    reference : str, os.PathLike, Reference or tuple, optional
-        Tracking mode: the actuator alone (no structure) follows this commanded
-        displacement (``square:a=...,f=...,T=...``, ``sine:``, ``chirp:``, a file or
-        ``(r, dt[, unit])``; see :func:`hid.simulation.tracking.simulate_tracking`); None
-        for the hybrid test.
+        (:func:`hid.simulation.simulate_transfer.simulate_transfer`); a file, a system or
+        ``"ideal"`` alone means ``TransferOptions(system=...)``. None: electromagnetic.
+    allow_unstable, on_warning, progress : bool (default False), callable (optional)
+        Run a design flagged UNSTABLE instead of raising; ``on_warning(msg)`` as each
+        warning arises (all are in ``result.warnings``); ``progress(fraction)``, 0..1.
+    reference, measured : optional
+        Tracking mode (:func:`hid.simulation.tracking.simulate_tracking`): the actuator
+        alone follows ``reference`` (``square:a=...,f=...,T=...``, ``sine:``, ``chirp:``,
+        a file or ``(r, dt[, unit])``), compared with a recorded ``measured`` response
+        (a file or ``(t, x)``). None for the hybrid test.
     limits : HardwareLimits or dict, optional
         Hardware limits (current, voltage, stroke, velocity, force; SI) over the
         parameter file's ``[limits]``; each one passed is listed (LIMIT).
-    measured : str, os.PathLike or (t, x), optional
-        Tracking mode: a recorded lab response to compare the prediction with.
 
     Returns
     -------
     SimulationResult or TransferResult
-        The histories, configuration and verdict (a TransferResult with ``transfer``);
-        a run that diverged or whose loop is unstable has ``stable`` False and a
-        message starting with UNSTABLE.
+        The histories, configuration and verdict; a run that diverged or whose loop is
+        unstable has ``stable`` False and a message starting with UNSTABLE.
     """
     gains = as_options(Gains, gains, "gains")
     act_opts = as_options(ActuatorOptions, actuator, "actuator")
     run = as_options(RunOptions, run, "run")
     noise = as_options(SensorNoise, noise, "noise")
     if transfer is not None:
-        from hid.simulation.simulate_transfer import dispatch
-
-        for name, val in (("reference", reference), ("limits", limits),
-                          ("measured", measured)):
-            if val is not None:
-                raise SimulationError(f"{name}: applies to the electromagnetic actuator (a "
-                                      "parameter file); a transfer system takes none")
-
-        if not isinstance(transfer, TransferOptions | dict):
-            transfer = TransferOptions(transfer)
-        return dispatch(params, as_options(TransferOptions, transfer, "transfer"),
-                        design=design, structure=structure, ground_motion=ground_motion,
-                        gains=gains, actuator=act_opts, run=run, noise=noise,
-                        specimen=specimen, specimen_options=specimen_options,
-                        allow_unstable=allow_unstable, on_warning=on_warning,
-                        progress=progress)
+        return _transfer_run(params, transfer, (reference, limits, measured), design=design,
+                             structure=structure, ground_motion=ground_motion, gains=gains,
+                             actuator=act_opts, run=run, noise=noise, specimen=specimen,
+                             specimen_options=specimen_options, allow_unstable=allow_unstable,
+                             on_warning=on_warning, progress=progress)
     if params is None:
         raise SimulationError("params: give a parameter file (the electromagnetic actuator) "
                               "or ", Fix("transfer", "FILE", text=""),
@@ -288,6 +255,19 @@ def simulate(params=None, design=None, structure=None, ground_motion="elcentro",
     return _simulate_em(params, design, structure, ground_motion, gains, act_opts, run, noise,
                         specimen, specimen_options, allow_unstable, on_warning, progress,
                         limits)
+
+
+def _transfer_run(params, transfer, em_only: tuple, **kw):
+    """The transfer-system path; ``em_only`` (reference, limits, measured) must be None."""
+    from hid.simulation.simulate_transfer import dispatch
+
+    for name, val in zip(("reference", "limits", "measured"), em_only, strict=True):
+        if val is not None:
+            raise SimulationError(f"{name}: applies to the electromagnetic actuator (a "
+                                  "parameter file); a transfer system takes none")
+    if not isinstance(transfer, TransferOptions | dict):
+        transfer = TransferOptions(transfer)
+    return dispatch(params, as_options(TransferOptions, transfer, "transfer"), **kw)
 
 
 def _simulate_em(params, design, structure, ground_motion, gains: Gains,

@@ -276,8 +276,30 @@ class TestPlan:
                 "noise": SensorNoise(x=v["realism.noise_x"], F=v["realism.noise_f"],
                                      seed=v["seed"]),
                 "transfer": self._transfer(), "allow_unstable": v["controller.allow_unstable"],
-                "reference": v["excitation.reference"], "measured": v["excitation.measured"],
-                "limits": limits or None}
+                **self._tracking_files(), "limits": limits or None}
+
+    def _tracking_files(self) -> dict[str, Any]:
+        """``reference`` and ``measured``: a recording file read with the plan's column
+        map and sample rate when either is given (else passed on as it is)."""
+        v = self.values
+        ref, meas = v["excitation.reference"], v["excitation.measured"]
+        mapping, fs = v["excitation.map"], v["excitation.fs"]
+        if mapping is None and fs is None:
+            return {"reference": ref, "measured": meas}
+        from hid.simulation.reference import KEYS, displacement_channel, from_file
+
+        ref_file = ref is not None and str(ref).partition(":")[0] not in KEYS
+        if not ref_file and meas is None:
+            raise SimulationError(f"{self.source}: excitation.map and excitation.fs apply to "
+                                  "a reference or measured recording file; give ",
+                                  Fix("excitation.measured", "FILE", text=""),
+                                  " or leave them out")
+        how = {"mapping": None if mapping is None else
+               [m.strip() for m in mapping.split(",") if m.strip()], "fs": fs}
+        dt = 1e-3 if v["structure.dt"] is None else v["structure.dt"]
+        return {"reference": from_file(ref, dt, **how) if ref_file else ref,
+                "measured": None if meas is None else
+                displacement_channel(meas, command=False, **how)}
 
     def _ground_motion(self):
         """The ground motion spec; a .csv record read with the plan's unit, sample rate

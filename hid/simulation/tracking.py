@@ -151,9 +151,8 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
                       limits: HardwareLimits | dict | None = None, measured=None,
                       allow_unstable: bool = False, on_warning=None,
                       saturate: bool = True) -> TrackingResult:
-    """Run a tracking test in software: the actuator alone following ``reference_spec``.
-
-    :func:`hid.simulation.simulate.simulate` calls this when given a ``reference``.
+    """Run a tracking test in software: the actuator alone following ``reference_spec``
+    (what :func:`hid.simulation.simulate.simulate` calls when given a ``reference``).
 
     Parameters
     ----------
@@ -176,10 +175,8 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
         Hardware limits; they override the parameter file's ``[limits]``.
     measured : str, os.PathLike or (t, x), optional
         A recorded lab response to compare the prediction with.
-    allow_unstable : bool, default False
-        Run a design flagged UNSTABLE.
-    on_warning : callable, optional
-        ``on_warning(msg)`` for each warning as it arises.
+    allow_unstable, on_warning : bool (default False), callable (optional)
+        Run a design flagged UNSTABLE; ``on_warning(msg)`` for each warning as it arises.
     saturate : bool, default True
         Saturate the amplifier at its limits; False checks the limits only (a plan,
         :func:`hid.simulation.plan.check_plan`).

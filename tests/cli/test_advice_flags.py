@@ -24,14 +24,9 @@ from hid.errors import Fix
 
 ROOT = Path(hid.__file__).resolve().parent
 FLAG = re.compile(r"(?<![\w-])--[a-z][a-z0-9-]*|(?<![\w-])-o\b")
-FIELDS = ("argument", "value", "flag_value", "text", "command", "sep", "flag")
+FIELDS = ("argument", "value", "flag_value", "text", "command", "sep", "flag", "items")
 #: the commands that read recordings with hid.read and name --map / --fs in their advice
 READING = ("info", "ingest", "fit", "report")
-#: reading commands whose --map / --fs wiring belongs to another helper's module
-#: (the ground motion's unit, sample rate and column are plan fields, --set
-#: excitation.ground_motion_unit=g; hid simulate takes no new flags)
-NOT_YET = {"simulate": "cmd_simulate.py: the --measured/--reference recording readers' "
-                       "--map/--fs advice has no plan field yet"}
 runner = CliRunner()
 
 
@@ -69,6 +64,10 @@ def _fix_sites() -> list[tuple[str, int, Fix]]:
                        for k in ("argument", "command", "flag")):
                 continue
             vals = {k: (v.value if isinstance(v, ast.Constant) else "X") for k, v in given.items()}
+            if "items" in given:   # a literal tuple of values, else one placeholder
+                it = given["items"]
+                vals["items"] = tuple(e.value for e in it.elts) if isinstance(it, ast.Tuple) \
+                    and all(isinstance(e, ast.Constant) for e in it.elts) else ("X",)
             sites.append((str(f.relative_to(ROOT)), node.lineno, Fix(**vals)))
     return sites
 
@@ -121,13 +120,23 @@ READER_FLAGS = sorted({flag for module, _, fx in SITES if module in _reader_modu
                        for flag in _flags(fx.cli(FLAGS))})
 
 
-@pytest.mark.parametrize("command", [*READING, *NOT_YET])
+@pytest.mark.parametrize("command", READING)
 def test_every_reading_command_accepts_the_readers_advice(command):
-    if command in NOT_YET:
-        pytest.xfail(NOT_YET[command])
     assert {"--map", "--fs"} <= set(READER_FLAGS)
     missing = [f for f in READER_FLAGS if f not in OPTIONS[command]]
     assert not missing, f"hid {command} is told to use {missing} by the readers"
+
+
+def test_simulate_words_the_readers_advice_as_plan_fields():
+    """hid simulate reads --reference / measured recordings; the readers' --map / --fs
+    advice is worded there as the plan fields excitation.map / excitation.fs."""
+    from hid.cli.cmd_simulate import sim_flags
+
+    words = [fx.cli(sim_flags()) for module, _, fx in SITES if module in _reader_modules()]
+    assert any("--set excitation.map=" in w for w in words)
+    assert any("--set excitation.fs=" in w for w in words)
+    for w in words:
+        assert all(f in OPTIONS["simulate"] for f in _flags(w)), w
 
 
 def _cli_strings() -> list[tuple[str, int, str]]:

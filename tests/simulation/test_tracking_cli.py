@@ -92,3 +92,34 @@ def test_bad_limits_are_one_line_errors(files, tmp_path):
     r = runner.invoke(app, ["simulate", str(p), "--reference", SQUARE,
                             "-o", str(tmp_path / "y.mcap")])
     assert r.exit_code == 2 and "amps" in r.stderr and "current" in r.stderr
+
+
+def test_a_reference_file_in_the_labs_own_columns_follows_the_advice(files, tmp_path):
+    """A reference CSV whose displacement column is 'V1' (no role, no unit): the error
+    names the column and a --set that hid simulate accepts; following it runs the test
+    on the file's numbers (mm), the same as the header naming them."""
+    p, d = files
+    t = np.arange(0, 4, 1e-3)
+    r_mm = np.where((t % 4) < 2, 1.0, 0.0)
+    raw = tmp_path / "ref_raw.csv"
+    raw.write_text("time [s],V1\n" + "".join(f"{a:.4f},{b:.6f}\n" for a, b in zip(t, r_mm)))
+    named = tmp_path / "ref_named.csv"
+    named.write_text("time [s],displacement [mm]\n"
+                     + "".join(f"{a:.4f},{b:.6f}\n" for a, b in zip(t, r_mm)))
+    base = ["simulate", str(p), "--design", str(d), "--json", "--force"]
+    bad = runner.invoke(app, [*base, "-o", str(tmp_path / "bad.mcap"), "--reference", str(raw)])
+    assert bad.exit_code != 0 and "Traceback" not in bad.stderr
+    line = bad.stderr.strip().splitlines()[-1]
+    assert "V1" in line and "--set excitation.map=V1=" in line, line
+    advice = line[line.index("--set excitation.map="):].split()[1]
+    fixed = advice.rstrip(".;,").replace("ROLE:UNIT", "displacement:mm")
+    fixed = fixed.replace("stimulus:V", "displacement:mm")
+    ok = runner.invoke(app, [*base, "-o", str(tmp_path / "ok.mcap"), "--reference", str(raw),
+                             "--set", fixed])
+    assert ok.exit_code == 0, ok.stderr
+    ref = runner.invoke(app, [*base, "-o", str(tmp_path / "ref.mcap"), "--reference",
+                              str(named)])
+    assert ref.exit_code == 0, ref.stderr
+    a, b = json.loads(ok.stdout)["tracking"], json.loads(ref.stdout)["tracking"]
+    assert a["steady_state_ratio"] == pytest.approx(b["steady_state_ratio"], rel=1e-12)
+    assert a["overshoot_pct"] == pytest.approx(b["overshoot_pct"], rel=1e-12)
