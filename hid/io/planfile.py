@@ -25,7 +25,8 @@ A plan names everything a run needs, so a lab can version, review and rerun it::
     [excitation]
     ground_motion = "elcentro"   # or a .AT2/.csv file, sine:..., ...; or reference = WAVE
                                  # a .csv record: ground_motion_unit = "g" if its header
-                                 # states none, ground_motion_fs, ground_motion_column
+                                 # states none, ground_motion_fs, ground_motion_column;
+                                 # map = "V1=displacement:mm", fs: a reference/measured file
     scale = 1.0
 
     [realism]                    # sensor noise; the transfer-system lab's converters, delay
