@@ -107,7 +107,7 @@ def distribution(ps: ParameterSet) -> ParameterDistribution:
         raise DesignError("no parameter has an uncertainty to draw from: the parameter file "
                           "gives no std (and no [covariance]); use the parameter file "
                           "of a fit, or add std = ... to the parameters you doubt",
-                          fix=Fix("monte_carlo", "0", text="or leave out"))
+                          fix=Fix("monte_carlo", text="or leave out"))
     w = np.linalg.eigvalsh(cov)
     if np.min(w) < -1e-9 * max(np.max(np.abs(w)), 1e-300):
         raise DesignError(f"the covariance of {', '.join(names)} is not positive "

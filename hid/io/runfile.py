@@ -69,6 +69,8 @@ def to_session(res) -> Session:
                               metadata={"kind": "purely numerical solution (ideal actuator)"}))
     recs += getattr(res, "extra_recordings", list)()   # a tracking run's lab recording
     meta = {k: v for k, v in res.summary().items() if k != "config"}
+    if getattr(res, "monte_carlo", None) is not None:   # the rehearsal over the draws
+        meta["monte_carlo"] = res.monte_carlo
     session_meta = {"hid.simulation": meta}
     if getattr(res, "plan", None) is not None:   # the test plan it ran (hid simulate)
         session_meta["hid.plan"] = res.plan

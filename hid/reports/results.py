@@ -114,6 +114,13 @@ def _design_monte_carlo(sec: Section, result: Any, recordings: list | None) -> N
     add_design(sec, result.design)
 
 
+def _simulation_monte_carlo(sec: Section, result: Any, recordings: list | None) -> None:
+    from hid.reports.sim_mc_section import add_simulation_monte_carlo
+
+    add_simulation_monte_carlo(sec, result)
+    _run(sec, result.nominal, recordings)
+
+
 def _run(sec: Section, result: Any, recordings: list | None) -> None:
     from hid.reports.sim_section import add_run, from_result
 
@@ -140,6 +147,8 @@ register("hid.design.monte_carlo", "DesignMonteCarlo",
          "Controller design over the fit's uncertainty", _design_monte_carlo)
 register("hid.simulation.common", "SimulationResult", "Hybrid simulation", _run)
 register("hid.simulation.simulate_transfer", "TransferResult", "Hybrid simulation", _run)
+register("hid.simulation.monte_carlo", "SimulationMonteCarlo",
+         "Hybrid simulation over the fit's uncertainty", _simulation_monte_carlo)
 register("hid.simulation.tracking_result", "TrackingResult", "Tracking simulation",
          _tracking)
 register("hid.simulation.sampled_bounds", "BoundsTable",

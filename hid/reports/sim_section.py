@@ -253,6 +253,11 @@ def add_run_file(sec: Section, path: Path) -> None:
 
         add_tracking(sec, from_tracking_session(session))
         return
+    mc = session.metadata.get("hid.simulation", {}).get("monte_carlo")
+    if mc:
+        from hid.reports.sim_mc_section import add_summary
+
+        add_summary(sec, mc)
     add_run(sec, from_session(session, str(path)))
 
 

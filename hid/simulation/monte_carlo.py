@@ -214,6 +214,11 @@ class SimulationMonteCarlo(Result):
         out["monte_carlo"] = self.monte_carlo_summary()
         return out
 
+    def write(self, path, force: bool = False, csv_dir=None):
+        """Write the nominal run with this ``monte_carlo`` summary in its metadata."""
+        self.nominal.monte_carlo = self.monte_carlo_summary()
+        return self.nominal.write(path, force=force, csv_dir=csv_dir)
+
 
 def simulate_monte_carlo(params, n: int, seed: int = 0, scheduler: str | None = None,
                          progress: Callable[[int, int], None] | None = None,

@@ -411,6 +411,7 @@ def simulate_plan(plan: TestPlan | str | os.PathLike, *,
                                        v["monte_carlo.scheduler"], draw_progress,
                                        on_warning=on_warning, **args)
             res = out.nominal
+            res.monte_carlo = out.monte_carlo_summary()   # written into the run file
     res.plan = record
     return out
 

@@ -91,6 +91,35 @@ def test_cli_json(tmp_path):
     assert (tmp_path / "run.mcap").exists()
     if m["n_unstable"]:
         assert "UNSTABLE in" in res.stderr
+    # the run file carries the rehearsal's verdict, and its report shows it
+    from hid.io.mcap import read_session
+
+    stored = read_session(tmp_path / "run.mcap").metadata["hid.simulation"]["monte_carlo"]
+    assert stored["p_unstable"] == m["p_unstable"] and stored["n_valid"] == m["n_valid"]
+    out = tmp_path / "run.html"
+    rep = runner.invoke(app, ["report", str(tmp_path / "run.mcap"), "-o", str(out)])
+    assert rep.exit_code == 0, rep.stderr
+    html = out.read_text()
+    assert "P(unstable)" in html and "first-order" in html
+    assert ("UNSTABLE in" in html) == (m["n_unstable"] > 0)
+
+
+def test_report_of_the_rehearsal_histograms_and_boundary(mc):
+    """Each histogram holds every finite draw of its quantity; the boundary plot puts the
+    draws at their parameters, stable and UNSTABLE apart; the verdict is in the text."""
+    figs = mc.figures()
+    assert {"mc-run-histogram", "mc-run-boundary"} <= set(figs)
+    keys = [k for k, q in mc.quantities.items() if q.count and len(q.samples)]
+    for ax, k in zip(figs["mc-run-histogram"].axes, keys, strict=True):
+        n = int(np.sum(np.isfinite(mc.quantities[k].samples)))
+        assert sum(p.get_height() for p in ax.patches) == n, k
+    stable, bad = figs["mc-run-boundary"].axes[0].lines[:2]
+    rows = mc.sample
+    assert len(bad.get_xdata()) == int(np.sum(mc.sample_unstable)) > 0
+    assert len(stable.get_xdata()) + len(bad.get_xdata()) == len(rows)
+    # L (the most spread relative to its value: 8 % against 4 %) is the x axis
+    np.testing.assert_array_equal(np.sort(bad.get_xdata()),
+                                  np.sort(rows[mc.sample_unstable, 1]))
 
 
 def test_transfer_system_is_refused():

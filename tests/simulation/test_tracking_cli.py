@@ -102,12 +102,13 @@ def test_a_reference_file_in_the_labs_own_columns_follows_the_advice(files, tmp_
     t = np.arange(0, 4, 1e-3)
     r_mm = np.where((t % 4) < 2, 1.0, 0.0)
     raw = tmp_path / "ref_raw.csv"
-    raw.write_text("time [s],V1\n" + "".join(f"{a:.4f},{b:.6f}\n" for a, b in zip(t, r_mm)))
+    rows = "".join(f"{a:.4f},{b:.6f}\n" for a, b in zip(t, r_mm, strict=True))
+    raw.write_text("time [s],V1\n" + rows)
     named = tmp_path / "ref_named.csv"
-    named.write_text("time [s],displacement [mm]\n"
-                     + "".join(f"{a:.4f},{b:.6f}\n" for a, b in zip(t, r_mm)))
+    named.write_text("time [s],displacement [mm]\n" + rows)
     base = ["simulate", str(p), "--design", str(d), "--json", "--force"]
-    bad = runner.invoke(app, [*base, "-o", str(tmp_path / "bad.mcap"), "--reference", str(raw)])
+    bad = runner.invoke(app, [*base, "-o", str(tmp_path / "bad.mcap"), "--reference",
+                              str(raw)])
     assert bad.exit_code != 0 and "Traceback" not in bad.stderr
     line = bad.stderr.strip().splitlines()[-1]
     assert "V1" in line and "--set excitation.map=V1=" in line, line
