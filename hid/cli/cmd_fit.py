@@ -77,8 +77,7 @@ def command(
 ) -> None:
     from hid.cli import plant_fit
     from hid.cli.common import progress_bar
-    from hid.cli.ts_table import print_loudspeaker
-    from hid.identification.domain_view import check_units, domain_summary, is_loudspeaker
+    from hid.identification.domain_view import check_units
     from hid.identification.fit import fit
     from hid.identification.second_order_fit import check_plant
     from hid.units import parse_quantity
@@ -90,6 +89,12 @@ def command(
                                                                        "--added-mass").items()}
     rng = parse_range(band, "--band", positive=True) if band else None
     if check_plant(plant) != "actuator":
+        _refuse_actuator_options(plant, {
+            "--added-mass": bool(added_mass), "--params": params_in is not None,
+            "--actuator": actuator is not None, "--extended-coil": extended_coil,
+            "--coil": coil != "auto", "--creep/--no-creep": creep is not None,
+            "--fit-delays/--no-fit-delays": fit_delays is not None, "--sd": sd is not None,
+            "--strict": strict, "--units": units != "lab"})
         return plant_fit.run(plant, data, output, rng, readopts.mapping(mapping, fs), kn,
                             as_json, force)
     if actuator and actuator not in ("electromagnetic", "hydraulic"):
@@ -104,6 +109,14 @@ def command(
                      fit_delays=fit_delays, sd=area,
                      progress=update)
     result.write(output, force)
+    _show(result, output, as_json, units)
+
+
+def _show(result, output: Path, as_json: bool, units: str) -> None:
+    """The fit's problems, then its JSON, T/S table or parameter table."""
+    from hid.cli.ts_table import print_loudspeaker
+    from hid.identification.domain_view import domain_summary, is_loudspeaker
+
     for p in result.problems:
         warn(p)
     if as_json:
@@ -125,6 +138,16 @@ def _mass(name: str, value: str) -> float:
         raise SchemaError(f"--added-mass {name}={value}: an added mass must be finite and "
                           ">= 0 (for example '8.017 g')")
     return kg
+
+
+def _refuse_actuator_options(plant: str, used: dict[str, bool]) -> None:
+    """Exit 2 with one line when options of the actuator model are given to another plant
+    (never ignore them silently)."""
+    given = [flag for flag, on in used.items() if on]
+    if given:
+        err(f"error: {', '.join(given)}: apply to the actuator model only, not to "
+            f"--plant {plant}; leave {'it' if len(given) == 1 else 'them'} out")
+        raise typer.Exit(2)
 
 
 def _known_value(name: str, value: str) -> float:

@@ -205,6 +205,21 @@ def test_cli_plant_option_and_help_state_each_models_scope():
     assert res.exit_code == 2 and "--known R" in text and "Traceback" not in text
 
 
+@pytest.mark.parametrize("extra", [["--added-mass", "x.csv=8 g"], ["--sd", "132 cm^2"],
+                                   ["--units", "si"], ["--coil", "L2R2"]])
+def test_cli_actuator_only_options_are_refused_not_ignored(tmp_path, extra):
+    t, y = decay_data(np.random.default_rng(6))
+    f = _csv(tmp_path / "ring.csv", ["time [s]", "displacement [m]"], np.c_[t, y],
+             {"stimulus": "decay", "mode": "current-off"})
+    out = tmp_path / "p.toml"
+    res = runner.invoke(app, ["fit", str(f), "-o", str(out), "--plant", "second-order",
+                              *extra])
+    lines = (res.stderr or res.stdout).strip().splitlines()
+    assert res.exit_code == 2 and len(lines) == 1, lines
+    assert extra[0] in lines[0] and "--plant second-order" in lines[0]
+    assert not out.exists()
+
+
 def test_model_foh_equals_scipy_cont2discrete():
     from hid.models.second_order import SecondOrderPlant
 
