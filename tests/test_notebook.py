@@ -19,6 +19,7 @@ import pickle
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -103,6 +104,21 @@ def _make(kind):
         from hid.simulation.vrths import run_benchmark
 
         return run_benchmark(1)
+    if kind in ("synth", "ingest", "info"):   # the data commands' results
+        import tempfile
+
+        from hid.datasets.info import info
+        from hid.datasets.ingest import ingest
+        from hid.datasets.synth import synth
+
+        d = Path(tempfile.mkdtemp(prefix="hid-notebook-"))
+        made = _CACHE.get("synth") or synth(EXAMPLE_PARAMS, d / "s.mcap",
+                                            csv_dir=d / "csv")
+        if kind == "synth":
+            return made
+        if kind == "ingest":
+            return ingest(made.csv_files[:2], d / "i.mcap")
+        return info(made.csv_files[:2])
     if kind == "decay":
         return _cached("fit").decays
     if kind == "params":
@@ -111,9 +127,10 @@ def _make(kind):
 
 
 _CACHE: dict[str, object] = {}
+EXAMPLE_PARAMS = Path(hid.__file__).parent / "datasets" / "examples" / "example_params.toml"
 KINDS = ("fit", "fit-impedance", "design", "simulation", "transfer", "tracking",
          "simulation-monte-carlo", "design-monte-carlo", "bounds", "vrths", "decay",
-         "params")
+         "params", "synth", "ingest", "info")
 
 
 def _cached(kind):

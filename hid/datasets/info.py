@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hid.data.recording import FRF, Recording, Session, plain
+from hid.display import Display
 from hid.errors import Advice
 
 
@@ -28,7 +29,7 @@ class FileInfo:
 
 
 @dataclass
-class InfoResult:
+class InfoResult(Display):
     """The result of :func:`info`: one :class:`FileInfo` per input file."""
 
     files: list[FileInfo] = field(default_factory=list)
@@ -41,6 +42,16 @@ class InfoResult:
     def summary(self) -> dict[str, Any]:
         """JSON-safe description of every file."""
         return {"files": [_file_summary(f) for f in self.files], "problems": self.problems}
+
+    def _shown(self) -> dict[str, Any]:
+        """What a notebook shows first: the counts and formats, then every file."""
+        d = self.to_dict()
+        head = {"files": len(self.files),
+                "recordings": sum(len(f["recordings"]) for f in d["files"]),
+                "frfs": sum(len(f["frfs"]) for f in d["files"]),
+                "formats": sorted({f["format"] for f in d["files"]}),
+                "problems": len(d["problems"])}
+        return {**head, "by_file": d["files"], "problem_texts": d["problems"]}
 
     def render_text(self, words: Callable[[str], str] = str) -> str:
         """A terminal rendering of :meth:`summary`.

@@ -16,13 +16,14 @@ from typing import Any
 
 from hid.data.recording import Session
 from hid.datasets.info import frf_summary, recording_summary
+from hid.display import Display
 from hid.errors import DataFormatError
 from hid.io.fileio import check_not_input, check_writable, sha256_file
 from hid.version import __version__
 
 
 @dataclass
-class IngestResult:
+class IngestResult(Display):
     """What :func:`ingest` wrote."""
 
     output: Path
@@ -43,6 +44,13 @@ class IngestResult:
                 "recordings": [recording_summary(r) for r in self.session.recordings],
                 "frfs": [frf_summary(q) for q in self.session.frfs],
                 "problems": self.problems}
+
+    def _shown(self) -> dict[str, Any]:
+        """What a notebook shows first: where it wrote and how much, then the details."""
+        d = self.to_dict()
+        return {"output": d["output"], "recordings": len(d["recordings"]),
+                "frfs": len(d["frfs"]), "inputs": len(self.provenance.get("inputs", [])),
+                "problems": len(d["problems"]), "details": d}
 
     def render_text(self) -> str:
         """A few lines for the terminal."""

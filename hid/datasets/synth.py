@@ -38,6 +38,7 @@ import numpy as np
 from hid.data.recording import FRF, Channel, Recording, Session
 from hid.datasets.multisine import Multisine, band_noise, log_sweep, odd_multisine
 from hid.datasets.synth_sim import freq_response, simulate_foh, simulate_nonlinear
+from hid.display import Display
 from hid.errors import SchemaError
 from hid.models.electromagnetic import EMActuator
 from hid.models.nonlinear import CoulombFriction
@@ -337,7 +338,7 @@ def synthesize(params: ParameterSet, plan: SynthPlan | None = None, seed: int = 
 
 
 @dataclass
-class SynthResult:
+class SynthResult(Display):
     """What :func:`synth` wrote."""
 
     params_path: Path
