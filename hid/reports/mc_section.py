@@ -45,18 +45,24 @@ def add_monte_carlo(sec: Section, mc) -> None:
 def histogram_figure(mc):
     """One histogram per limit present in the draws."""
     keys = [k for k in SHOWN if mc.limits[k].count and len(mc.limits[k].samples)]
-    fig = new_figure(2.6 * max(1, -(-len(keys) // 2)))
-    if not keys:
-        empty_note(fig.add_subplot(), "no limit was computed for the draws")
+    return histograms({f"{SHOWN[k]} [{mc.limits[k].unit}]": (
+        mc.limits[k].samples, mc.design.kp if mc.limits[k].unit == "V/m" else None)
+        for k in keys}, "no limit was computed for the draws")
+
+
+def histograms(panels: dict, empty: str):
+    """Two columns of histograms: label -> (samples, a value marked dashed or None);
+    ``empty`` is written when there is none."""
+    fig = new_figure(2.6 * max(1, -(-len(panels) // 2)))
+    if not panels:
+        empty_note(fig.add_subplot(), empty)
         return fig
-    for i, k in enumerate(keys):
-        ax = fig.add_subplot(-(-len(keys) // 2), 2, i + 1)
-        s = mc.limits[k]
-        x = s.samples[np.isfinite(s.samples)]
-        ax.hist(x, bins=BINS, color="#4477aa", alpha=0.85)
-        if s.unit == "V/m":
-            ax.axvline(mc.design.kp, color=C_WARN, ls="--", lw=1.2)
-        style_axes(ax, f"{SHOWN[k]} [{s.unit}]", "draws")
+    for i, (label, (samples, mark)) in enumerate(panels.items()):
+        ax = fig.add_subplot(-(-len(panels) // 2), 2, i + 1)
+        ax.hist(samples[np.isfinite(samples)], bins=BINS, color="#4477aa", alpha=0.85)
+        if mark is not None:
+            ax.axvline(mark, color=C_WARN, ls="--", lw=1.2)
+        style_axes(ax, label, "draws")
     return fig
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from hid.reports.document import Section
-from hid.reports.mc_section import BINS
+from hid.reports.mc_section import histograms
 from hid.reports.params_section import fmt
 from hid.reports.plots import C_WARN, empty_note, legend, new_figure, style_axes
 
@@ -89,21 +89,11 @@ def add_summary(sec: Section, d: dict) -> None:
 
 
 def histogram_figure(mc):
-    """One histogram per quantity with samples (the spectral radius included)."""
-    keys = [k for k, s in mc.quantities.items() if s.count and len(s.samples)]
-    fig = new_figure(2.6 * max(1, -(-len(keys) // 2)))
-    if not keys:
-        empty_note(fig.add_subplot(), "no rehearsal finished")
-        return fig
-    for i, k in enumerate(keys):
-        ax = fig.add_subplot(-(-len(keys) // 2), 2, i + 1)
-        s = mc.quantities[k]
-        x = s.samples[np.isfinite(s.samples)]
-        ax.hist(x, bins=BINS, color="#4477aa", alpha=0.85)
-        if k == "spectral_radius":
-            ax.axvline(1.0, color=C_WARN, ls="--", lw=1.2)
-        style_axes(ax, f"{_label(k)} [{s.unit}]", "draws")
-    return fig
+    """One histogram per quantity with samples (the spectral radius marked at 1)."""
+    q = {k: s for k, s in mc.quantities.items() if s.count and len(s.samples)}
+    return histograms({f"{_label(k)} [{s.unit}]": (s.samples, 1.0 if k == "spectral_radius"
+                                                    else None) for k, s in q.items()},
+                      "no rehearsal finished")
 
 
 def boundary_figure(mc):
