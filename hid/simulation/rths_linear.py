@@ -5,7 +5,8 @@ is linear: its sample is the map of :func:`hid.simulation.rths_stability.loop_st
 :func:`hid.simulation.loop.linear_map` and run by :func:`hid.simulation.hybrid.run_lti` (the same
 fast path as the electromagnetic loop's). :func:`run_transfer` takes it when the loop is linear and
 stable and its response stays below :data:`~hid.simulation.rths_loop.DIVERGED`; otherwise (and
-always with converters) the modal per-sample loop runs, which also finds where a run diverged.
+always with converters) the compiled per-sample engine :mod:`hid.simulation.transfer_engine`
+runs, which also finds where a run diverged.
 """
 
 from __future__ import annotations
@@ -14,8 +15,9 @@ import numpy as np
 
 from hid.simulation.hybrid import run_lti
 from hid.simulation.loop_linear import linear_map, spectral_radius
-from hid.simulation.rths_loop import DIVERGED, LoopResult, LoopSetup, run_loop
+from hid.simulation.rths_loop import DIVERGED, LoopResult, LoopSetup
 from hid.simulation.rths_stability import REGISTERS, loop_step
+from hid.simulation.transfer_engine import run_loop
 
 
 def run_linear(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,

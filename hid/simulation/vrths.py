@@ -272,7 +272,7 @@ def run_cases_batch(models: list[CaseModel], controller: TFController | list[TFC
                     refs: list[np.ndarray]) -> list[CaseRun]:
     """Many plants (any cases): one batched loop, or one loop each for a few plants.
     ``controller``: one for all, or one per model."""
-    from hid.simulation.rths_batch import run_loop_batch
+    from hid.simulation.transfer_engine import run_loop_batch
 
     ctrls = controller if isinstance(controller, list) else [controller] * len(models)
     preps = [_prepare(m, c, ag, defn, realism, sd)
