@@ -11,7 +11,14 @@ timed inside the process after a warm-up run (numba compilation and imports excl
 * vRTHS benchmark case 1, sample controller, the whole padded record (168 674 samples):
   ``vrths.run_case`` with full realism (the modal per-sample loop) and without converters
   (the new code's linear fast path);
-* a tracking test (square wave, 8 s at 1e-3 s): ``simulate`` with ``reference``.
+* a tracking test (square wave, 8 s at 1e-3 s): ``simulate`` with ``reference``;
+* a batch of 24 perturbed plants of case 1 (the robustness study's batch path), 20 s of the
+  record, full realism: ``vrths.run_cases_batch``;
+* a transfer-system run (simulate_transfer, servo-hydraulic transfer file, 8 s).
+
+``python benchmarks/bench_loop.py [--old REV] [CASE ...]``: ``--old`` measures against
+another commit (the commit before the transfer loop's compiled engine, for the second
+step of the merge); each case records the commit it was measured against.
 
 Steps/s = loop samples / CPU time of the process (the machine is shared: CPU time excludes
 the time other jobs held the cores; the wall-time ratio is recorded beside it). BLAS pinned
@@ -73,6 +80,28 @@ def run():
     V.run_case(model, ctrl, ag, defn, V.Realism(converters=False), 0, ref)
     return len(ag)
 """,
+    "vrths_batch24": """
+from hid.simulation import vrths as V
+defn = V.load_definition()
+ctrl = V.read_controller(V.SAMPLE_CONTROLLER)
+ag, _ = V.prepare_ground_motion(None, 0.4, 1 / 4096, 5.0)
+ag = ag[:4096 * 20]
+models = [V.CaseModel.build(defn, 1, d) for d in V.perturbations(defn, 24, seed=4)]
+refs = [m.reference_response(ag) for m in models]
+def run():
+    V.run_cases_batch(models, ctrl, ag, defn, V.Realism(), list(range(24)), refs)
+    return 24 * len(ag)
+""",
+    "transfer_sample": """
+from pathlib import Path
+from hid.simulation import vrths as V
+from hid.simulation.simulate_transfer import simulate_transfer
+B = Path(V.__file__).resolve().parent.parent / "datasets" / "benchmarks" / "vrths"
+def run():
+    r = simulate_transfer(B / "transfer_servohydraulic.toml", V.SAMPLE_CONTROLLER,
+                          B / "structure_case1.toml", duration=8.0)
+    return len(r.t)
+""",
     "tracking": """
 from hid.models.params import thesis_parameters
 from hid.simulation.simulate import simulate
@@ -92,9 +121,9 @@ print(n, time.perf_counter() - t0, time.process_time() - c0)
 """
 
 
-def _old_tree(tmp: Path) -> Path:
+def _old_tree(tmp: Path, commit: str) -> Path:
     """The old commit's hid/ unpacked into tmp."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_COMMIT, "hid"],
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "hid"],
                              check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
     return tmp
@@ -109,7 +138,7 @@ def _time(tree: Path, case: str) -> tuple[int, float, float]:
     return int(n), float(wall), float(cpu)
 
 
-def bench(case: str, old: Path) -> dict:
+def bench(case: str, old: Path, old_commit: str) -> dict:
     wall = {"old": float("inf"), "new": float("inf")}
     cpu = dict(wall)
     n = 0
@@ -117,38 +146,42 @@ def bench(case: str, old: Path) -> dict:
         for name, tree in (("old", old), ("new", ROOT)):
             n, w, c = _time(tree, case)
             wall[name], cpu[name] = min(wall[name], w), min(cpu[name], c)
-    return {"samples": n, "old_wall_s": wall["old"], "new_wall_s": wall["new"],
+    return {"old_commit": old_commit, "samples": n, "old_wall_s": wall["old"],
+            "new_wall_s": wall["new"],
             "old_cpu_s": cpu["old"], "new_cpu_s": cpu["new"],
             "old_steps_per_cpu_s": n / cpu["old"], "new_steps_per_cpu_s": n / cpu["new"],
             "new_over_old_speed_cpu": cpu["old"] / cpu["new"],
             "new_over_old_speed_wall": wall["old"] / wall["new"]}
 
 
-def main(only: list[str]) -> None:
+def main(only: list[str], old_commit: str = OLD_COMMIT) -> None:
     """Every case, or re-run only the named ones (the others kept from loop.json)."""
     load0 = os.getloadavg()[0]
     results = {}
     if only and (OUT / "loop.json").exists():
         results = json.loads((OUT / "loop.json").read_text())["cases"]
     with tempfile.TemporaryDirectory() as tmp:
-        old = _old_tree(Path(tmp))
-        results.update({case: bench(case, old) for case in (only or CASE_CODE)})
+        old = _old_tree(Path(tmp), old_commit)
+        results.update({case: bench(case, old, old_commit) for case in (only or CASE_CODE)})
     load1 = os.getloadavg()[0]
     out = {"old_commit": OLD_COMMIT, "repeats": REPEATS, "cases": results,
            "load_average_before_after": [load0, load1], "cores": os.cpu_count(),
            "python": sys.version.split()[0], "machine": platform.machine()}
     OUT.mkdir(exist_ok=True)
     (OUT / "loop.json").write_text(json.dumps(out, indent=1) + "\n")
-    rows = "\n".join(f"| {c} | {r['samples']} | {r['old_steps_per_cpu_s']:.4g} | "
+    rows = "\n".join(f"| {c} | {r.get('old_commit', OLD_COMMIT)} | {r['samples']} | "
+                     f"{r['old_steps_per_cpu_s']:.4g} | "
                      f"{r['new_steps_per_cpu_s']:.4g} | {r['new_over_old_speed_cpu']:.3f} | "
                      f"{r['new_over_old_speed_wall']:.3f} |" for c, r in results.items())
     md = f"""# bench_loop
 
-The one loop (issue 20) beside the two it replaced (commit {OLD_COMMIT}), each case in a
-fresh interpreter of each tree in turn, best of {REPEATS}, after a warm-up run.
+The one loop (issue 20) beside the code it replaced (the old commit of each row: {OLD_COMMIT}
+has the two separate loops; a62a99c the transfer loop's generated modal loop and numpy batch,
+before the compiled engine), each case in a fresh interpreter of each tree in turn, best of
+{REPEATS}, after a warm-up run.
 
-| case | samples | old steps/CPU s | new steps/CPU s | new / old (CPU) | new / old (wall) |
-| --- | --- | --- | --- | --- | --- |
+| case | old | samples | old steps/CPU s | new steps/CPU s | new/old (CPU) | new/old (wall) |
+| --- | --- | --- | --- | --- | --- | --- |
 {rows}
 
 Load average before/after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores shared with
@@ -159,4 +192,10 @@ other jobs; BLAS pinned to one thread.
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    args = sys.argv[1:]
+    rev = OLD_COMMIT
+    if "--old" in args:
+        i = args.index("--old")
+        rev = args[i + 1]
+        args = args[:i] + args[i + 2:]
+    main(args, rev)

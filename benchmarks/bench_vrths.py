@@ -28,7 +28,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from hid.simulation import vrths as V  # noqa: E402
-from hid.simulation.rths_loop import run_loop  # noqa: E402
+from hid.simulation.transfer_engine import run_loop  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "results"
 

@@ -7,8 +7,9 @@ stepping form, and the loop's one stability analysis.
   ideal one): the flat-state step of :class:`hid.simulation.hybrid.HybridLoop` (target from
   the predictor, force fed back into the corrector of the same step);
 * a substructure integrated by RK4 with a state-space transfer system and a designed
-  controller: the modal loop of :mod:`hid.simulation.rths_loop` (a
-  :class:`~hid.simulation.rths_loop.LoopSetup`; the force fed back ``delay_samples`` late);
+  controller: a :class:`~hid.simulation.rths_loop.LoopSetup` (the force fed back
+  ``delay_samples`` late), run by the compiled engine of
+  :mod:`hid.simulation.transfer_engine`;
 * no substructure (a tracking test) with the electromagnetic actuator: a
   :class:`TrackingLoop` (the actuator discretised with the specimen folded in, and the
   controller), run by :func:`hid.simulation.tracking.run_tracking`.
@@ -16,10 +17,11 @@ stepping form, and the loop's one stability analysis.
 The linear fast path is one for all of them: the blocked LTI kernel
 :func:`hid.simulation.hybrid.run_lti` runs the electromagnetic loop with a linear specimen
 and, through :func:`hid.simulation.rths_linear.run_transfer`, the transfer-system loop
-without converters. The per-step engines are still two: the flat-state step (compiled by
-numba in :mod:`hid.simulation.compiled`) for the Newmark-family loop, and the generated
-modal loop of :mod:`hid.simulation.rths_loop` (batched in :mod:`hid.simulation.rths_batch`)
-for converters and quantisation.
+without converters. The per-step kernels are two, both compiled by numba: the flat-state
+step of :class:`~hid.simulation.hybrid.HybridLoop` (:mod:`hid.simulation.compiled`) for the
+Newmark-family loop with the electromagnetic actuator, and the modal step of
+:mod:`hid.simulation.transfer_engine` for the RK4 loop with a state-space transfer system,
+converters and quantisation (single runs and batches alike).
 
 Stability is one analysis for all of them: the loop without noise, converters and
 saturation is a linear map ``z' = A z + B w`` of its flat state, read off the loop's own

@@ -1,7 +1,7 @@
 """The linear map of a loop step, and its spectral radius: the ground floor of the one
 stability analysis (:mod:`hid.simulation.loop`).
 
-Every loop of hid (:class:`~hid.simulation.hybrid.HybridLoop`, the modal loop of
+Every loop of hid (:class:`~hid.simulation.hybrid.HybridLoop`, the transfer loop of
 :mod:`hid.simulation.rths_loop`, the actuator's own sampled loop) is, without noise,
 converters and saturation, a linear map ``z' = A z + B w`` of its flat state.
 :func:`linear_map` reads (A, B) off the loop's own step applied to unit vectors, so there

@@ -9,10 +9,12 @@ One sample k of the loop (h = 1 / rate)::
     plant   <- ZOH step with u~
     numerical substructure <- RK4 step with fe_in = fe~ delayed by m + alpha samples
 
-Every block is linear, so it runs in its modal form: each mode is a first-order complex
-recursion ``w <- lam w + input``. A conjugate pair needs one of its two modes. The
-per-sample loop is generated as straight-line Python for the blocks' mode counts
-(:func:`_loop_source`): a 41 s record at 4096 Hz takes well under a second.
+This module holds the loop as data: its blocks (:class:`DiscreteSS`, their modal form
+:func:`modal`), the converters, the :class:`LoopSetup` that
+:func:`hid.simulation.loop.assemble` builds from a loop description, and the
+:class:`LoopResult` of a run. The compiled engine :mod:`hid.simulation.transfer_engine`
+runs it (one run or a batch), :mod:`hid.simulation.rths_stability` analyses it and
+:mod:`hid.simulation.rths_linear` is its linear fast path.
 
 The ground-acceleration share of the target is linear and open-loop, so it is computed
 beforehand (:func:`numerical_ag_response`) and added inside the loop.
@@ -108,100 +110,6 @@ class LoopSetup:
     delay_samples: float = 1.0  # fe_in = fe~ delayed by this (integer + fraction)
 
 
-def _block_code(name: str, lam: np.ndarray, c: np.ndarray, inp: str,
-                consts: dict) -> tuple[list[str], list[str], list[str]]:
-    """Init lines, output expressions (one per output row) and update lines for a block.
-
-    Real modes use float arithmetic; of each conjugate pair only the mode with positive
-    imaginary part is kept (its weight doubled, real part taken).
-    """
-    init, update = [], []
-    terms: list[list[str]] = [[] for _ in range(c.shape[0])]
-    for i, li in enumerate(lam):
-        if li.imag < -1e-13 * abs(li):
-            continue
-        v = f"{name}{i}"
-        real = abs(li.imag) <= 1e-13 * abs(li)
-        consts[f"L{v}"] = float(li.real) if real else complex(li)
-        init.append(f"{v} = 0.0" if real else f"{v} = 0j")
-        update.append(f"{v} = L{v} * {v} + {inp}")
-        for j in range(c.shape[0]):
-            cj = c[j, i] if real else 2 * c[j, i]
-            if real:
-                consts[f"C{v}_{j}"] = float(cj.real)
-                terms[j].append(f"C{v}_{j} * {v}")
-            else:
-                consts[f"C{v}_{j}"] = complex(cj)
-                terms[j].append(f"(C{v}_{j} * {v}).real")
-    return init, [" + ".join(t) if t else "0.0" for t in terms], update
-
-
-def _converter_lines(var: str, scale: str, conv: Converters | None, consts: dict) -> list[str]:
-    """``var`` (SI) -> volts -> saturate -> quantise -> SI, as in-place statements."""
-    if conv is None:
-        return []
-    lines = [f"v = {var} * I{scale}"]
-    if conv.saturate:
-        consts["VHI"], consts["VLO"] = conv.range_v, -conv.range_v
-        lines.append("v = VHI if v > VHI else (VLO if v < VLO else v)")
-    if conv.quantise:
-        consts["QI"], consts["Q"] = 1.0 / conv.lsb, conv.lsb
-        lines.append("v = ((v * QI + 0.5) // 1.0) * Q")
-    lines.append(f"{var} = v * {scale}")
-    return lines
-
-
-def _loop_source(s: LoopSetup, consts: dict) -> str:
-    """Python source of the per-sample loop for this setup's mode counts."""
-    lp, cp = modal(s.plant)
-    ln, cn = modal(DiscreteSS(s.numerical.A, s.numerical.B, s.numerical.C[:1],
-                              s.numerical.D[:1]))
-    blocks = [("P", s.pre, "d"), ("B", s.feedback, "e")]
-    if s.feedforward is not None:
-        blocks.append(("F", s.feedforward, "r"))
-    init, upd_ctrl, outs = [], [], {}
-    pi, pout, pupd = _block_code("pl", lp, cp, "uc", consts)
-    ni, nout, nupd = _block_code("nu", ln, cn, "fin", consts)
-    init += pi + ni
-    for name, b, inp in blocks:
-        lam, c = modal(b)
-        bi, bout, bupd = _block_code("k" + name.lower(), lam, c, inp, consts)
-        consts[f"D{name}"] = float(b.D[0, 0])
-        init += bi
-        outs[name] = f"D{name} * {inp} + " + bout[0]
-        upd_ctrl += bupd
-    consts["SX"], consts["ISX"] = s.disp_v, 1.0 / s.disp_v
-    consts["SF"], consts["ISF"] = s.force_v, 1.0 / s.force_v
-    m = int(np.floor(s.delay_samples + 1e-12))
-    alpha = s.delay_samples - m
-    consts["A0"], consts["A1"] = 1.0 - alpha, alpha
-    consts["DOFF"] = m + 1
-    fin = "A0 * FH[k + 1]" + (" + A1 * FH[k]" if alpha > 1e-12 else "")
-    L = ["def _run(n, xag, nx, nf, XMM, DT, UC, FH, DIVERGED, CHECK):"]
-    L += ["    " + x for x in init]
-    L += ["    for k0 in range(0, n, CHECK):",
-          "        for k in range(k0, min(n, k0 + CHECK)):",
-          f"            xm = {pout[0]}",
-          "            xmm = xm + nx[k]",
-          f"            fem = {pout[1]} + nf[k]"]
-    ind = "            "
-    L += [ind + x for x in _converter_lines("xmm", "SX", s.converters, consts)]
-    L += [ind + x for x in _converter_lines("fem", "SF", s.converters, consts)]
-    L += [ind + f"d = xag[k] + {nout[0]}",
-          ind + f"r = {outs['P']}",
-          ind + "e = r - xmm",
-          ind + f"uc = {outs['B']}" + (f" + {outs['F']}" if "F" in outs else "")]
-    L += [ind + x for x in _converter_lines("uc", "SX", s.converters, consts)]
-    L += [ind + x for x in upd_ctrl + pupd]
-    L += [ind + "FH[k + DOFF] = fem", ind + f"fin = {fin}"]
-    L += [ind + x for x in nupd]
-    L += [ind + "XMM[k] = xmm", ind + "DT[k] = d", ind + "UC[k] = uc",
-          "        if not (-DIVERGED < xm < DIVERGED):",
-          "            return k",
-          "    return n"]
-    return "\n".join(L)
-
-
 @dataclass
 class LoopResult:
     """Time histories of one loop run (SI); ``stopped_at`` < n means it diverged."""
@@ -216,38 +124,6 @@ class LoopResult:
     @property
     def diverged(self) -> bool:
         return self.stopped_at < len(self.xm_meas)
-
-
-def run_loop(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,
-             noise_f: np.ndarray | None = None) -> LoopResult:
-    """Run the loop over ``len(xag1)`` samples; xag1 is the target's ground-motion share."""
-    n = len(xag1)
-    consts: dict = {}
-    src = _loop_source(s, consts)
-    ns: dict = dict(consts)
-    exec(compile(src, "<rths-loop>", "exec"), ns)  # noqa: S102 - generated from numbers only
-    zeros = [0.0] * n
-    nx = zeros if noise_x is None else np.asarray(noise_x, float).tolist()
-    nf = zeros if noise_f is None else np.asarray(noise_f, float).tolist()
-    bufs = [[0.0] * n for _ in range(3)]
-    m1 = int(np.floor(s.delay_samples + 1e-12)) + 1
-    FH = [0.0] * (n + m1)
-    with np.errstate(all="ignore"):
-        try:
-            stop = ns["_run"](n, np.asarray(xag1, float).tolist(), nx, nf, *bufs, FH,
-                              DIVERGED, CHECK_EVERY)
-        except (OverflowError, ZeroDivisionError):
-            stop = 0
-    XMM, DT, UC = (np.asarray(b) for b in bufs)
-    FHa = np.asarray(FH)
-    alpha = s.delay_samples - (m1 - 1)
-    fin = (1 - alpha) * FHa[1:n + 1] + alpha * FHa[:n]
-    FEM = FHa[m1:].copy()
-    stop = min(stop, n)
-    if stop < n:
-        for a in (XMM, FEM, DT, UC, fin):
-            a[stop:] = np.nan
-    return LoopResult(XMM, FEM, fin, DT, UC, stop)
 
 
 def numerical_ag_response(Phi: np.ndarray, G0: np.ndarray, Gm: np.ndarray, G1: np.ndarray,

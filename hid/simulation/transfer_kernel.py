@@ -1,8 +1,12 @@
 """The numba kernel of :mod:`hid.simulation.transfer_engine`: one sample of the
 transfer-system loop on its modal state, over a whole record (compiled once, cached on
-disk). The arithmetic is the modal loop's, term by term and in the same order (the
-designed controllers' loops amplify a change of rounding to 1e-6 of the peak, so the
-order is part of the result)."""
+disk).
+
+The arithmetic is that of the generated modal loop it replaced (issue 20), term by term
+and in the same order. The order is part of the result: a designed controller's
+feedforward carries internal terms ~1e6 times its output, so its loop turns a change of
+rounding into 5e-6 of the peak (a real-state form of the same loop was measured so).
+"""
 
 from __future__ import annotations
 

@@ -8,7 +8,8 @@ beside it under its own name, from :mod:`hid.simulation.rths_stability`.
 The definition (structure, cases, specimen, plant, uncertainty, converters, sensors,
 limits) is data: ``hid/datasets/benchmarks/vrths/benchmark.toml`` (provenance in
 ``PROVENANCE.md`` beside it). Physics comes from :mod:`hid.models.shear_building` and
-:mod:`hid.models.servohydraulic`; the loop from :mod:`hid.simulation.rths_loop`.
+:mod:`hid.models.servohydraulic`; the loop from :mod:`hid.simulation.rths_loop`, run by
+:mod:`hid.simulation.transfer_engine`.
 """
 
 from __future__ import annotations
@@ -49,7 +50,9 @@ SAMPLE_CONTROLLER = DATA / "sample_controller.toml"
 CASES = (1, 2, 3, 4)
 #: the controller argument that asks hid to design the tracking controller
 DESIGNED = "designed"
-#: from this many plants on, the batched loop is faster than one generated loop each
+#: from this many plants on, the runs go to the engine's batch without the linear fast path
+#: (the path the batched loop took before the compiled engine); fewer run one by one
+#: through run_transfer
 BATCH_FROM = 24
 
 

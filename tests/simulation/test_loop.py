@@ -157,7 +157,7 @@ LINEAR_PATH_RTOL = 5e-12
 
 def test_the_vrths_loop_without_converters_runs_on_the_linear_fast_path():
     from hid.simulation.rths_linear import run_linear, run_transfer
-    from hid.simulation.rths_loop import run_loop
+    from hid.simulation.transfer_engine import run_loop
 
     defn = V.load_definition()
     model = V.CaseModel.build(defn, 1)

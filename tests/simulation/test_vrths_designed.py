@@ -16,9 +16,9 @@ from typer.testing import CliRunner
 from hid.cli.main import app
 from hid.design.ccode import simulate_ss
 from hid.simulation import vrths as V
-from hid.simulation.rths_loop import run_loop
 from hid.simulation.rths_stability import loop_setup_radius
 from hid.simulation.tfcontroller import controller_from_dict
+from hid.simulation.transfer_engine import run_loop
 
 runner = CliRunner()
 DATA = V.DATA

@@ -12,16 +12,13 @@ import pytest
 from hid.errors import SchemaError
 from hid.simulation import rths_stability as S
 from hid.simulation import vrths as V
-from hid.simulation.rths_batch import run_loop_batch
-from hid.simulation.rths_loop import run_loop
 from hid.simulation.tfcontroller import controller_from_dict, read_controller
+from hid.simulation.transfer_engine import run_loop, run_loop_batch
 
 #: J of a perfect transfer system: RK4 at 4096 Hz against the exact (FOH) reference (%)
 PERFECT_J = 1e-6
 #: envelope growth over 6 s accepted as "marginal" at tau_cr (decay 0.88 at 0.97 tau_cr)
 MARGINAL = 0.02
-#: batched and single loops run the same arithmetic in a different order
-BATCH_RTOL = 1e-10
 
 
 @pytest.fixture(scope="module")
@@ -108,9 +105,10 @@ def test_batched_loop_equals_single_loop(setup1):
     batch = run_loop_batch(setups, xag.T, nx.T, nf.T)
     for i, s in enumerate(setups):
         one = run_loop(s, xag[:, i], nx[:, i], nf[:, i])
+        # a batch is the engine once per setup: the single runs, bit for bit
         for a, b in ((one.xm_meas, batch[i].xm_meas), (one.fe_in, batch[i].fe_in),
                      (one.command, batch[i].command)):
-            assert np.max(np.abs(a - b)) <= BATCH_RTOL * np.max(np.abs(a)) + 1e-15
+            np.testing.assert_array_equal(a, b)
 
 
 def test_tustin_and_zoh_blocks_match_python_control():
