@@ -186,6 +186,11 @@ before the compiled engine), each case in a fresh interpreter of each tree in tu
 
 Load average before/after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores shared with
 other jobs; BLAS pinned to one thread.
+
+Against a62a99c only the transfer loop's per-sample engine changed (the compiled engine of
+hid.simulation.transfer_engine for the generated modal loop and the numpy batch):
+vrths_case1, vrths_batch24 and transfer_sample run it; vrths_case1_no_converters runs the
+linear fast path, the same code in both trees, so its ratio is the machine's noise.
 """
     (OUT / "loop.md").write_text(md)
     print(md)
