@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hid.errors import SimulationError
 from hid.simulation.rths_loop import (
     CHECK_EVERY,
     DIVERGED,
@@ -90,7 +91,7 @@ class ModalLoop:
         m = int(np.floor(s.delay_samples + 1e-12))
         alpha = s.delay_samples - m
         c = s.converters
-        conv = c is not None and (c.saturate or c.quantise)
+        conv = c is not None      # the volts round trip even without saturation, as before
         cpar = np.array([1.0 / s.disp_v, s.disp_v, 1.0 / s.force_v, s.force_v,
                          c.range_v if c else 0.0, 1.0 / c.lsb if c else 0.0,
                          c.lsb if c else 0.0, float(bool(c and c.saturate)),
@@ -100,8 +101,14 @@ class ModalLoop:
                    conv, cpar)
 
 
-def _inputs(n: int, a: np.ndarray | None) -> np.ndarray:
-    return np.zeros(n) if a is None else np.ascontiguousarray(a, float)
+def _inputs(n: int, a: np.ndarray | None, name: str) -> np.ndarray:
+    if a is None:
+        return np.zeros(n)
+    a = np.ascontiguousarray(a, float)
+    if a.shape != (n,):
+        raise SimulationError(f"{name}: {a.shape} samples for a record of {n}; give one "
+                              f"value per sample")
+    return a
 
 
 def run_loop(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,
@@ -109,16 +116,19 @@ def run_loop(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,
     """Run the loop over ``len(xag1)`` samples (xag1: the target's ground-motion share)."""
     from hid.simulation.transfer_kernel import kernel
 
+    if not s.delay_samples >= 0.0:
+        raise SimulationError(f"delay_samples = {s.delay_samples}: the force can only be fed "
+                              f"back late (0 or more samples)")
     f = ModalLoop.of(s)
-    xag1 = np.ascontiguousarray(xag1, float)
+    xag1 = np.ascontiguousarray(xag1, float).ravel()
     n = len(xag1)
     out = [np.empty(n) for _ in range(5)]         # xm~, fe~, fe_in, d, u~
     S = len(f.lr)
     zr, zi, hist = np.zeros(S), np.zeros(S), np.zeros(f.m + 2)
+    nx, nf = _inputs(n, noise_x, "noise_x"), _inputs(n, noise_f, "noise_f")
     with np.errstate(all="ignore"):
         stop = int(kernel(zr, zi, hist, f.lr, f.li, f.cx, f.W, f.offs, f.dgain, f.ff, xag1,
-                          _inputs(n, noise_x), _inputs(n, noise_f), f.m, f.fpar, f.conv,
-                          f.cpar, DIVERGED, CHECK_EVERY, *out))
+                          nx, nf, f.m, f.fpar, f.conv, f.cpar, DIVERGED, CHECK_EVERY, *out))
     if stop < n:
         for a in out:
             a[stop:] = np.nan

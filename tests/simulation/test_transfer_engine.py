@@ -140,3 +140,13 @@ def test_a_batch_is_each_run_by_the_engine_even_for_unlike_setups(case1):
             np.testing.assert_array_equal(getattr(batch[i], c), getattr(one, c))
     ref = reference_loop(setups[2], xag[2], nx[2], nf[2])
     _compare(batch[2], ref)
+
+
+def test_bad_inputs_are_refused_with_the_argument_named(case1):
+    from hid.errors import SimulationError
+
+    p = _prepared(case1, V.Realism())
+    with pytest.raises(SimulationError, match="noise_f: .* one value per sample"):
+        run_loop(p.setup, p.x_ag[:, 0], p.noise_x, p.noise_f[:-1])
+    with pytest.raises(SimulationError, match="delay_samples = -1"):
+        run_loop(replace(p.setup, delay_samples=-1.0), p.x_ag[:, 0])
