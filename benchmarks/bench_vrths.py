@@ -5,7 +5,7 @@
   force delay): target < 1 s. Timed: the whole ``run_case`` (loop, numerical and
   reference responses, criteria) and the per-sample loop alone; best of 3.
 * all four cases, nominal plus 20 perturbed plants each (84 runs, the perturbed ones as
-  one batched loop), PSI for every plant: target < 30 s. One run.
+  one batch of the compiled engine), PSI for every plant: target < 30 s. One run.
 * the same 84 runs with hid's designed tracking controller (``--controller designed``,
   one design per case from its nominal plant), beside the sample controller's and the
   published Table 3 of Silva et al. (2020) (sample controller, El Centro, nominal plant).
