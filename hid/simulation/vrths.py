@@ -8,7 +8,8 @@ beside it under its own name, from :mod:`hid.simulation.rths_stability`.
 The definition (structure, cases, specimen, plant, uncertainty, converters, sensors,
 limits) is data: ``hid/datasets/benchmarks/vrths/benchmark.toml`` (provenance in
 ``PROVENANCE.md`` beside it). Physics comes from :mod:`hid.models.shear_building` and
-:mod:`hid.models.servohydraulic`; the loop from :mod:`hid.simulation.rths_loop`.
+:mod:`hid.models.servohydraulic`; the loop from :mod:`hid.simulation.rths_loop`, run by
+:mod:`hid.simulation.transfer_engine`.
 """
 
 from __future__ import annotations
@@ -49,7 +50,9 @@ SAMPLE_CONTROLLER = DATA / "sample_controller.toml"
 CASES = (1, 2, 3, 4)
 #: the controller argument that asks hid to design the tracking controller
 DESIGNED = "designed"
-#: from this many plants on, the batched loop is faster than one generated loop each
+#: from this many plants on, the runs go to the engine's batch without the linear fast path
+#: (the path the batched loop took before the compiled engine); fewer run one by one
+#: through run_transfer
 BATCH_FROM = 24
 
 
@@ -272,7 +275,7 @@ def run_cases_batch(models: list[CaseModel], controller: TFController | list[TFC
                     refs: list[np.ndarray]) -> list[CaseRun]:
     """Many plants (any cases): one batched loop, or one loop each for a few plants.
     ``controller``: one for all, or one per model."""
-    from hid.simulation.rths_batch import run_loop_batch
+    from hid.simulation.transfer_engine import run_loop_batch
 
     ctrls = controller if isinstance(controller, list) else [controller] * len(models)
     preps = [_prepare(m, c, ag, defn, realism, sd)
