@@ -168,6 +168,7 @@ def _table(result) -> None:
     for line in result.identifiability.explanations:
         typer.echo(f"identifiability: {words(line)}")
     _decay_lines(result)
+    _mode_lines(result)
     _models(result)
     if result.thiele_small is not None:
         _thiele_small(result.thiele_small)
@@ -184,6 +185,21 @@ def _decay_lines(result) -> None:
         typer.echo(f"decays ({n}{extra}) determine:")
         for label, value, std, unit in determined_rows(det):
             typer.echo(f"  {label:<10}{value:>14.6g}{std:>12.3g}  {unit}")
+
+
+def _mode_lines(result) -> None:
+    """Every mode a multi-mode record rang in, with 95 % intervals."""
+    modes = result.decays.modes()
+    if len(modes) < 2:
+        return
+    typer.echo(f"modes ({modes[0]['method']}, [95 % intervals]; mode 0 gives what the "
+               "decays determine):")
+    for m in modes:
+        (f_lo, f_hi), (z_lo, z_hi) = m["f_n_hz_95"], m["zeta_95"]
+        flag = "" if m["reliable"] else "  NOT RELIABLE (see warnings)"
+        typer.echo(f"  mode {m['mode']}: f_n {m['f_n_hz']:.6g} Hz [{f_lo:.6g}, {f_hi:.6g}]"
+                   f"  zeta {m['zeta']:.4g} [{z_lo:.4g}, {z_hi:.4g}]  amplitude "
+                   f"{m['amplitude_m']:.3g} m{flag}")
 
 
 def _models(result) -> None:

@@ -22,7 +22,9 @@ segment carries a warning and is left out of the mechanics. Every decay also car
 backbone (:mod:`~hid.identification.backbone`), the classic methods' second opinion
 (:mod:`~hid.identification.decay_opinion`) and, when its residuals are not noise-like,
 robust standard errors (:mod:`~hid.identification.decay_uncertainty`). A record ringing
-in several modes without a ``band`` has each mode analysed in its own band.
+in several modes without a ``band`` has every mode reported by one joint fit of their
+sum (matrix pencil and least squares, :mod:`~hid.identification.decay_modes`), each mode
+in its own band when that fails.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from hid.data.recording import Recording
 from hid.errors import Advice, DataFormatError
 from hid.identification import backbone as bb
 from hid.identification import damped_sine as ds
-from hid.identification import decay_opinion, release
+from hid.identification import decay_modes, decay_opinion, release
 from hid.identification import decay_uncertainty as du
 from hid.identification.decay_checks import (
     BAND,
@@ -342,26 +344,19 @@ def _banded(q: np.ndarray, sigma: float, band: tuple[float, float], ctx) -> Deca
 
 
 def _modes(q: np.ndarray, sigma: float, ctx, exc: DataFormatError | None):
-    """No single decay explains a record ringing in several modes: each mode in its own
-    band (between its neighbours), all reported; mode 0, the lowest, is the one the
-    mechanics use. Re-raises ``exc`` (None: returns None) for a record of one mode."""
+    """No single decay explains a record ringing in several modes: every mode by the joint
+    multi-mode fit (each in its own band if that fails), all reported; mode 0, the
+    lowest, is the one the mechanics use. Re-raises ``exc`` (None: returns None) for a
+    record of one mode."""
     rec, role, where, _ = ctx
     found = sorted(release.modes(q, rec.fs, ds.ORDER[role], sigma, MODE_SHARE))
     if len(found) < 2:
         if exc is not None:
             raise exc
         return None
-    out = DecayAnalysis()
-    for f_lo, f, f_hi in zip([0.0, *found[:-1]], found, [*found[1:], np.inf], strict=True):
-        band = (max(np.sqrt(f_lo * f), f / 1.3), min(np.sqrt(f * f_hi), 1.3 * f,
-                                                     0.44 * rec.fs))
-        try:
-            got = _banded(q, sigma, band, ctx).decays
-        except DataFormatError:
-            continue
-        for d in got:
-            d.mode = len({x.mode for x in out.decays})
-        out.decays += got
+    out = decay_modes.analyse_modes(q, sigma, ctx, found, build)
+    if not any(d.reliable for d in out.decays):
+        out = _per_band(q, sigma, ctx, found)
     if not any(d.reliable for d in out.decays):
         raise DataFormatError(
             f"{where}: no single free decay: the {role} rings in several modes "
@@ -377,6 +372,22 @@ def _modes(q: np.ndarray, sigma: float, ctx, exc: DataFormatError | None):
             d.notes.append(Advice(f"{where}: the {role} rings in {len(out.modes())} modes "
                                   f"({listed}); each is reported, the lowest gives f_n and "
                                   "zeta; give ", BAND, " to analyse another"))
+    return out
+
+
+def _per_band(q: np.ndarray, sigma: float, ctx, found: list[float]) -> DecayAnalysis:
+    """Each mode in its own band (between its neighbours): when the joint fit fails."""
+    out = DecayAnalysis()
+    for f_lo, f, f_hi in zip([0.0, *found[:-1]], found, [*found[1:], np.inf], strict=True):
+        band = (max(np.sqrt(f_lo * f), f / 1.3), min(np.sqrt(f * f_hi), 1.3 * f,
+                                                     0.44 * ctx[0].fs))
+        try:
+            got = _banded(q, sigma, band, ctx).decays
+        except DataFormatError:
+            continue
+        for d in got:
+            d.mode = len({x.mode for x in out.decays})
+        out.decays += got
     return out
 
 

@@ -62,6 +62,9 @@ class DecayFit:
     whiteness: dict[str, Any] = field(default_factory=dict)   # runs test of the residual
     std_basis: str = "noise"      # 'noise' or 'robust': what the std are computed from
     mode: int = 0                 # 0: the mode the mechanics use; 1, 2...: further modes
+    #: the joint multi-mode fit this decay is one mode of (hid.identification.multimode
+    #: .ModeFit), None for a single damped-sine fit
+    joint: Any = None
 
     @property
     def omega_n(self) -> float:
@@ -109,7 +112,31 @@ class DecayFit:
                 "std_basis": self.std_basis, "whiteness": dict(self.whiteness),
                 "backbone": self.backbone.summary() if self.backbone is not None else None,
                 "second_opinion": self.opinion.summary() if self.opinion is not None
-                else None}
+                else None, "interval95": self.interval95(),
+                "joint_fit": self.joint.summary() if self.joint is not None else None}
+
+    def interval95(self) -> dict[str, list[float]]:
+        """95 % intervals (value +- 1.96 std) of f_n (Hz), zeta and the amplitude (m)."""
+        f, sf = _quantity(self, "f_n")
+        z, sz = _quantity(self, "zeta")
+        out = {"f_n_hz": [f - Z95 * sf, f + Z95 * sf], "zeta": [z - Z95 * sz, z + Z95 * sz]}
+        md = _joint_mode(self)
+        if md is not None:
+            amp, sa = md.amplitude / self.omega_n ** self.joint.order, \
+                md.amplitude_std / self.omega_n ** self.joint.order
+            out["amplitude_m"] = [amp - Z95 * sa, amp + Z95 * sa]
+        return out
+
+
+#: two-sided 95 % normal quantile
+Z95 = 1.959964
+
+
+def _joint_mode(d: DecayFit):
+    """The joint fit's Mode of decay ``d`` (None for a single damped-sine fit)."""
+    if d.joint is None:
+        return None
+    return min(d.joint.modes, key=lambda m: abs(m.omega_d - d.omega_d))
 
 
 #: what a decay determines (name -> (DecayFit attribute or ratio, unit, std key))
@@ -163,9 +190,18 @@ class DecayAnalysis(Display):
         out = []
         for m in sorted({d.mode for d in self.decays}):
             grp = [d for d in self.decays if d.mode == m]
-            out.append({"mode": m, "f_n_hz": float(np.mean([d.omega_n for d in grp])) /
-                        (2 * np.pi), "zeta": float(np.mean([d.zeta for d in grp])),
-                        "n": len(grp), "reliable": all(d.reliable for d in grp)})
+            row: dict[str, Any] = {"mode": m, "n": len(grp),
+                                   "reliable": all(d.reliable for d in grp),
+                                   "amplitude_m": float(np.mean([d.amplitude_m for d in grp]))}
+            for key, name in (("f_n_hz", "f_n"), ("zeta", "zeta")):
+                v, s = np.array([_quantity(d, name) for d in grp]).T
+                w = 1 / np.maximum(s, 1e-300) ** 2
+                mean, se = float(np.sum(w * v) / np.sum(w)), float(np.sqrt(1 / np.sum(w)))
+                row[key], row["std_" + key] = mean, se
+                row[key + "_95"] = [mean - Z95 * se, mean + Z95 * se]
+            row["method"] = "joint multi-mode fit" if any(d.joint is not None for d in grp) \
+                else "damped sine per band"
+            out.append(row)
         return out
 
     def summary(self) -> dict[str, Any]:
