@@ -317,6 +317,13 @@ def analyse_recording(rec: Recording, added_mass: float | None = None,
     f0 = release.dominant_frequency(q, rec.fs, ds.ORDER[role], sigma)
     if f0 is not None:
         check_clipping(q, rec.fs / f0, where, role)
+    if band is None:     # several modes ringing: all of them, from one joint fit
+        try:
+            got = _modes(q, sigma, ctx, None)
+        except DataFormatError:
+            got = None
+        if got is not None:
+            return got
     try:
         out = _analyse(q, sigma, band, 0, ctx)
     except DataFormatError as exc:

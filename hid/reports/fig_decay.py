@@ -99,6 +99,23 @@ def determined_table(decays) -> list[list[str]]:
     return rows
 
 
+def mode_rows(decays) -> list[list[str]]:
+    """One row per mode of a record ringing in several: f_n, zeta, amplitude, 95 % intervals."""
+    from hid.identification.decay import DecayAnalysis
+
+    modes = DecayAnalysis(list(decays)).modes()
+    if len(modes) < 2:
+        return []
+    def band(v: float, lo: float, hi: float, digits: int) -> str:
+        return f"{v:.{digits}g} [{lo:.{digits}g}, {hi:.{digits}g}]"   # the interval shows
+
+    return [[str(m["mode"]), band(m["f_n_hz"], *m["f_n_hz_95"], 7),
+             band(m["zeta"], *m["zeta_95"], 4), fmt(m["amplitude_m"]), str(m["n"]),
+             m["method"], "yes" if m["reliable"] else "NO (see warnings)"] for m in modes]
+
+
+MODES_HEADER = ["mode", "f_n [Hz] [95 %]", "ζ [95 %]", "amplitude [m]", "decays", "method",
+                "reliable"]
 DECAY_HEADER = ["recording", "start [s]", "f_d [Hz]", "f_n [Hz]", "ζ (fit)", "ζ (log dec.)",
                 "ζ (eq 5.1)", "cycles", "envelope", "residual rms", "noise rms", "used"]
 DETERMINED_HEADER = ["added mass", "quantity", "value", "std", "unit"]

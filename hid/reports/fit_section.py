@@ -20,9 +20,11 @@ from hid.reports.fig_backbone import OPINION_HEADER, backbone_figure, opinion_ro
 from hid.reports.fig_decay import (
     DECAY_HEADER,
     DETERMINED_HEADER,
+    MODES_HEADER,
     decay_figure,
     decay_rows,
     determined_table,
+    mode_rows,
 )
 from hid.reports.fig_frf import figure_names, frf_figure, frf_title, normalised_residual
 from hid.reports.format import fmt
@@ -94,6 +96,12 @@ def add_decays(sec: Section, decays: list, sensors: dict | None = None) -> None:
     for d in decays:
         for w in list(getattr(d, "warnings", [])) + list(getattr(d, "notes", [])):
             sec.para(w, "warning")
+    rows = mode_rows(decays)
+    if rows:
+        sec.table(MODES_HEADER, rows, align="lllrrll",
+                  caption="Every mode the record rang in, from one joint fit of the sum of "
+                          "damped sines (matrix pencil, then least squares), with 95 % "
+                          "intervals; mode 0 gives what the decays determine")
     rows = opinion_rows(decays)
     if rows:
         sec.table(OPINION_HEADER, rows, align="llrr",

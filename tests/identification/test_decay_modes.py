@@ -205,3 +205,33 @@ def test_cli_lists_every_mode_with_intervals(tmp_path):
         assert m["f_n_hz"] == pytest.approx(fn, rel=F_REL)
         assert m["zeta"] == pytest.approx(z, rel=Z_REL) and m["amplitude_m"] > 0
     assert doc["decays"][0]["joint_fit"]["n_modes"] == 3
+
+
+def test_softening_beam_with_a_second_mode_reports_both_from_the_release():
+    """Was: the single damped sine took the tail after the stronger 31 Hz mode had died
+    (from t = 2.4 s, four pieces) and never reported that mode. A softening first mode
+    (Duffing, integrated by solve_ivp) and a linear second one: both modes, from the
+    release, the nonlinear one kept with a note."""
+    from scipy.integrate import solve_ivp
+
+    fs, hold, w1, z1, gam = 2000.0, 0.5, 2 * np.pi * 7.87, 0.008, 2e3   # gam: 1/m^2
+    t = np.arange(int(10 * fs)) / fs
+
+    def rhs(_, y):
+        return [y[1], -2 * z1 * w1 * y[1] - w1 ** 2 * y[0] * (1 - gam * y[0] ** 2)]
+
+    sol = solve_ivp(rhs, (0, t[-1]), [5e-3, 0.0], t_eval=t, rtol=1e-9, atol=1e-12)
+    x1, v1 = sol.y
+    acc1 = -2 * z1 * w1 * v1 - w1 ** 2 * x1 * (1 - gam * x1 ** 2)
+    acc = acc1 + _free(t, 31.0, 0.01, 1e-3)[2]
+    q = np.r_[np.zeros(int(hold * fs)), acc] + np.random.default_rng(0).normal(0, 0.01,
+                                                                            len(t) + 1000)
+    an = analyse_recording(_rec(q, "acceleration", fs))
+    got = an.modes()
+    assert [round(m["f_n_hz"]) for m in got] == [8, 31] and all(m["reliable"] for m in got)
+    assert got[1]["f_n_hz"] == pytest.approx(31.0, rel=F_REL)
+    assert got[1]["zeta"] == pytest.approx(0.01, rel=Z_REL)
+    # the linear limit of the softening mode (small amplitude) and its damping
+    assert 7.7 < got[0]["f_n_hz"] < 7.87 and got[0]["zeta"] == pytest.approx(z1, rel=0.1)
+    assert all(abs(d.t_start - hold) < 0.1 for d in an.decays)
+    assert any("not linear" in n for d in an.decays for n in d.notes)
