@@ -196,6 +196,13 @@ def start(t: np.ndarray, q: np.ndarray, order: int, sigma: float, f_top: float):
         return None, sv, edge, m, rejected
     p = linear_parts(t, q, keep, order)
     p, more = _reject(p, None, order, sigma)
+    n = (len(p) - 2) // 4
+    if n > MAX_MODES:                      # the strongest MAX_MODES
+        amp = [_amplitude(p, i, order) for i in range(n)]
+        top = sorted(np.argsort(amp)[::-1][:MAX_MODES])
+        more += [f"{p[4 * i + 1] / (2 * np.pi):.4g} Hz: beyond the {MAX_MODES} strongest"
+                 for i in range(n) if i not in top]
+        p = linear_parts(t, q, [(p[4 * i], p[4 * i + 1]) for i in top], order)
     return (p if len(p) > 2 else None), sv, edge, m, rejected + more
 
 
@@ -251,11 +258,14 @@ def _solve(t: np.ndarray, q: np.ndarray, p: np.ndarray, order: int) -> np.ndarra
     m = min(n, max(int(8 * 2 * np.pi / wd_min / (t[1] - t[0])), 64))
     while True:
         tt, qq = t[:m], q[:m]
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            sol = optimize.least_squares(
-                lambda x, tt=tt, qq=qq: model(x, tt, order) - qq, p,
-                jac=lambda x, tt=tt, qq=qq: jacobian(x, tt, order), method="lm",
-                x_scale="jac", max_nfev=100 * len(p))
+        try:
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                sol = optimize.least_squares(
+                    lambda x, tt=tt, qq=qq: model(x, tt, order) - qq, p,
+                    jac=lambda x, tt=tt, qq=qq: jacobian(x, tt, order), method="lm",
+                    x_scale="jac", max_nfev=100 * len(p))
+        except ValueError:          # a step to non-finite residuals: keep the last p
+            return p
         if np.all(np.isfinite(sol.x)):
             p = sol.x
         if m >= n:
