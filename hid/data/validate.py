@@ -187,7 +187,7 @@ def require_uniform(tb: TimeBase, t: np.ndarray, where: str, resample: bool,
     if not resample:
         raise DataFormatError(f"{where}: {desc}; fix the clock",
                               fix=Fix("resample", "True", text="or, to interpolate onto a "
-                                      "uniform grid, pass"))
+                                      "uniform grid, read it with", command="ingest"))
     return f"{desc}; resampled linearly onto the uniform grid"
 
 
