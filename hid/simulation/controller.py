@@ -66,15 +66,15 @@ def actuator_loop_matrix(dact: DiscreteActuator, scheme: str, kp: float, k_ff: f
     """The sampled actuator loop's matrix (state q, then s_{n-1} ... s_{n-d-1}), written out
     (the gain bisection calls it often); equal to :func:`hid.simulation.loop.linear_map` of
     the step (tests/simulation/test_loop.py)."""
-    d = dact.d
-    n = 3 + d + 1
+    d, nq = dact.d, dact.n     # nq: 3 states, more with a lossy coil's branch
+    n = nq + d + 1
     T = np.zeros((n, n))
     ctrl = np.zeros(n)     # s_n = coil(0, x_n, K x_n) / G_v, linear in q
     ctrl[0] = (coil_voltage(scheme, kp, 0.0, 1.0, K_spec, k_ff, R, Bl)) / dact.G_v
-    full = np.vstack([ctrl, np.eye(n)[3:]])  # rows: s_n, s_{n-1}, ..., s_{n-d-1}
-    T[:3, :3] = dact.Phi
-    T[:3] += np.outer(dact.G0, full[d]) + np.outer(dact.G1, full[d + 1])
-    T[3:] = full[:d + 1]
+    full = np.vstack([ctrl, np.eye(n)[nq:]])  # rows: s_n, s_{n-1}, ..., s_{n-d-1}
+    T[:nq, :nq] = dact.Phi
+    T[:nq] += np.outer(dact.G0, full[d]) + np.outer(dact.G1, full[d + 1])
+    T[nq:] = full[:d + 1]
     return T
 
 

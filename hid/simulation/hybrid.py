@@ -54,10 +54,11 @@ class Layout:
     sl: dict[str, slice] = field(default_factory=dict)
     size: int = 0
     g: int = 0          # states of a gain schedule (hid.simulation.schedule), last
+    nq: int = 3         # actuator states: 3, more with a lossy coil's branch states
 
     def __post_init__(self) -> None:
         parts = [("u", self.n), ("v", self.n), ("a", self.n), ("rint", 1), ("ag", 1),
-                 ("rh", max(self.p, 1)), ("q", 1 if self.ideal else 3),
+                 ("rh", max(self.p, 1)), ("q", 1 if self.ideal else self.nq),
                  ("xh", 2), ("sh", self.d + 1), ("eint", 1), ("eprev", 1)]
         parts += [(name, 1) for name in REGISTERS] + [("gs", self.g)]
         i = 0
@@ -96,7 +97,8 @@ class HybridLoop:
         #: the whole loop is LTI (hid's fast path): no clipping, no schedule
         self.linear = linear_specimen and (ctrl.u_max is None) and schedule is None
         self.lay = Layout(stepper.n, self.p, 0 if dact is None else dact.d, dact is None,
-                          g=0 if schedule is None else schedule.n_state)
+                          g=0 if schedule is None else schedule.n_state,
+                          nq=3 if dact is None else dact.n)
         self.ideal = dact is None
 
     # -- one step -----------------------------------------------------------------
@@ -139,11 +141,11 @@ class HybridLoop:
             q = z[sl["q"]]
             if self.exact_plant:
                 q1 = self.dact.step_linear(q, full[d + 1], full[d])
-                x1, v1, i1 = q1
+                x1, v1, i1 = q1[0], q1[1], q1[2]
                 F1 = self.spec.force(x1, v1, self.dact.accel(q1))
             else:
                 q1 = self.dact.step_nonlinear(q, full[d + 1], full[d], self.spec.force)
-                x1, v1, i1 = q1
+                x1, v1, i1 = q1[0], q1[1], q1[2]
                 F1 = self.spec.force(x1, v1, 0.0)
             z1[sl["q"]] = q1
             z1[sl["sh"]] = full[:d + 1]

@@ -27,6 +27,7 @@ import numpy as np
 from hid.arguments import check_mapping, named
 from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.io.specimenfile import is_specimen_file, read_specimen
+from hid.models.coil_state import simulation_notes
 from hid.models.electromagnetic import EMActuator
 from hid.models.nonlinear import LinearSpecimen, make_specimen, specimen_kinds
 from hid.models.structure import Structure
@@ -305,6 +306,7 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
     _check_flag(des, allow_unstable, warnings)
     lim, act_opts = run_limits(ps, limits, act_opts)   # the voltage limit saturates (u_max)
     act = _sim_actuator(EMActuator.from_params(ps), st, spec_obj, warnings)
+    warnings.extend(simulation_notes(act) if kind == "model" else [])
     integ = integrator(run.integrator or "caa", alpha=run.alpha, rho=run.rho)
     msg = _omega_warning(integ, st, dt)
     if msg:

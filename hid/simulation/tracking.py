@@ -31,6 +31,7 @@ from dataclasses import replace
 import numpy as np
 
 from hid.errors import Fix, SimulationError
+from hid.models.coil_state import simulation_notes
 from hid.models.electromagnetic import EMActuator
 from hid.models.hardware import HardwareLimits, exceedances
 from hid.models.nonlinear import LinearSpecimen, make_specimen
@@ -110,7 +111,7 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
     out = {k: np.zeros(N) for k in ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil",
                                     "u_demand", "i_demand")}
     linear = spec_obj.linear() is not None
-    q = np.zeros(3)
+    q = np.zeros(dact.n)        # [x, x', i] and a lossy coil's branch states
     line = [0.0] * (d + 2)          # demanded coil voltages u_n, u_n-1, ..., u_n-d-1
     e_int = e_prev = 0.0
     for n in range(N):
@@ -205,6 +206,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     _check_flag(des, allow_unstable, warnings)
     spec_obj = _tracking_specimen(specimen, specimen_options, des, warnings)
     act = _tracking_actuator(EMActuator.from_params(ps), des, spec_obj, warnings)
+    warnings.extend(simulation_notes(act))
     lim = limits_of(ps, limits)
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
