@@ -121,21 +121,17 @@ def plant_state_space(act: EMActuator, spec: Specimen | None = None) -> PlantSS:
 
 
 def _lossy_plant(act: EMActuator, spec: Specimen, coil) -> PlantSS:
-    """:func:`plant_state_space` with the coil's loss-branch states [x, x', i, z]."""
-    base = plant_state_space(replace(act, L2=None, R2=None, K_s=None, K_e=None), spec)
-    Ab, Bb, Cb, Db = coil.branch_state_space()
-    n = 3 + len(Ab)
-    A = np.zeros((n, n))
-    A[:3, :3] = base.A
-    A[2, 2] -= Db / act.L
-    A[2, 3:] = -Cb[0] / act.L
-    A[3:, 2] = Bb[:, 0]
-    A[3:, 3:] = Ab
+    """:func:`plant_state_space` with the coil's loss-branch states [x, x', i, z]: the
+    actuator's state space of :func:`hid.models.coil_state.voltage_state_space` (the one
+    the simulation steps), driven by the coil voltage."""
+    from hid.models.coil_state import voltage_state_space
+
+    A = voltage_state_space(act.with_specimen(spec.K, spec.C, spec.M))[0]
+    n = A.shape[0]
     B = np.zeros((n, 1))
-    B[:3] = base.B
-    C = np.zeros((2, n))
-    C[:, :3] = base.C
-    return PlantSS(A, B, C)
+    B[2, 0] = 1.0 / act.L                        # coil voltage drives L di/dt
+    force = spec.M * A[1] + np.r_[spec.K, spec.C, np.zeros(n - 2)]
+    return PlantSS(A, B, np.vstack([np.eye(n)[0], force]))
 
 
 def feedback_row(act: EMActuator, kp: float, scheme: str, spec: Specimen | None = None,
