@@ -37,6 +37,8 @@ EM_PARAMETERS: dict[str, tuple[str, str, bool, bool]] = {
             True, False),
     "creep": ("1", "suspension creep (LOG model): 1/k(w) = (1/k)(1 - creep log10(jw/w_ref)),"
               " w_ref = 2 pi 1 Hz", True, False),
+    "f_ic": ("Hz", "current amplifier bandwidth: its inner current loop's -3 dB frequency with "
+             "the coil blocked (hid.models.current_amp); absent: ideal", True, False),
     "c": ("N s/m", "voltage-mode damping c = c_m + K_d (fitted when the data cannot split it)",
           False, False),   # >= 0 as c_m and K_d are: a negligible damping is fixed at 0
 }

@@ -1,0 +1,147 @@
+"""The current amplifier's finite bandwidth (issue 23 item 3, Fig 5.7): fitted from the
+current monitor in current mode, against an amplifier written here as a state space.
+
+Independent generator: the amplifier is a voltage stage closing a proportional current loop
+of gain K_a around the coil, states [x, x', i]::
+
+    m x'' = -k x - c_m x' + Bl i,    L i' = u - R i - Bl x',    u = K_a (g s - i)
+
+with g = G_c (K_a + R) / K_a (DC gain G_c); its bandwidth with the coil blocked is
+(K_a + R) / (2 pi L). The current-monitor FRF is C (jw - A)^-1 B with the path's delay and
+complex noise of known variance. The ideal amplifier is i = G_c s. The design limit of the
+current-mode P loop s = Kp (r - x) is found here by bisection on the eigenvalues of the
+closed loop's state matrix.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hid.data.recording import FRF
+from hid.design.current_mode import bandwidth_note, current_mode_limits
+from hid.identification.amp_bandwidth import fit_current_bandwidth, record_bandwidth
+from hid.models.electromagnetic import thesis_actuator
+from hid.models.params import thesis_parameters
+from hid.models.specimens import Specimen
+
+#: the fitted bandwidth within this relative error of the generator's (1 % line noise)
+BANDWIDTH_REL = 0.03
+#: ... and within this many of its own standard deviations
+N_STD = 4.0
+#: the Routh limit against the eigenvalue bisection (bisection stops at 1e-10 relative)
+LIMIT_REL = 1e-6
+ACT = thesis_actuator()
+TAU = 1.5e-3
+F = np.geomspace(0.2, 500.0, 300)
+REL_NOISE = 0.01
+
+
+def amplifier_ss(f_ic, K=0.0):
+    """(A, B, C_x, C_i) of the inner-loop amplifier + actuator (+ spring K), input s."""
+    m, c, k, Bl, L, R, Gc = ACT.m, ACT.c_m, ACT.k + K, ACT.Bl, ACT.L, ACT.R, ACT.G_c
+    Ka = 2 * np.pi * f_ic * L - R
+    g = Gc * (Ka + R) / Ka
+    A = np.array([[0, 1, 0], [-k / m, -c / m, Bl / m], [0, -Bl / L, -(R + Ka) / L]])
+    B = np.array([0, 0, Ka * g / L])
+    return A, B, np.array([1.0, 0, 0]), np.array([0, 0, 1.0])
+
+
+def monitor_frf(f_ic, seed=0):
+    if f_ic is None:
+        h = np.full(len(F), ACT.G_c, complex)
+    else:
+        A, B, _, Ci = amplifier_ss(f_ic)
+        h = np.array([Ci @ np.linalg.solve(2j * np.pi * f * np.eye(3) - A, B) for f in F])
+    h = h * np.exp(-2j * np.pi * F * TAU)
+    rng = np.random.default_rng(seed)
+    sd = REL_NOISE * np.abs(h)
+    noise = sd * (rng.standard_normal(len(F)) + 1j * rng.standard_normal(len(F))) / np.sqrt(2)
+    return FRF(F, h + noise, "stimulus", "current", "current", variance=sd ** 2,
+               name="monitor")
+
+
+@pytest.mark.parametrize("f_ic", [40.0, 150.0, 400.0])
+def test_fit_recovers_the_generator_bandwidth(f_ic):
+    res = fit_current_bandwidth(monitor_frf(f_ic), thesis_parameters())
+    assert res.resolved
+    assert res.f_ic == pytest.approx(f_ic, rel=BANDWIDTH_REL)
+    assert abs(res.f_ic - f_ic) < N_STD * res.std
+    assert res.tau == pytest.approx(TAU, abs=2e-4)
+    assert res.G_c == pytest.approx(ACT.G_c, rel=0.01)
+    assert 0.5 < res.reduced_chi2 < 1.5          # the noise, not the model, is what is left
+
+
+def test_the_notch_at_the_current_mode_resonance_is_the_generator_feature():
+    """What the bandwidth does to the monitor at the resonance: |i/s| / G_c there is
+    1 / (1 + beta Bl^2 / c_m) (Z_in - R is Bl^2 / c_m plus the small L s)."""
+    f_ic = 150.0
+    A, B, _, Ci = amplifier_ss(f_ic)
+    fr = np.sqrt(ACT.k / ACT.m) / (2 * np.pi)
+    h = Ci @ np.linalg.solve(2j * np.pi * fr * np.eye(3) - A, B)
+    beta = 1 / (2 * np.pi * f_ic * ACT.L)
+    zin = ACT.Bl ** 2 / ACT.c_m + 2j * np.pi * fr * ACT.L
+    assert abs(h) / ACT.G_c == pytest.approx(abs(1 / (1 + beta * zin)), rel=1e-9)
+    assert abs(h) / ACT.G_c < 0.85                 # a real, visible feature
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_ideal_amplifier_data_give_no_finite_bandwidth(seed):
+    ps = thesis_parameters()
+    res = record_bandwidth(ps, [monitor_frf(None, seed)])
+    assert not res.resolved and res.f_ic == float("inf") and res.std is None
+    assert "f_ic" not in ps
+    assert ps.diagnostics["current_amplifier"]["resolved"] is False
+    assert "not resolved" in res.verdict()
+    # the lower bound says what the data exclude: above the loop bandwidths they resolve
+    assert res.f_ic_lower > 400.0
+
+
+def test_resolved_bandwidth_is_written_to_the_parameter_set():
+    ps = thesis_parameters()
+    res = record_bandwidth(ps, [monitor_frf(150.0)])
+    assert ps["f_ic"] == pytest.approx(res.f_ic) and ps["f_ic"].std == pytest.approx(res.std)
+    assert ps.parameters["f_ic"].status == "estimated"
+
+
+def _eig_limit(f_ic, K):
+    """Largest Kp with every closed-loop eigenvalue in the left half plane (bisection)."""
+    A, B, Cx, _ = amplifier_ss(f_ic, K)
+
+    def stable(kp):
+        return np.max(np.linalg.eigvals(A - kp * np.outer(B, Cx)).real) < 0
+
+    lo, hi = 0.0, 1.0
+    while stable(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1e-10 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("K", [0.0, 1e4])
+def test_current_mode_limit_moves_with_the_bandwidth_as_the_eigenvalues_say(K):
+    spec = Specimen(K=K)
+    lims = {f: current_mode_limits(ACT, f, spec).kp_max for f in (40.0, 150.0)}
+    eig = {f: _eig_limit(f, K) for f in lims}
+    for f, kp in lims.items():
+        assert kp == pytest.approx(eig[f], rel=LIMIT_REL)
+    move = lims[150.0] - lims[40.0]                # a wider loop allows more gain ...
+    assert move > 0.2 * lims[40.0]
+    assert move == pytest.approx(eig[150.0] - eig[40.0], rel=10 * LIMIT_REL)  # ... by this
+    assert current_mode_limits(ACT, None, spec).kp_max == float("inf")
+
+
+def test_lossy_coil_enters_the_current_mode_limit():
+    lossy = replace(ACT, L2=0.03, R2=8.0)
+    plain = current_mode_limits(ACT, 150.0).kp_max
+    assert current_mode_limits(lossy, 150.0).kp_max != pytest.approx(plain, rel=1e-3)
+
+
+def test_design_note_names_the_limit():
+    ps = thesis_parameters()
+    assert bandwidth_note(ps) is None
+    ps.set("f_ic", 150.0)
+    note = bandwidth_note(ps)
+    assert "150 Hz" in note and f"{_eig_limit(150.0, 0.0):.4g}" in note
