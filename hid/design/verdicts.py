@@ -6,6 +6,7 @@ about the parameter file (lab units, the feedforward stiffness).
 from __future__ import annotations
 
 from hid.design import safety
+from hid.design.current_mode import bandwidth_note
 from hid.design.design_inputs import lab_units
 from hid.design.design_result import DesignResult, SchemeDesign
 from hid.errors import Advice, DesignError, Fix
@@ -51,6 +52,9 @@ def annotate(res: DesignResult, ps: ParameterSet, act: EMActuator,
         res.warnings.append(f"the {coil.model} coil's sqrt(s) term enters the loops as a "
                             f"rational (Oustaloup) approximation, within {SQRT_ERROR:.0%} "
                             f"of sqrt(jw) over {ERROR_BAND_HZ[0]:g}-{ERROR_BAND_HZ[1]:g} Hz")
+    amp = bandwidth_note(ps, Specimen(K=float(res.stiffness or 0.0)))
+    if amp:
+        res.warnings.append(amp)
     if act.creep:
         res.warnings.append("the parameter file's suspension creep is not used: the loop "
                             "models use the stiffness k")

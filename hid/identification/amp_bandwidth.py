@@ -156,4 +156,16 @@ def record_bandwidth(ps: ParameterSet, frfs: list[FRF]) -> BandwidthFit | None:
     return res
 
 
-__all__ = ["BandwidthFit", "fit_current_bandwidth", "record_bandwidth"]
+def fit_warning(res: BandwidthFit | None, ps: ParameterSet) -> str | None:
+    """What a resolved bandwidth means for the rest of the fit, in one line (None when
+    not resolved): the joint fit modelled the current-mode paths with an ideal amplifier,
+    whose finite loop adds up to ``Bl^2 beta`` of electrical damping to them."""
+    if res is None or not res.resolved:
+        return None
+    extra = float(ps["Bl"]) ** 2 * res.beta if "Bl" in ps else float("nan")
+    return (f"{res.verdict()}; the current-mode paths were fitted with an ideal amplifier, "
+            f"so c_m from current-mode data may include up to {extra:.3g} N s/m of the "
+            "loop's electrical damping (Bl^2 / (2 pi f_ic L))")
+
+
+__all__ = ["BandwidthFit", "fit_current_bandwidth", "record_bandwidth", "fit_warning"]

@@ -148,6 +148,17 @@ def _combination_values(prob: Problem, post: Identifiability,
     return out
 
 
+def record_in_fit(ps: ParameterSet, frfs, problems: list) -> None:
+    """The current amplifier's bandwidth from a recorded is_c FRF
+    (:func:`hid.identification.amp_bandwidth.record_bandwidth`), with its warning."""
+    from hid.identification.amp_bandwidth import fit_warning, record_bandwidth
+
+    note = fit_warning(record_bandwidth(ps, frfs), ps)
+    if note:
+        problems.append(note)
+        ps.diagnostics["problems"] = list(problems)
+
+
 def assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, options):
     from hid.version import __version__
 
@@ -169,6 +180,7 @@ def assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, options
                       "decays": g.decays.summary() if g.decays.decays else {},
                       "problems": list(problems), "combinations": combos}
     ps.identifiability = post.summary()
+    record_in_fit(ps, g.frfs, problems)      # the current amplifier's bandwidth (is_c)
     if params_in is not None:
         ps.sensors = dict(params_in.sensors)
     ps.sensors.update(_sensors(g))

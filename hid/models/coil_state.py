@@ -81,14 +81,19 @@ def branch_states(act: EMActuator) -> int:
     return 0 if coil.plain else coil.branch_state_space()[0].shape[0]
 
 
-def simulation_notes(act: EMActuator) -> list[str]:
+def simulation_notes(act: EMActuator, f_ic: float | None = None) -> list[str]:
     """What a time-domain run of ``act`` models of its coil and suspension, in words.
 
     Empty for the plain coil without creep. A lossy coil says how many states its loss
     branch adds (and, for a ``sqrt(s)`` term, the Oustaloup band and error); creep says
-    that it is not simulated and what is used instead.
+    that it is not simulated and what is used instead; a fitted current-amplifier
+    bandwidth ``f_ic`` (Hz, :mod:`hid.models.current_amp`) that the voltage-mode run has
+    no current amplifier in it.
     """
     notes = []
+    if f_ic is not None and np.isfinite(f_ic):
+        notes.append(f"the current amplifier's fitted bandwidth (f_ic = {f_ic:.4g} Hz) is not "
+                     "in this run: the simulated loop drives the coil in voltage mode")
     coil = coil_impedance(act)
     if not coil.plain:
         nb = branch_states(act)

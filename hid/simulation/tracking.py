@@ -206,7 +206,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     _check_flag(des, allow_unstable, warnings)
     spec_obj = _tracking_specimen(specimen, specimen_options, des, warnings)
     act = _tracking_actuator(EMActuator.from_params(ps), des, spec_obj, warnings)
-    warnings.extend(simulation_notes(act))
+    warnings.extend(simulation_notes(act, ps.get("f_ic")))
     lim = limits_of(ps, limits)
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]

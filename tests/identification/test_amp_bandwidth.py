@@ -145,3 +145,47 @@ def test_design_note_names_the_limit():
     ps.set("f_ic", 150.0)
     note = bandwidth_note(ps)
     assert "150 Hz" in note and f"{_eig_limit(150.0, 0.0):.4g}" in note
+
+
+def _session(monitor):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from fit_helpers import noisy_frf
+
+    from hid.data.recording import Session
+
+    rng = np.random.default_rng(5)
+    f = np.geomspace(0.3, 60.0, 80)
+    fz = np.geomspace(1.0, 500.0, 80)
+    frfs = [noisy_frf(ACT, "xs_c", f, 0.01, rng, 2e-3), monitor,
+            noisy_frf(ACT, "ui_v", fz, 0.005, rng, name="z0"),
+            noisy_frf(ACT, "ui_v", fz, 0.005, rng, added_mass=0.5, name="z1")]
+    return Session(frfs=frfs)
+
+
+@pytest.mark.parametrize("f_ic", [None, 150.0])
+def test_hid_fit_records_the_bandwidth_when_the_monitor_is_recorded(f_ic):
+    from hid.identification.fit import fit
+
+    res = fit(_session(monitor_frf(f_ic)), n_starts=1, fit_delays=True)
+    diag = res.params.diagnostics["current_amplifier"]
+    if f_ic is None:
+        assert "f_ic" not in res.params and diag["resolved"] is False
+    else:
+        assert res.params["f_ic"] == pytest.approx(f_ic, rel=BANDWIDTH_REL)
+        assert any("ideal amplifier" in p for p in res.problems)
+
+
+def test_design_and_simulation_say_where_the_bandwidth_enters():
+    from hid.design import design
+    from hid.models.coil_state import simulation_notes
+
+    ps = thesis_parameters()
+    ps.set("f_ic", 150.0)
+    res = design(ps, stiffness=1e4)
+    lim = current_mode_limits(ACT, 150.0, Specimen(K=1e4)).kp_max
+    assert any(f"{lim:.4g}" in w and "current mode" in w for w in res.warnings)
+    assert lim == pytest.approx(_eig_limit(150.0, 1e4), rel=LIMIT_REL)
+    assert any("voltage mode" in n for n in simulation_notes(ACT, 150.0))
