@@ -134,9 +134,47 @@ def test_current_mode_limit_moves_with_the_bandwidth_as_the_eigenvalues_say(K):
 
 
 def test_lossy_coil_enters_the_current_mode_limit():
-    lossy = replace(ACT, L2=0.03, R2=8.0)
-    plain = current_mode_limits(ACT, 150.0).kp_max
-    assert current_mode_limits(lossy, 150.0).kp_max != pytest.approx(plain, rel=1e-3)
+    """The L2R2 coil as its circuit (i2 the current in L2, R2 carries i - i2) inside the
+    same inner loop: the limit is the eigenvalue one, and not the plain coil's."""
+    L2, R2, f_ic = 0.03, 8.0, 150.0
+    lossy = replace(ACT, L2=L2, R2=R2)
+    m, c, k, Bl, L, R, Gc = ACT.m, ACT.c_m, ACT.k, ACT.Bl, ACT.L, ACT.R, ACT.G_c
+    Ka = 2 * np.pi * f_ic * L - R
+    A = np.array([[0, 1, 0, 0], [-k / m, -c / m, Bl / m, 0],
+                  [0, -Bl / L, -(R + R2 + Ka) / L, R2 / L], [0, 0, R2 / L2, -R2 / L2]])
+    B = np.array([0, 0, Gc * (Ka + R) / L, 0])
+
+    def stable(kp):
+        return np.max(np.linalg.eigvals(A - kp * np.outer(B, [1.0, 0, 0, 0])).real) < 0
+
+    lo, hi = 0.0, 1.0
+    while stable(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1e-10 * hi:
+        lo, hi = ((lo + hi) / 2, hi) if stable((lo + hi) / 2) else (lo, (lo + hi) / 2)
+    got = current_mode_limits(lossy, f_ic).kp_max
+    assert got == pytest.approx(lo, rel=LIMIT_REL)
+    assert abs(got / current_mode_limits(ACT, f_ic).kp_max - 1) > 100 * LIMIT_REL
+
+
+def test_textbook_first_order_fit_of_the_roll_off_agrees():
+    """The textbook method: |H| = G / sqrt(1 + (f/f_c)^2) by curve_fit on the lines above
+    the mechanical resonance (20 Hz up), shown beside hid's fit of the whole record."""
+    from scipy.optimize import curve_fit
+
+    f_ic = 150.0
+    frf = monitor_frf(f_ic)
+    hid_fit = fit_current_bandwidth(frf, thesis_parameters())
+    sel = frf.freq_hz > 20.0
+
+    def mag(f, g, fc):
+        return g / np.sqrt(1 + (f / fc) ** 2)
+
+    (g, fc), _ = curve_fit(mag, frf.freq_hz[sel], np.abs(frf.response[sel]), p0=[4.0, 100.0],
+                           sigma=REL_NOISE * np.abs(frf.response[sel]))
+    assert fc == pytest.approx(f_ic, rel=BANDWIDTH_REL)      # the textbook method works here
+    assert hid_fit.f_ic == pytest.approx(f_ic, rel=BANDWIDTH_REL)  # ... and so does hid
+    assert abs(hid_fit.f_ic - f_ic) <= abs(fc - f_ic) + N_STD * hid_fit.std
 
 
 def test_design_note_names_the_limit():
