@@ -305,8 +305,9 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
                                              specimen, specimen_options, dt, warnings, sha)
     _check_flag(des, allow_unstable, warnings)
     lim, act_opts = run_limits(ps, limits, act_opts)   # the voltage limit saturates (u_max)
-    act = _sim_actuator(EMActuator.from_params(ps), st, spec_obj, warnings)
-    warnings.extend(simulation_notes(act, ps.get("f_ic")) if kind == "model" else [])
+    fitted = EMActuator.from_params(ps)
+    warnings += simulation_notes(fitted, ps.get("f_ic")) if kind == "model" else []
+    act = _sim_actuator(fitted, st, spec_obj, warnings)
     integ = integrator(run.integrator or "caa", alpha=run.alpha, rho=run.rho)
     msg = _omega_warning(integ, st, dt)
     if msg:

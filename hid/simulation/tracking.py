@@ -205,8 +205,9 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     des = load_design(design, None if sha is None else str(params), warnings, sha)
     _check_flag(des, allow_unstable, warnings)
     spec_obj = _tracking_specimen(specimen, specimen_options, des, warnings)
-    act = _tracking_actuator(EMActuator.from_params(ps), des, spec_obj, warnings)
-    warnings.extend(simulation_notes(act, ps.get("f_ic")))
+    fitted = EMActuator.from_params(ps)
+    warnings += simulation_notes(fitted, ps.get("f_ic"))
+    act = _tracking_actuator(fitted, des, spec_obj, warnings)
     lim = limits_of(ps, limits)
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]

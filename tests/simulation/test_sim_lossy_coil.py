@@ -188,5 +188,33 @@ def test_creep_is_said_not_simulated():
     notes = simulation_notes(replace(thesis_actuator(), creep=0.05))
     assert len(notes) == 1 and "NOT simulated" in notes[0] and "LOG" in notes[0]
     assert simulation_notes(thesis_actuator()) == []
-    res = _tracking(lossy_params(creep=0.05), LinearSpecimen(K=K_SPEC))
-    assert any("creep" in w and "NOT simulated" in w for w in res.warnings)
+    said = []          # what the CLI prints: the warnings as they arise
+    res = simulate_tracking(lossy_params(creep=0.05), reference_spec="square:a=0.001,f=1,T=1",
+                            gains=Gains(scheme="none", kp=KP), specimen=LinearSpecimen(K=K_SPEC),
+                            on_warning=said.append)
+    assert any("creep" in w and "NOT simulated" in w and "210" in w for w in said)
+    assert any("L2R2 coil is simulated" in w for w in said)
+    assert set(said) <= set(res.warnings)
+
+
+@pytest.mark.parametrize("tau_steps", [0.3, 2.7])
+def test_fractional_delay_of_the_lossy_coil_matches_a_fine_grid_lsim(tau_steps):
+    """The split-interval update with the branch state: scipy.signal.lsim of the circuit on
+    a 0.1 h grid with the held stimulus shifted by tau."""
+    from scipy import signal
+
+    act = replace(thesis_actuator(), L2=L2, R2=R2)
+    h, sub = DT, 10
+    d = discretize(act, h, delay=tau_steps * h)
+    s = np.random.default_rng(3).normal(size=60)
+    q, hist, xs = np.zeros(d.n), np.zeros(d.d + 2), [0.0]
+    for sn in s:
+        hist = np.r_[sn, hist[:-1]]
+        q = d.step_linear(q, hist[d.d + 1], hist[d.d])
+        xs.append(q[0])
+    A, bs, _ = circuit(act)
+    tf = np.arange(len(s) * sub + 1) * h / sub
+    u = np.r_[np.zeros(int(round(tau_steps * sub))), np.repeat(s, sub), 0.0][:len(tf)]
+    sys = signal.StateSpace(A, bs[:, None], np.eye(4)[:1], np.zeros((1, 1)))
+    _, y, _ = signal.lsim(sys, u, tf, interp=False)
+    np.testing.assert_allclose(xs, y[::sub], atol=1e3 * EXACT * np.max(np.abs(y)))
