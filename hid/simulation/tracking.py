@@ -210,9 +210,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
     lin = spec_obj.linear()
     dact, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
-    rng = np.random.default_rng(noise.seed)
-    nx = rng.normal(0, noise.x, len(r)) if noise.x else None
-    nF = rng.normal(0, noise.F, len(r)) if noise.F else None
+    nx, nF = _sensor_noise(noise, len(r))
     limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(r), initial=0.0)))
     amp = _Amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act.R, act.Bl)
     H, k = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
@@ -221,12 +219,23 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
                             dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
                             None if lin is None else [lin.K, lin.C, lin.M])
     res = _result(H, k, r, ref, config, lim, radius, limit, warnings)
-    meas = _measured(measured)
-    if meas is not None:
-        res.measured = meas
-        res.prediction_error = prediction_error(res.t, H["x"], *meas)
+    _compare(res, _measured(measured), H["x"])
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _sensor_noise(noise: SensorNoise, n: int):
+    """(displacement, force) sensor noise of ``n`` samples, None where none is asked."""
+    rng = np.random.default_rng(noise.seed)
+    return (rng.normal(0, noise.x, n) if noise.x else None,
+            rng.normal(0, noise.F, n) if noise.F else None)
+
+
+def _compare(res, meas, x: np.ndarray) -> None:
+    """Attach a recorded lab response ``meas`` (t, x) and the prediction's error to it."""
+    if meas is not None:
+        res.measured = meas
+        res.prediction_error = prediction_error(res.t, x, *meas)
 
 
 def _tracking_loop(act, spec_obj, des, gains, dt: float, delay, warnings):
