@@ -43,6 +43,9 @@ def command(
     perturb: int = typer.Option(0, "--perturb", min=0, help="Number of random perturbed "
                                 "plants per case (the benchmark asks for at least 20)."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of the perturbations and noise."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler for the perturbed "
+                                  "plants: tcp://HOST:PORT, local or synchronous (default: "
+                                  "this machine, a local cluster when the run is long)."),
     no_noise: bool = typer.Option(False, "--no-noise", help="Switch the sensor noise off."),
     no_converters: bool = typer.Option(False, "--no-converters", help="Switch A/D and D/A "
                                        "saturation and quantisation off."),
@@ -72,7 +75,8 @@ def command(
         res = run_benchmark(case, ground_motion=ground_motion, scale=scale,
                             controller=controller, perturb=perturb, seed=seed,
                             realism=realism, transfer_system=transfer,
-                            save_controller=save_controller, force=force, progress=update)
+                            save_controller=save_controller, force=force, progress=update,
+                            scheduler=scheduler)
     if output is not None:
         res.write(output, force=force)
     if json_out:

@@ -290,6 +290,9 @@ class TransferOptions:
     perturb : int, default 0
         Also run this many perturbed plants, as the vRTHS benchmark does (a
         servo-hydraulic transfer-system file; :mod:`hid.simulation.transfer_perturb`).
+    scheduler : str, optional
+        Where the perturbed plants run as Dask tasks (:mod:`hid.engine`: None auto,
+        ``"synchronous"``, ``"local"`` or ``tcp://HOST:PORT``).
     """
 
     system: Any
@@ -299,6 +302,7 @@ class TransferOptions:
     noise: bool = True
     force_delay: bool = True
     perturb: int = 0
+    scheduler: str | None = None
 
     def __post_init__(self) -> None:
         from hid.models.transfer_system import TransferSystem

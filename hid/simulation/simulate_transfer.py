@@ -189,7 +189,8 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
                       dt: float | None = None, duration: float | None = None,
                       pad: float = 0.0, converters: bool = True, noise: bool = True,
                       force_delay: bool = True, seed: int = 0, on_warning=None,
-                      progress=None, perturb: int = 0) -> TransferResult:
+                      progress=None, perturb: int = 0,
+                      scheduler: str | None = None) -> TransferResult:
     """Run the hybrid test of ``structure`` with a transfer system and a controller.
 
     transfer_system: a ``hid.transfer/1`` path, a TransferSystem, or ``"ideal"``.
@@ -203,7 +204,8 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
     ``perturb``: also run that many perturbed plants, as the benchmark does
     (:mod:`hid.simulation.transfer_perturb`; a servo-hydraulic file); their stable count,
     mean and worst J are ``result.perturbed`` (a warning starting UNSTABLE names how many
-    diverged).
+    diverged). They run as Dask tasks on ``scheduler`` (:mod:`hid.engine`: None auto,
+    ``"synchronous"``, ``"local"`` or a Dask address; the same seed, the same answer).
     """
     t0 = time.perf_counter()
     check_numbers(SimulationError, dt=dt, duration=duration, scale=scale, pad=pad)
@@ -223,7 +225,7 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
     if perturb:     # refuse a file without the benchmark's uncertain parameters up front
         from hid.simulation.transfer_perturb import check_perturbable
 
-        check_perturbable(transfer_system, seed)
+        check_perturbable(transfer_system, seed, scheduler)
     ctrl = _controller(controller, ts is None, warnings)
     st = load_structure(structure)
     Mn, Cn, Kn, b = _partition(st, ts, warnings)
@@ -253,7 +255,8 @@ def simulate_transfer(transfer_system, controller=None, structure=None,
 
         attach_perturbed(simulate_transfer, out, transfer_system, ctrl, st, perturb, seed, dict(
             ground_motion=ground_motion, scale=scale, dt=dt, duration=duration, pad=pad,
-            converters=converters, noise=noise, force_delay=force_delay))
+            converters=converters, noise=noise, force_delay=force_delay), scheduler,
+            None if progress is None else lambda done, total: progress(0.9 + 0.1 * done / total))
     out.elapsed_s = time.perf_counter() - t0
     if progress is not None:
         progress(1.0)
@@ -421,7 +424,7 @@ def dispatch(params, transfer: TransferOptions, *, design, structure, ground_mot
                              converters=transfer.converters, noise=transfer.noise,
                              force_delay=transfer.force_delay, seed=noise.seed,
                              on_warning=on_warning, progress=progress,
-                             perturb=transfer.perturb)
+                             perturb=transfer.perturb, scheduler=transfer.scheduler)
 
 
 def _option(given: dict[str, Any], name: str) -> Any:

@@ -314,7 +314,8 @@ class TestPlan:
                                pad=v["transfer.pad"], noise=v["realism.lab_noise"],
                                converters=v["realism.converters"],
                                force_delay=v["realism.force_delay"],
-                               perturb=v["transfer.perturb"])
+                               perturb=v["transfer.perturb"],
+                               scheduler=v["monte_carlo.scheduler"])
 
     def check(self) -> None:
         """Raise :class:`~hid.errors.SimulationError` on keys that do not go together."""

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from hid import engine
 from hid.errors import SchemaError, SimulationError
 from hid.io.transferfile import read_transfer
 from hid.models.servohydraulic import ServoHydraulicPlant
@@ -41,7 +42,7 @@ from hid.simulation.rths_loop import (
 from hid.simulation.rths_stability import loop_delay_margin, loop_setup_radius
 from hid.simulation.tfcontroller import TFController, read_controller
 from hid.simulation.vrths_criteria import criteria
-from hid.simulation.vrths_result import BenchmarkResult, decimated, summary_stats
+from hid.simulation.vrths_result import BenchmarkResult, decimated
 
 DATA = Path(__file__).resolve().parents[1] / "datasets" / "benchmarks" / "vrths"
 DEFINITION = DATA / "benchmark.toml"
@@ -324,7 +325,8 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
                   definition: str | os.PathLike | None = None,
                   transfer_system: str | os.PathLike | None = None,
                   save_controller: str | os.PathLike | None = None,
-                  force: bool = False, progress=None) -> BenchmarkResult:
+                  force: bool = False, progress=None,
+                  scheduler: str | None = None) -> BenchmarkResult:
     """Run the vRTHS benchmark: J1-J9, PSI (the partition's) and the controlled loop's
     delay margin per case, nominal and ``perturb`` plants.
 
@@ -338,11 +340,15 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
     (:mod:`hid.simulation.vrths_design`), checked against the perturbed plants;
     ``save_controller`` then writes each (``STEM_caseN.toml`` and ``.c``).
     ``progress``: ``progress(fraction, text)`` as the cases run; None for silence.
+    ``scheduler``: where the perturbed plants run, as Dask tasks (:mod:`hid.engine`: None
+    auto, ``"synchronous"``, ``"local"`` or a Dask address; the same seed, the same
+    answer on any number of workers; :mod:`hid.simulation.vrths_perturbed`).
     """
     say = progress or (lambda fraction, text="": None)
     defn = load_definition(definition)
     cases = [case] if isinstance(case, int) else list(case)
     ctrl, ts = _check_arguments(cases, perturb, controller, transfer_system)
+    engine.check_run(1, seed, scheduler, SchemaError)   # the seed and the scheduler
     designs: dict[int, Any] = {}
     if ctrl is None:
         from hid.simulation.vrths_design import MIN_PLANTS, controllers
@@ -365,9 +371,16 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
         if designs:
             out[-1]["design"] = designs[c][1].summary()
         hist[c] = decimated(run.histories, h)
+    where = None
     if perturb:
-        say(share, f"{perturb} perturbed plants per case")
-        _perturbed(out, refs, ctrls, ag, defn, realism, perturb, seed)
+        from hid.simulation.vrths_perturbed import run_perturbed
+
+        say(share, "perturbed plants")
+        where = run_perturbed(out, refs, ctrls, ag, defn, realism,
+                              perturbations(defn, perturb, seed), seed,
+                              (CaseModel, _with_psi, run_cases_batch), scheduler,
+                              lambda done, total: say(share + (1 - share) * done / total,
+                                                      "perturbed plants"))
     say(1.0, "done")
     first = ctrls[cases[0]]
     meta = {"ground_motion": gm_name, "scale": scale,
@@ -376,7 +389,7 @@ def run_benchmark(case: int | list[int] = 1, ground_motion: str | os.PathLike | 
             (first.name or first.source),
             "controller_blocks": {str(c): k.to_dict() for c, k in ctrls.items()} if designs
             else first.to_dict(), "perturb": perturb, "seed": seed,
-            "rate_hz": 1.0 / h, "duration_s": len(ag) * h,
+            "rate_hz": 1.0 / h, "duration_s": len(ag) * h, "perturb_where": where,
             "realism": {k: getattr(realism, k) for k in ("converters", "noise", "limits",
                                                           "force_delay", "extra_delay")}}
     return BenchmarkResult(out, meta, hist)
@@ -402,8 +415,8 @@ def _check_arguments(cases: list[int], perturb: int, controller, transfer_system
     for c in cases:
         if c not in CASES:
             raise SchemaError(f"case {c} is not one of {', '.join(map(str, CASES))}")
-    if perturb < 0:
-        raise SchemaError(f"perturb = {perturb} must be >= 0")
+    if isinstance(perturb, bool) or not isinstance(perturb, int | np.integer) or perturb < 0:
+        raise SchemaError(f"perturb = {perturb!r} must be a whole number >= 0")
     designed = isinstance(controller, str) and controller.lower() == DESIGNED
     ctrl = None if designed else read_controller(controller or SAMPLE_CONTROLLER)
     ts = read_transfer(transfer_system) if transfer_system else None
@@ -432,29 +445,3 @@ def partition_tau_cr(model: CaseModel) -> float:
     pl = model.plant
     return partition_critical_delay(model.num.M, model.num.C, model.num.K, pl.me, pl.ce,
                                     pl.ke, b)
-
-
-def _perturbed(out: list[dict[str, Any]], refs: dict[int, np.ndarray],
-               ctrls: dict[int, TFController], ag: np.ndarray, defn: dict[str, Any],
-               realism: Realism, perturb: int, seed: int) -> None:
-    """Add mean, worst and the stable count over ``perturb`` random plants to each case.
-
-    The same plants (seeded draws) serve every case; run i's noise uses seed + 1 + i.
-    """
-    plants = perturbations(defn, perturb, seed)
-    models, owner = [], []
-    for j, entry in enumerate(out):
-        for pl in plants:
-            models.append(CaseModel.build(defn, entry["case"], pl))
-            owner.append(j)
-    seeds = [seed + 1 + i for i in range(perturb)] * len(out)
-    mine = [ctrls[out[o]["case"]] for o in owner]
-    runs = run_cases_batch(models, mine, ag, defn, realism, seeds,
-                           [refs[out[o]["case"]] for o in owner])
-    per: dict[int, list[dict[str, Any]]] = {}
-    for m, r, o, k in zip(models, runs, owner, mine, strict=True):
-        per.setdefault(o, []).append(_with_psi(r, m, k, defn, realism))
-    for o, rs in per.items():
-        mean, worst = summary_stats(rs)
-        out[o]["perturbed"] = {"n": len(rs), "n_stable": sum(r["stable"] for r in rs),
-                               "mean": mean, "worst": worst, "runs": rs}
