@@ -32,6 +32,7 @@ from hid.result import Result
 from hid.simulation import compiled
 from hid.simulation.controller import ControllerSpec
 from hid.simulation.hybrid import run_lti, spectral_radius
+from hid.simulation.monte_carlo_batch import run_batch
 
 #: draws per task (a run is 10^4..10^5 steps: fewer draws per chunk than the design's)
 CHUNK = 25
@@ -67,14 +68,21 @@ class SimCase:
             "peak_force", "rms_error", "peak_error", "spectral_radius"]
 
 
-def run_draw(case: SimCase, ps: ParameterSet) -> tuple[np.ndarray, bool]:
-    """(quantities, unstable) of one parameter set's run."""
+def draw_loop(case: SimCase, ps: ParameterSet):
+    """The loop of one parameter set's run: the drawn actuator as plant, the
+    controller's R and Bl the point estimate's."""
     from hid.simulation.simulate import _sim_actuator, build_loop
 
     act = _sim_actuator(EMActuator.from_params(ps), case.structure, case.specimen, [])
     loop = build_loop(act, case.structure, case.specimen, case.ctrl, case.integ, case.dt,
                       case.extrapolation, case.lead, case.delay)
     loop.R, loop.Bl = case.R, case.Bl          # the controller's estimate, not the plant's
+    return loop
+
+
+def run_draw(case: SimCase, ps: ParameterSet, loop=None) -> tuple[np.ndarray, bool]:
+    """(quantities, unstable) of one parameter set's run (``loop``: its draw_loop)."""
+    loop = draw_loop(case, ps) if loop is None else loop
     W = loop.inputs(case.ag, *case.noise)
     L = loop.lay
     check = np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")]
@@ -117,8 +125,12 @@ def evaluate_chunk(context: tuple[SimCase, ParameterDistribution],
     valid = dist.valid(rows, case.params.actuator)
     values = np.full((chunk.size, len(case.quantities())), np.nan)
     bad = np.zeros(chunk.size, bool)
-    for i in np.flatnonzero(valid):
-        values[i], bad[i] = run_draw(case, with_values(case.params, dist.names, rows[i]))
+    loops = {int(i): draw_loop(case, with_values(case.params, dist.names, rows[i]))
+             for i in np.flatnonzero(valid)}
+    done = run_batch(case, loops, values, bad)    # the compiled general path: one call
+    for i, loop in loops.items():
+        if i not in done:
+            values[i], bad[i] = run_draw(case, None, loop)
     return SimChunk(rows, valid, values, bad)
 
 

@@ -1,0 +1,73 @@
+"""The draws of a Monte-Carlo chunk that run on the general compiled path, as one call of
+:func:`hid.simulation.batch_kernel.batch_kernel` per group of like loops.
+
+A draw's loop (built by :func:`hid.simulation.monte_carlo.draw_loop`) joins a batch when
+it takes the compiled per-step path (a nonlinear loop whose specimen has a compiled law,
+:func:`hid.simulation.compiled.supported`, with an actuator model, unless the run asks
+for the Python reference with ``fast=False``). Loops batch together when their integer
+structure (layout, delay line, RK4 substeps, specimen kind) is the same; their matrices
+(each draw's actuator) are stacked along a draw axis. The rest run one by one as before.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hid.simulation import compiled
+from hid.simulation.batch_kernel import SHARED, batch_kernel
+
+
+def batchable(loop, fast: bool | None) -> bool:
+    """Whether ``loop`` runs on the compiled per-step path (and so in a batch)."""
+    return (fast is not False and not loop.linear and loop.dact is not None
+            and compiled.supported(loop))
+
+
+def _key(args: tuple) -> tuple:
+    dpar = args[17]
+    return (*(int(args[i]) if i != 20 else float(args[i]) for i in (7, 8, 9, 18, 20, 22)),
+            tuple(args[21]), int(dpar[0]), float(dpar[1]), int(dpar[3]))
+
+
+def run_batch(case: Any, loops: dict[int, Any], values: np.ndarray,
+              unstable: np.ndarray) -> set[int]:
+    """Run the batchable ``loops`` (draw index -> loop) of ``case`` and write each draw's
+    quantities (as :func:`hid.simulation.monte_carlo.run_draw`: peaks of u_j, peak
+    force, rms and peak tracking error, spectral radius NaN) into ``values[i]`` and its
+    verdict into ``unstable[i]``. Returns the indices done."""
+    groups: dict[tuple, list[tuple[int, Any, tuple]]] = {}
+    for i, loop in loops.items():
+        if batchable(loop, case.fast):
+            args = compiled.arguments(loop)
+            groups.setdefault(_key(args), []).append((i, loop, args))
+    done: set[int] = set()
+    for members in groups.values():
+        _run_group(case, members, values, unstable)
+        done.update(i for i, _, _ in members)
+    return done
+
+
+def _run_group(case, members: list, values: np.ndarray, unstable: np.ndarray) -> None:
+    first = members[0][1]
+    L = first.lay
+    W = np.ascontiguousarray(first.inputs(case.ag, *case.noise), float)
+    check = np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")].astype(np.int64)
+    z = np.array([loop.initial(case.ag[0]) for _, loop, _ in members])
+    kp = np.array([loop.ctrl.kp for _, loop, _ in members], float)
+    args0 = members[0][2]
+    stacked = [args0[j] if j in SHARED else np.array([m[2][j] for m in members], float)
+               for j in range(len(args0))]
+    stacked[21] = np.asarray(args0[21], np.int64)
+    stacked[18] = int(args0[18])
+    del stacked[8]                       # ideal: a batch has an actuator model
+    D, n = len(members), L.n
+    peaks, sse = np.zeros((D, n + 2)), np.zeros(D)
+    stop = np.full(D, -1, np.int64)
+    batch_kernel(z, W, kp, float(case.limit), check, peaks, sse, stop, *stacked)
+    rows = np.where(stop >= 0, stop + 1, len(case.ag))
+    for k, (i, _, _) in enumerate(members):
+        values[i] = np.r_[peaks[k, :n + 1], np.sqrt(sse[k] / rows[k]), peaks[k, n + 1],
+                          np.nan]
+        unstable[i] = stop[k] >= 0
