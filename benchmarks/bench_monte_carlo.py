@@ -229,11 +229,68 @@ def bench_memory() -> dict:
     return out
 
 
+def bench_batch(full: bool = True) -> dict:
+    """Stiffening El Centro rehearsals: the per-draw path (one compiled kernel call and a
+    numpy reduction per draw, as before issue 24's item 2) against the batch (one
+    compiled call per chunk, hid.simulation.batch_kernel), in process, one core; then,
+    with ``full``, one real run of 10^4 draws as ``simulate --monte-carlo 10000`` runs it
+    (the default scheduler: an embedded local cluster of this machine's cores)."""
+    from hid import engine
+    from hid.design.draws import distribution
+    from hid.design.mc_stats import Accumulator
+    from hid.simulation import monte_carlo as MC
+    from hid.simulation.simulate import simulate
+
+    ps = _uncertain()
+    args = dict(structure=STRUCTURE, specimen="stiffening", gains=GAINS,
+                run={"scale": SCALE_STIFF})
+    dist = distribution(ps)
+    case = MC._case(ps, dist, simulate(ps, **args), args)
+    out = {"load_before": os.getloadavg()[0], "steps_per_run": len(case.ag)}
+    MC.evaluate_chunk((case, dist), engine.plan(2, 0, 2)[0])        # compile
+    n_one, n_batch = 50, 250
+    from hid.design.draws import with_values
+
+    rows = dist.sample(n_one, np.random.default_rng(7))
+    t0 = time.perf_counter()
+    for r in rows[dist.valid(rows, ps.actuator)]:
+        MC.run_draw(case, with_values(ps, dist.names, r))
+    t_one = time.perf_counter() - t0
+    acc = Accumulator(len(case.quantities()), len(dist.names), MC.CHUNK)
+    t0 = time.perf_counter()
+    engine.run(MC.evaluate_chunk, (case, dist), engine.plan(n_batch, 7, MC.CHUNK), acc.add,
+               "synchronous")
+    t_batch = time.perf_counter() - t0
+    r_one, r_batch = n_one / t_one, n_batch / t_batch
+    out["per-draw path"] = {"n": n_one, "time_s": t_one, "draws_per_s": r_one,
+                            "minutes_for_1e4_one_core": 1e4 / r_one / 60}
+    out["batch (one compiled call per chunk)"] = {
+        "n": n_batch, "time_s": t_batch, "draws_per_s": r_batch,
+        "minutes_for_1e4_one_core": 1e4 / r_batch / 60, "ratio_to_per_draw": r_batch / r_one,
+        "p_unstable": acc.n_unstable / max(acc.n_valid, 1)}
+    if full:
+        t0 = time.perf_counter()
+        mc = MC.simulate_monte_carlo(ps, 10_000, 7, None, **args)
+        dt = time.perf_counter() - t0
+        out["simulate --monte-carlo 10000 (default scheduler)"] = {
+            "n": 10_000, "time_s": dt, "minutes": dt / 60, "draws_per_s": 1e4 / dt,
+            "where": mc.where, "p_unstable": mc.p_unstable}
+    out["load_after"] = os.getloadavg()[0]
+    return out
+
+
 def main() -> None:
+    if "--batch" in sys.argv:     # only the batch section, merged into the last results
+        res = json.loads((OUT / "monte_carlo.json").read_text())
+        res["batch"] = bench_batch("--no-1e4" not in sys.argv)
+        (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
+        (OUT / "monte_carlo.md").write_text(_markdown(res))
+        print(_markdown(res))
+        return
     load0 = os.getloadavg()[0]
     res = {"python": sys.version.split()[0], "machine": platform.machine(),
            "cores": os.cpu_count(), "steps": bench_steps(), "draws": bench_draws(),
-           "scaling": bench_scaling(), "memory": bench_memory()}
+           "scaling": bench_scaling(), "memory": bench_memory(), "batch": bench_batch()}
     res["load_average"] = [load0, os.getloadavg()[0]]
     OUT.mkdir(exist_ok=True)
     (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
@@ -266,6 +323,7 @@ def _markdown(res: dict) -> str:
               "| --- | --- | --- |"]
     for name, v in res["memory"].items():
         lines.append(f"| {name} | {v['max_rss_mb']:.0f} | {v['time_s']:.3g} |")
+    lines += _batch_lines(res.get("batch"))
     la = res["load_average"]
     lines += ["", f"Load average before/after: {la[0]:.2f} / {la[1]:.2f} on {res['cores']} "
               "cores, shared with up to 8 other agents' jobs: absolute speeds are low and "
@@ -273,6 +331,27 @@ def _markdown(res: dict) -> str:
               "jobs leave; the ratios to the baseline run alongside are the figures to "
               "compare. BLAS pinned to one thread.", ""]
     return "\n".join(lines)
+
+
+def _batch_lines(b: dict | None) -> list[str]:
+    if not b:
+        return []
+    lines = ["", f"Batches of draws as one compiled call (stiffening specimen, El Centro x "
+             f"{SCALE_STIFF}, {b['steps_per_run']} steps per run; in process, one core; "
+             f"load average {b['load_before']:.2f} before, {b['load_after']:.2f} after):", "",
+             "| path | n | draws/s | 1e4 draws (min, one core) | ratio to per-draw |",
+             "| --- | --- | --- | --- | --- |"]
+    for name in ("per-draw path", "batch (one compiled call per chunk)"):
+        v = b[name]
+        lines.append(f"| {name} | {v['n']} | {v['draws_per_s']:.3g} | "
+                     f"{v['minutes_for_1e4_one_core']:.3g} | {v.get('ratio_to_per_draw', 1):.3g} |")
+    full = b.get("simulate --monte-carlo 10000 (default scheduler)")
+    if full:
+        lines += ["", f"One real run of simulate --monte-carlo 10000 (stiffening, default "
+                  f"scheduler: {full['where']}): {full['minutes']:.3g} min "
+                  f"({full['draws_per_s']:.3g} draws/s), P(unstable) = "
+                  f"{full['p_unstable']:.4g}."]
+    return lines
 
 
 if __name__ == "__main__":

@@ -18,6 +18,10 @@ import numpy as np
 from hid.simulation import compiled
 from hid.simulation.batch_kernel import SHARED, batch_kernel
 
+#: a linear loop whose spectral radius exceeds 1 by more than this is unstable (as
+#: hid.simulation.monte_carlo.RADIUS_TOL)
+RADIUS_TOL = 1e-7
+
 
 def batchable(loop, fast: bool | None) -> bool:
     """Whether ``loop`` runs on the compiled per-step path (and so in a batch)."""
@@ -38,15 +42,44 @@ def run_batch(case: Any, loops: dict[int, Any], values: np.ndarray,
     force, rms and peak tracking error, spectral radius NaN) into ``values[i]`` and its
     verdict into ``unstable[i]``. Returns the indices done."""
     groups: dict[tuple, list[tuple[int, Any, tuple]]] = {}
+    linear = {i: loop for i, loop in loops.items() if loop.linear}
+    if linear:
+        _run_linear(case, linear, values, unstable)
     for i, loop in loops.items():
         if batchable(loop, case.fast):
             args = compiled.arguments(loop)
             groups.setdefault(_key(args), []).append((i, loop, args))
-    done: set[int] = set()
+    done: set[int] = set(linear)
     for members in groups.values():
         _run_group(case, members, values, unstable)
         done.update(i for i, _, _ in members)
     return done
+
+
+def _run_linear(case, loops: dict[int, Any], values: np.ndarray,
+                unstable: np.ndarray) -> None:
+    """The linear loops: peaks without histories (:mod:`hid.simulation.lti_peaks`), one
+    compiled call per group of loops with the same core states; the spectral radius
+    beside the run (an unstable loop is UNSTABLE even before it diverges)."""
+    from hid.simulation.hybrid import spectral_radius
+    from hid.simulation.lti_peaks import run_peaks, split
+
+    first = next(iter(loops.values()))
+    L, n = first.lay, first.lay.n
+    W = first.inputs(case.ag, *case.noise)
+    u = np.arange(L.sl["u"].start, L.sl["u"].stop)
+    groups: dict[tuple, list] = {}
+    for i, loop in loops.items():
+        A, B, z0 = loop.lti()
+        groups.setdefault(tuple(split(A, u)[0]), []).append((i, (A, B, z0 * case.ag[0])))
+    for members in groups.values():
+        systems = [s for _, s in members]
+        peaks, rms, stop = run_peaks(systems, W, case.limit, u, L.idx("F"), L.idx("r"),
+                                     L.idx("x"))
+        for k, (i, (A, _, _)) in enumerate(members):
+            radius = spectral_radius(A)
+            values[i] = np.r_[peaks[k, :n + 1], rms[k], peaks[k, n + 1], radius]
+            unstable[i] = stop[k] >= 0 or radius > 1 + RADIUS_TOL
 
 
 def _run_group(case, members: list, values: np.ndarray, unstable: np.ndarray) -> None:
