@@ -11,6 +11,12 @@ memory), each speed as a ratio against a baseline run in the same script.
 3. Scaling from 1 to 2 local Dask workers (LocalCluster, processes) on the stiffening
    rehearsals, cluster start-up excluded.
 4. Peak memory (max RSS) of a ``design --monte-carlo`` process at N = 10^3 and 10^5.
+5. Batches of draws as one compiled call (hid.simulation.batch_kernel) against the
+   per-draw path on the same draws, and one real run of 10^4 stiffening rehearsals
+   (``--batch``: this section only, merged into the last results; ``--no-1e4`` keeps the
+   last real run).
+6. The Monte-Carlo linear fast path (hid.simulation.lti_peaks) against the bare numba
+   loop (``--lti``: this section only, merged).
 
 Writes benchmarks/results/monte_carlo.json and monte_carlo.md. BLAS pinned to one
 thread. Runtime: several minutes (the N = 10^5 memory run dominates).
@@ -237,7 +243,6 @@ def bench_batch(full: bool = True) -> dict:
     (the default scheduler: an embedded local cluster of this machine's cores)."""
     from hid import engine
     from hid.design.draws import distribution
-    from hid.design.mc_stats import Accumulator
     from hid.simulation import monte_carlo as MC
     from hid.simulation.simulate import simulate
 
@@ -248,26 +253,29 @@ def bench_batch(full: bool = True) -> dict:
     case = MC._case(ps, dist, simulate(ps, **args), args)
     out = {"load_before": os.getloadavg()[0], "steps_per_run": len(case.ag)}
     MC.evaluate_chunk((case, dist), engine.plan(2, 0, 2)[0])        # compile
-    n_one, n_batch = 50, 250
     from hid.design.draws import with_values
+    from hid.simulation.monte_carlo_batch import run_batch
 
-    rows = dist.sample(n_one, np.random.default_rng(7))
-    t0 = time.perf_counter()
-    for r in rows[dist.valid(rows, ps.actuator)]:
-        MC.run_draw(case, with_values(ps, dist.names, r))
-    t_one = time.perf_counter() - t0
-    acc = Accumulator(len(case.quantities()), len(dist.names), MC.CHUNK)
-    t0 = time.perf_counter()
-    engine.run(MC.evaluate_chunk, (case, dist), engine.plan(n_batch, 7, MC.CHUNK), acc.add,
-               "synchronous")
-    t_batch = time.perf_counter() - t0
-    r_one, r_batch = n_one / t_one, n_batch / t_batch
-    out["per-draw path"] = {"n": n_one, "time_s": t_one, "draws_per_s": r_one,
+    rows = dist.sample(MC.CHUNK, np.random.default_rng(7))
+    pss = [with_values(ps, dist.names, r) for r in rows[dist.valid(rows, ps.actuator)]]
+    t_one = t_batch = np.inf
+    for _ in range(3):      # the same draws, interleaved, best of 3 (the load varies)
+        t0 = time.perf_counter()
+        for p in pss:
+            MC.run_draw(case, p)
+        t_one = min(t_one, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        loops = {i: MC.draw_loop(case, p) for i, p in enumerate(pss)}
+        run_batch(case, loops, np.zeros((len(pss), len(case.quantities()))),
+                  np.zeros(len(pss), bool))
+        t_batch = min(t_batch, time.perf_counter() - t0)
+    n = len(pss)
+    r_one, r_batch = n / t_one, n / t_batch
+    out["per-draw path"] = {"n": n, "time_s": t_one, "draws_per_s": r_one,
                             "minutes_for_1e4_one_core": 1e4 / r_one / 60}
     out["batch (one compiled call per chunk)"] = {
-        "n": n_batch, "time_s": t_batch, "draws_per_s": r_batch,
-        "minutes_for_1e4_one_core": 1e4 / r_batch / 60, "ratio_to_per_draw": r_batch / r_one,
-        "p_unstable": acc.n_unstable / max(acc.n_valid, 1)}
+        "n": n, "time_s": t_batch, "draws_per_s": r_batch,
+        "minutes_for_1e4_one_core": 1e4 / r_batch / 60, "ratio_to_per_draw": r_batch / r_one}
     if full:
         t0 = time.perf_counter()
         mc = MC.simulate_monte_carlo(ps, 10_000, 7, None, **args)
@@ -279,10 +287,57 @@ def bench_batch(full: bool = True) -> dict:
     return out
 
 
+def bench_lti_peaks(steps: int = 1_000_000, repeat: int = 3) -> dict:
+    """The Monte-Carlo linear fast path (hid.simulation.lti_peaks: the core states only,
+    the reported peaks read as rows, no histories) against the bare numba loop of the
+    full state size, best of ``repeat`` each, interleaved; run_lti (records every
+    history) once beside them."""
+    from hid.simulation.lti_peaks import run_peaks
+
+    loop = _loop()
+    A, B, z0 = loop.lti()
+    L, n = loop.lay, A.shape[0]
+    ag = _ag(steps)
+    W = loop.inputs(ag)
+    check, keep = _check(loop)
+    u = np.arange(L.sl["u"].start, L.sl["u"].stop)
+    args = (10.0, u, L.idx("F"), L.idx("r"), L.idx("x"))
+    out = {"load_before": os.getloadavg()[0], "state_size": n, "steps": steps}
+    run_peaks([(A, B, z0 * ag[0])], W[:10], *args)
+    b0 = B[:, 0].copy()
+    w0 = W[:, 0].copy()
+    bare_loop(A, b0, w0[:10], np.zeros(n))
+    t_bare = t_peaks = np.inf
+    for _ in range(repeat):
+        t_bare = min(t_bare, _rate(lambda: bare_loop(A, b0, w0, np.zeros(n)), steps)[0])
+        t_peaks = min(t_peaks, _rate(lambda: run_peaks([(A, B, z0 * ag[0])], W, *args),
+                                     steps)[0])
+    t_lti = _rate(lambda: run_lti(A, B, z0 * ag[0], W, 10.0, check, keep), steps)[0]
+    r_bare = steps / t_bare
+    for name, t in (("bare numba loop", t_bare), ("lti_peaks (Monte-Carlo linear path)",
+                                                  t_peaks), ("run_lti (records histories)",
+                                                             t_lti)):
+        out[name] = {"time_s": t, "steps_per_s": steps / t, "ratio_to_bare": steps / t / r_bare}
+    out["load_after"] = os.getloadavg()[0]
+    return out
+
+
 def main() -> None:
+    if "--lti" in sys.argv:       # only the linear fast-path section, merged
+        res = json.loads((OUT / "monte_carlo.json").read_text())
+        res["lti_peaks"] = bench_lti_peaks()
+        (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
+        (OUT / "monte_carlo.md").write_text(_markdown(res))
+        print(_markdown(res))
+        return
     if "--batch" in sys.argv:     # only the batch section, merged into the last results
         res = json.loads((OUT / "monte_carlo.json").read_text())
+        old = res.get("batch", {})
         res["batch"] = bench_batch("--no-1e4" not in sys.argv)
+        key = "simulate --monte-carlo 10000 (default scheduler)"
+        if key in old and key not in res["batch"]:      # the last real 1e4 run, kept
+            res["batch"][key] = old[key] | {"load_during": [old["load_before"],
+                                                            old["load_after"]]}
         (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
         (OUT / "monte_carlo.md").write_text(_markdown(res))
         print(_markdown(res))
@@ -290,7 +345,8 @@ def main() -> None:
     load0 = os.getloadavg()[0]
     res = {"python": sys.version.split()[0], "machine": platform.machine(),
            "cores": os.cpu_count(), "steps": bench_steps(), "draws": bench_draws(),
-           "scaling": bench_scaling(), "memory": bench_memory(), "batch": bench_batch()}
+           "scaling": bench_scaling(), "memory": bench_memory(), "batch": bench_batch(),
+           "lti_peaks": bench_lti_peaks()}
     res["load_average"] = [load0, os.getloadavg()[0]]
     OUT.mkdir(exist_ok=True)
     (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
@@ -323,9 +379,10 @@ def _markdown(res: dict) -> str:
               "| --- | --- | --- |"]
     for name, v in res["memory"].items():
         lines.append(f"| {name} | {v['max_rss_mb']:.0f} | {v['time_s']:.3g} |")
-    lines += _batch_lines(res.get("batch"))
+    lines += _batch_lines(res.get("batch")) + _lti_lines(res.get("lti_peaks"))
     la = res["load_average"]
-    lines += ["", f"Load average before/after: {la[0]:.2f} / {la[1]:.2f} on {res['cores']} "
+    lines += ["", f"Load average before/after the full run (the sections without their "
+              f"own): {la[0]:.2f} / {la[1]:.2f} on {res['cores']} "
               "cores, shared with up to 8 other agents' jobs: absolute speeds are low and "
               "noisy, and the 1 -> 2 worker efficiency is bounded by the cores the other "
               "jobs leave; the ratios to the baseline run alongside are the figures to "
@@ -333,11 +390,25 @@ def _markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
+def _lti_lines(b: dict | None) -> list[str]:
+    if not b:
+        return []
+    lines = ["", f"Linear fast path of the Monte-Carlo draws ({b['state_size']}-state "
+             f"Experiment 3 loop, {b['steps']} steps, best of 3; load average "
+             f"{b['load_before']:.2f} before, {b['load_after']:.2f} after):", "",
+             "| path | steps/s | ratio to bare numba loop |", "| --- | --- | --- |"]
+    for name, v in b.items():
+        if isinstance(v, dict):
+            lines.append(f"| {name} | {v['steps_per_s']:.3g} | {v['ratio_to_bare']:.3g} |")
+    return lines
+
+
 def _batch_lines(b: dict | None) -> list[str]:
     if not b:
         return []
     lines = ["", f"Batches of draws as one compiled call (stiffening specimen, El Centro x "
-             f"{SCALE_STIFF}, {b['steps_per_run']} steps per run; in process, one core; "
+             f"{SCALE_STIFF}, {b['steps_per_run']} steps per run; the same chunk of draws "
+             "both ways, interleaved, best of 3; in process, one core; "
              f"load average {b['load_before']:.2f} before, {b['load_after']:.2f} after):", "",
              "| path | n | draws/s | 1e4 draws (min, one core) | ratio to per-draw |",
              "| --- | --- | --- | --- | --- |"]
@@ -350,7 +421,9 @@ def _batch_lines(b: dict | None) -> list[str]:
         lines += ["", f"One real run of simulate --monte-carlo 10000 (stiffening, default "
                   f"scheduler: {full['where']}): {full['minutes']:.3g} min "
                   f"({full['draws_per_s']:.3g} draws/s), P(unstable) = "
-                  f"{full['p_unstable']:.4g}."]
+                  f"{full['p_unstable']:.4g}; load average "
+                  f"{'/'.join(f'{x:.1f}' for x in full.get('load_during', []))} (before/"
+                  "after its benchmark run)."]
     return lines
 
 

@@ -41,34 +41,37 @@ def lti_peaks(Ac, Bc, Cy, Dy, zc0, y0, W, limit, nu, iF, ir, ix, peaks, sse, sto
     """Draws ``d`` of ``z' = A z + B w`` over the rows of ``W`` (shared input), from their
     core states ``zc0[d]`` (``y0[d]``: the outputs at step 0).
 
-    Outputs (rows of ``Cy[d]``/``Dy[d]``): 0..nu-1 the displacements u_j (also checked),
+    Every matrix is transposed (``Ac[d][j]`` is column j of the core map). Outputs
+    (columns of ``Cy[d]``/``Dy[d]``): 0..nu-1 the displacements u_j (also checked),
     ``iF`` the interface force, ``ir``/``ix`` the command r and the actuator position x
     (x checked). ``peaks[d]``: max |u_j|, max |F|, max |r - x|; ``sse[d]``: sum of
     (r - x)^2, rows 0..stop; ``stop[d]``: the step of divergence or -1.
     """
-    D, nc, ny, m = Ac.shape[0], Ac.shape[1], Cy.shape[1], W.shape[1]
+    D, nc, ny, m = Ac.shape[0], Ac.shape[1], Cy.shape[2], W.shape[1]
     z, z1, y = np.empty(nc), np.empty(nc), np.empty(ny)
     for d in range(D):
         z[:] = zc0[d]
         for j in range(ny):
             y[j] = y0[d, j]
         _row(y, nu, iF, ir, ix, peaks, sse, d)
-        a, b, c, e = Ac[d], Bc[d], Cy[d], Dy[d]
+        a, b, c, e = Ac[d], Bc[d], Cy[d], Dy[d]      # transposed: column j is a[j]
         for k in range(W.shape[0]):
-            for i in range(ny):
-                acc = 0.0
-                for j in range(nc):
-                    acc += c[i, j] * z[j]
-                for j in range(m):
-                    acc += e[i, j] * W[k, j]
-                y[i] = acc
-            for i in range(nc):
-                acc = 0.0
-                for j in range(nc):
-                    acc += a[i, j] * z[j]
-                for j in range(m):
-                    acc += b[i, j] * W[k, j]
-                z1[i] = acc
+            # axpy order (the same sums, term by term, as a row's dot product): the
+            # loops over i are independent and vectorise
+            y[:] = 0.0
+            z1[:] = 0.0
+            for j in range(nc):
+                zj = z[j]
+                for i in range(ny):
+                    y[i] += c[j, i] * zj
+                for i in range(nc):
+                    z1[i] += a[j, i] * zj
+            for j in range(m):
+                wj = W[k, j]
+                for i in range(ny):
+                    y[i] += e[j, i] * wj
+                for i in range(nc):
+                    z1[i] += b[j, i] * wj
             z[:] = z1
             _row(y, nu, iF, ir, ix, peaks, sse, d)
             bad = not (abs(y[ix]) <= limit)
@@ -130,8 +133,9 @@ def run_peaks(systems: list[tuple[np.ndarray, np.ndarray, np.ndarray]], W: np.nd
     stop = np.full(D, -1, np.int64)
     used = np.nonzero(np.any(W != 0, axis=0))[0]     # inputs that are all zero: left out
     used = used if used.size else np.array([0])
-    W, Bc, Dy = (np.ascontiguousarray(x, float) for x in (W[:, used], Bc[:, :, used],
-                                                           Dy[:, :, used]))
+    W = np.ascontiguousarray(W[:, used], float)
+    Ac, Bc, Cy, Dy = (np.ascontiguousarray(np.swapaxes(x, 1, 2), float)
+                      for x in (Ac, Bc[:, :, used], Cy, Dy[:, :, used]))
     lti_peaks(Ac, Bc, Cy, Dy, zc0, y0, W, float(limit), nu, nu, nu + 2, nu + 1, peaks,
               sse, stop)
     rows = np.where(stop >= 0, stop + 1, W.shape[0] + 1)

@@ -6,7 +6,9 @@ it takes the compiled per-step path (a nonlinear loop whose specimen has a compi
 :func:`hid.simulation.compiled.supported`, with an actuator model, unless the run asks
 for the Python reference with ``fast=False``). Loops batch together when their integer
 structure (layout, delay line, RK4 substeps, specimen kind) is the same; their matrices
-(each draw's actuator) are stacked along a draw axis. The rest run one by one as before.
+(each draw's actuator) are stacked along a draw axis. Linear loops run on the linear fast
+path without histories (:mod:`hid.simulation.lti_peaks`), one call per group with the
+same core states. The rest (the Python reference, a gain schedule) run one by one.
 """
 
 from __future__ import annotations
