@@ -9,6 +9,14 @@ import numpy as np
 from hid.reports.params_section import fmt
 from hid.reports.plots import SCHEME_COLOURS, SCHEME_LABELS, legend, new_figure, style_axes
 
+#: why the thesis's "simulated" column is the analytic one here (tests/simulation/
+#: test_sampled_bounds.py rebuilds the thesis's Simulink loop and checks it)
+THESIS_METHOD_NOTE = (
+    "thesis method (Table 7-1 'simulated': continuous controller, the actuator's closed "
+    "loop discretised with Tustin, CAA, the loop solved implicitly) = the analytic "
+    "columns at any step; hid's simulated columns sample the controller (ZOH) as the lab "
+    "loop does and, without delay, differ by O(dt) (4 % lower at 1 ms on Table 7-1's chain)")
+
 
 def bounds_rows(table) -> list[list[str]]:
     """Per scheme: analytic and simulated Kp_min, Kp_max (V/m, and lab units if known)."""
@@ -54,6 +62,7 @@ def add_bounds(sec, table) -> None:
              "analytic: eigenvalues of the continuous loop (no delay); simulated: bisection "
              f"on the time-stepping loop at dt = {fmt(table.dt)} s with the actuator delay "
              f"{fmt(table.delay * 1e3)} ms (spectral radius of its one-step map)", "note")
+    sec.para(THESIS_METHOD_NOTE, "note")
     sec.table(head, bounds_rows(table), align="l" + "r" * (len(head) - 1),
               caption="Kp bounds of the hybrid loop, V/m (as thesis Table 7-1)")
     sec.figure(bounds_figure(table), "Stable Kp intervals, analytic and simulated.",

@@ -10,6 +10,14 @@ spectral radius of A is below 1. The Kp axis is scanned from 0 to twice the anal
 (continuous) upper bound, and every change of stability is refined by bisection to
 :data:`RTOL`. Beside them: the analytic bounds of :func:`hid.design.hybrid.kp_bounds`
 (continuous loop, no sampling), as the thesis tabulates both.
+
+The thesis's own "simulated" column is not this sampled loop: its Simulink model (section
+7.3) kept the controller continuous, discretised the actuator's closed loop X/R with
+Tustin (eq 7.4-7.6) and solved the algebraic loop with the CAA integrator. That is Tustin
+of the whole continuous loop, whose bounds are the analytic ones at any step (tests/
+simulation/test_sampled_bounds.py rebuilds it: FF_r 1.0338 V/in vs the printed 1.03).
+The ZOH-sampled controller here lags half a step more: its bounds lie O(dt) lower (FF_r
+0.992 V/in at 1 ms, -4.0 %; halving dt halves the gap).
 """
 
 from __future__ import annotations
