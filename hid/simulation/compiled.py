@@ -37,12 +37,14 @@ PROGRESS_STEPS = 1 << 16
 
 def supported(loop: HybridLoop) -> bool:
     """Whether the loop's specimen has a compiled force law (and numba is installed); a
-    gain schedule (eq 7.13, its own state in the layout) runs on the Python path."""
+    gain schedule (eq 7.13, its own state in the layout) and the current clamp and end
+    stops (:mod:`hid.simulation.saturation`) run on the Python path."""
     try:
         import numba  # noqa: F401
     except ImportError:  # pragma: no cover - numba is a dependency
         return False
-    return type(loop.spec) in SPECIMEN_CODES and loop.sched is None
+    return (type(loop.spec) in SPECIMEN_CODES and loop.sched is None
+            and getattr(loop, "sat", None) is None)   # the current clamp, end stops
 
 
 def _specimen_params(spec) -> tuple[int, np.ndarray]:

@@ -3,9 +3,10 @@
 The limits are the parameter file's ``[limits]`` with the caller's over them
 (:class:`hid.models.hardware.HardwareLimits`). In the hybrid loop the amplifier's voltage
 limit saturates the coil voltage (it joins ``ActuatorOptions.u_max``, the lower one
-winning); the current, stroke, velocity and force limits are checked on the histories
-and every one passed is listed with the word LIMIT (the tracking mode,
-:mod:`hid.simulation.tracking`, also saturates the current).
+winning); the current limit clamps the coil current and the stroke limit is an end stop
+(:mod:`hid.simulation.saturation`); velocity and force are not enforced (the rig trips).
+Every limit passed is listed with the word LIMIT: a saturated voltage or current as held
+at its limit, the stroke with its peak (into the stop).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 
 from hid.models.hardware import HardwareLimits, LimitExceeded, exceedances
 from hid.simulation.options import ActuatorOptions
+from hid.simulation.saturation import saturated_current
 
 #: a coil voltage within this fraction of the voltage limit has saturated
 SATURATED = 1e-9
@@ -37,9 +39,10 @@ def run_limits(ps, limits, act_opts: ActuatorOptions
     return lim, act_opts
 
 
-def add_exceedances(res, lim: HardwareLimits) -> None:
+def add_exceedances(res, lim: HardwareLimits, clamped: bool = False) -> None:
     """List in ``res.limits_exceeded`` (and as LIMIT warnings) the limits the run passed;
-    the saturated coil voltage counts as at its limit."""
+    the saturated coil voltage counts as at its limit, and so does the coil current when
+    ``clamped`` (the amplifier's current limit held it, :mod:`hid.simulation.saturation`)."""
     if not lim:
         return
     H = res.histories
@@ -47,11 +50,13 @@ def add_exceedances(res, lim: HardwareLimits) -> None:
     if lim.voltage is not None and H.u_coil is not None:
         volts = np.where(np.abs(H.u_coil) >= lim.voltage * (1 - SATURATED),
                          2 * lim.voltage, 0.0)      # saturated samples only
-    found = exceedances(lim, res.t, {"current": H.i, "voltage": volts, "stroke": H.x,
+    amps = saturated_current(H.i, lim.current) if clamped else H.i
+    found = exceedances(lim, res.t, {"current": amps, "voltage": volts, "stroke": H.x,
                                      "velocity": H.v_act, "force": H.F_meas})
-    res.limits_exceeded = [LimitExceeded(e.quantity, lim.voltage, e.limit, e.first_time_s,
-                                             True)
-                           if e.quantity == "voltage" else e for e in found]
+    held = {"voltage": lim.voltage, "current": lim.current if clamped else None}
+    res.limits_exceeded = [LimitExceeded(e.quantity, held[e.quantity], e.limit,
+                                         e.first_time_s, True)
+                           if held.get(e.quantity) is not None else e for e in found]
     at = 1 if res.message.startswith("UNSTABLE") else 0
     res.warnings[at:at] = [e.message() for e in res.limits_exceeded]
 

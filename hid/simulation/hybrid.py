@@ -98,6 +98,8 @@ class HybridLoop:
         self.lay = Layout(stepper.n, self.p, 0 if dact is None else dact.d, dact is None,
                           g=0 if schedule is None else schedule.n_state)
         self.ideal = dact is None
+        #: the current clamp and end stops (hid.simulation.saturation.attach); None: none
+        self.sat = None
 
     # -- one step -----------------------------------------------------------------
     def initial(self, ag0: float) -> np.ndarray:
@@ -137,7 +139,13 @@ class HybridLoop:
             full = np.concatenate(([s_n], z[sl["sh"]]))
             d = self.dact.d
             q = z[sl["q"]]
-            if self.exact_plant:
+            if self.sat is not None:   # current clamp, end stops: Python path only
+                q1 = self.sat.step(self.dact, q, full[d + 1], full[d], self.exact_plant,
+                                   self.spec.force)
+                x1, v1, i1 = q1
+                F1 = self.spec.force(x1, v1, self.dact.accel(q1, self.sat.stop_force(x1, v1))
+                                     if self.exact_plant else 0.0)
+            elif self.exact_plant:
                 q1 = self.dact.step_linear(q, full[d + 1], full[d])
                 x1, v1, i1 = q1
                 F1 = self.spec.force(x1, v1, self.dact.accel(q1))

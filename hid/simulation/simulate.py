@@ -30,7 +30,7 @@ from hid.io.specimenfile import is_specimen_file, read_specimen
 from hid.models.electromagnetic import EMActuator
 from hid.models.nonlinear import LinearSpecimen, make_specimen, specimen_kinds
 from hid.models.structure import Structure
-from hid.simulation import compiled, metrics
+from hid.simulation import compiled, metrics, saturation
 from hid.simulation.actuator import discretize
 from hid.simulation.amplification import amplification_matrix, stability_limit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
@@ -325,8 +325,11 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
     loop = build_loop(act if kind == "model" else None, st, spec_obj, ctrl, integ, dt,
                       act_opts.extrapolation, lead, delay, loop_schedule(
                           gains.gain_schedule, ctrl, spec_obj, act.k, act.R, act.Bl))
-    Z, k, radius = _run(loop, ag, noises, limit, fast,
-                        _part(progress, 0.5 if numerical is not None else 0.0, 1.0))
+    prog = _part(progress, 0.5 if numerical is not None else 0.0, 1.0)
+    Z, k, radius = _run(loop, ag, noises, limit, fast, prog)
+    clamped = saturation.reaches(loop, lim, Z) and saturation.attach(loop, lim)
+    if clamped:   # the current clamp and end stops act: again on the Python path
+        Z, k, _ = _run(loop, ag, noises, limit, fast, prog)   # radius: the unclamped loop's
     H = _histories(loop, Z, ag, spec_obj, dt)
     config = em_run_config(ps, sha, gm, run.scale, integ, dt, kind, ctrl, spec_obj, st,
                      act_opts.extrapolation, lead, noise.x, noise.F, limit, loop, fast)
@@ -334,7 +337,7 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
                            loop_spectral_radius=radius, numerical=numerical)
     _verdict(res, k, radius, limit, _unstable_hint(ctrl, kind, numerical, k))
     _attach_frfs(res, gm, st.n)
-    add_exceedances(res, lim)
+    add_exceedances(res, lim, clamped)
     res.elapsed_s = time.perf_counter() - t0
     return res
 

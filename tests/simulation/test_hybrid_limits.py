@@ -1,5 +1,7 @@
-"""Hardware limits in the hybrid run: the voltage limit saturates the coil, the others are
-listed with LIMIT when the histories pass them (and not when the limit is raised)."""
+"""Hardware limits in the hybrid run: the voltage limit saturates the coil, the current limit
+clamps the current and the stroke limit is an end stop (tests/simulation/
+test_hwlimits_saturation.py checks those traces); each is listed with LIMIT when the run
+reaches it, and not when the limit is raised."""
 
 from __future__ import annotations
 
@@ -21,7 +23,8 @@ def test_stroke_and_current_limits_listed_then_not_when_raised():
                    limits={"stroke": 0.5 * x_peak, "current": 0.5 * i_peak})
     got = {e.quantity: e for e in low.limits_exceeded}
     assert set(got) == {"stroke", "current"}
-    assert got["stroke"].peak == pytest.approx(x_peak)
+    assert 0.5 * x_peak < got["stroke"].peak < 0.55 * x_peak     # held by the end stop
+    assert got["current"].saturated and got["current"].peak == 0.5 * i_peak
     k = int(np.argmax(np.abs(low.histories.x) > 0.5 * x_peak))
     assert got["stroke"].first_time_s == pytest.approx(low.t[k])
     assert sum(w.startswith("LIMIT") for w in low.warnings) == 2
