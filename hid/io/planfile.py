@@ -20,7 +20,7 @@ A plan names everything a run needs, so a lab can version, review and rerun it::
     design = "design.toml"       # and/or kp, k_i, scheme ...
 
     [specimen]
-    kind = "spring"              # or stiffening, contact, friction, msd, a hid.specimen/1 file
+    kind = "spring"      # or stiffening, contact, friction, msd, bouc_wen, a hid.specimen/1 file
 
     [excitation]
     ground_motion = "elcentro"   # or a .AT2/.csv file, sine:..., ...; or reference = WAVE
@@ -126,7 +126,7 @@ FIELDS: dict[str, Field] = {
     "controller.allow_unstable": Field("bool", False, "allow_unstable", "run a design "
                                        "flagged UNSTABLE anyway (refused otherwise)"),
     "specimen.kind": Field("source", "spring", "specimen", "spring, stiffening, contact, "
-                           "friction, msd, or a hid.specimen/1 file"),
+                           "friction, msd, bouc_wen, or a hid.specimen/1 file"),
     "excitation.ground_motion": Field("source", "elcentro", "ground_motion", "elcentro, a "
                                       ".AT2 or .csv file, sine:f=1,a=0.5,T=10, square:..., "
                                       "multisine:f=0.5-20,a=0.5,T=20"),

@@ -7,7 +7,8 @@ fitting is :mod:`hid.identification.specimen_fit`).
   memoryless specimen: ``hid simulate`` runs it and the gain schedule uses its tangent.
 * :class:`BoucWen` — hysteresis ``F = alpha k x + (1 - alpha) k z`` with
   ``z' = x' (1 - (beta sign(x' z) + gamma) |z|^n)`` (A = 1, Wen 1976); z has memory, so
-  it is evaluated along a whole displacement history (:meth:`BoucWen.force_history`).
+  it is evaluated along a whole displacement history (:meth:`BoucWen.force_history`),
+  and the simulated loops carry z as the specimen's state (:mod:`hid.models.hysteresis`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hid.models.hysteresis import FrozenHysteresis, advance_z
 from hid.models.specimens import Specimen
 
 
@@ -89,6 +91,24 @@ class BoucWen:
     def initial_stiffness(self) -> float:
         """The tangent at z = 0: alpha k + (1 - alpha) k = k."""
         return self.k
+
+    # -- the state of the simulated loops (hid.models.hysteresis) -------------------
+    #: the hysteretic variable z is the state
+    n_state = 1
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(1)
+
+    def at(self, state) -> FrozenHysteresis:
+        """The specimen with z frozen at ``state[0]``."""
+        return FrozenHysteresis(self.k, self.alpha, float(state[0]))
+
+    def advance(self, state, x0: float, x1: float, dt: float) -> np.ndarray:
+        """z after x0 -> x1 at constant velocity over dt (as :meth:`force_history`)."""
+        return np.array([advance_z(self.zdot, float(state[0]), x0, x1, dt, BW_SUBSTEPS)])
+
+    def linear(self) -> Specimen | None:
+        return None
 
 
 __all__ = ["PolynomialSpring", "BoucWen"]

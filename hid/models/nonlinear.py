@@ -15,6 +15,11 @@ I-modification would assume) and, when it is linear, the equivalent
 * :class:`CoulombFriction` - section 6.6.3: an MR friction damper of about 9 N,
   **smoothed** as ``F = F_c tanh(v / v_s)`` (v_s = 1 mm/s) plus an optional viscous
   part, so the force is continuous and the integrator needs no stick-slip events.
+* ``"bouc_wen"`` - the Bouc-Wen hysteresis of
+  :class:`~hid.models.identified_specimens.BoucWen` (a specimen with memory,
+  :mod:`hid.models.hysteresis`): ``k`` the structure's stiffness, ``alpha`` 0.5,
+  ``beta = gamma = 250 1/m`` and ``n = 1`` unless given (z saturates at
+  ``(beta + gamma)^(-1/n)`` = 2 mm).
 """
 
 from __future__ import annotations
@@ -176,3 +181,15 @@ register_specimen("friction", lambda k, **o: CoulombFriction(o.get("F_c", 9.0),
                                                              o.get("c", 0.0)),
                   "smoothed Coulomb friction damper of experiment 3 (6.6.3)",
                   ("F_c", "v_s", "c"))
+
+
+def _bouc_wen(k: float, **o: float):
+    from hid.models.identified_specimens import BoucWen
+
+    return BoucWen(k, o.get("alpha", 0.5), o.get("beta", 250.0), o.get("gamma", 250.0),
+                   o.get("n", 1.0))
+
+
+register_specimen("bouc_wen", _bouc_wen,
+                  "Bouc-Wen hysteresis alpha k x + (1 - alpha) k z (z: its memory, m; "
+                  "defaults yield near 2 mm)", ("alpha", "beta", "gamma", "n"))

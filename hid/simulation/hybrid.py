@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hid.models.hysteresis import n_state
 from hid.simulation.actuator import DiscreteActuator
 from hid.simulation.controller import ControllerSpec
 from hid.simulation.integrators import State, Stepper
@@ -54,12 +55,13 @@ class Layout:
     sl: dict[str, slice] = field(default_factory=dict)
     size: int = 0
     g: int = 0          # states of a gain schedule (hid.simulation.schedule), last
+    s: int = 0          # the specimen's memory (hid.models.hysteresis), after them
 
     def __post_init__(self) -> None:
         parts = [("u", self.n), ("v", self.n), ("a", self.n), ("rint", 1), ("ag", 1),
                  ("rh", max(self.p, 1)), ("q", 1 if self.ideal else 3),
                  ("xh", 2), ("sh", self.d + 1), ("eint", 1), ("eprev", 1)]
-        parts += [(name, 1) for name in REGISTERS] + [("gs", self.g)]
+        parts += [(name, 1) for name in REGISTERS] + [("gs", self.g), ("ss", self.s)]
         i = 0
         for name, k in parts:
             self.sl[name] = slice(i, i + k)
@@ -96,7 +98,8 @@ class HybridLoop:
         #: the whole loop is LTI (hid's fast path): no clipping, no schedule
         self.linear = linear_specimen and (ctrl.u_max is None) and schedule is None
         self.lay = Layout(stepper.n, self.p, 0 if dact is None else dact.d, dact is None,
-                          g=0 if schedule is None else schedule.n_state)
+                          g=0 if schedule is None else schedule.n_state,
+                          s=n_state(specimen))
         self.ideal = dact is None
         #: the current clamp and end stops (hid.simulation.saturation.attach); None: none
         self.sat = None
@@ -109,6 +112,8 @@ class HybridLoop:
         z[self.lay.idx("ag")] = ag0
         if self.sched is not None:
             z[self.lay.sl["gs"]] = self.sched.initial_state()
+        if self.lay.s:
+            z[self.lay.sl["ss"]] = self.spec.initial_state()
         return z
 
     def step(self, z: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -121,12 +126,13 @@ class HybridLoop:
         r_s = self.wts[0] * r1 + (self.wts[1:] @ rh[:self.p] if self.p else 0.0)
         z1 = np.zeros_like(z)
         xm, Fm = z[L.idx("x_meas")], z[L.idx("F_meas")]
+        spec = self.spec.at(z[sl["ss"]]) if L.s else self.spec   # memory: frozen over h
         if self.ideal:
             x1, v1, i1, u_c, e_int, e = r_s, 0.0, 0.0, 0.0, 0.0, 0.0
             xh = z[sl["xh"]]
             v1 = (x1 - xh[0]) / h
             a1 = (x1 - 2 * xh[0] + xh[1]) / (h * h)
-            F1 = self.spec.force(x1, v1, a1)
+            F1 = spec.force(x1, v1, a1)
             z1[sl["q"]] = x1
             z1[sl["xh"]] = (x1, xh[0])
         else:
@@ -141,20 +147,23 @@ class HybridLoop:
             q = z[sl["q"]]
             if self.sat is not None:   # current clamp, end stops: Python path only
                 q1 = self.sat.step(self.dact, q, full[d + 1], full[d], self.exact_plant,
-                                   self.spec.force)
+                                   spec.force)
                 x1, v1, i1 = q1
-                F1 = self.spec.force(x1, v1, self.dact.accel(q1, self.sat.stop_force(x1, v1))
+                F1 = spec.force(x1, v1, self.dact.accel(q1, self.sat.stop_force(x1, v1))
                                      if self.exact_plant else 0.0)
             elif self.exact_plant:
                 q1 = self.dact.step_linear(q, full[d + 1], full[d])
                 x1, v1, i1 = q1
-                F1 = self.spec.force(x1, v1, self.dact.accel(q1))
+                F1 = spec.force(x1, v1, self.dact.accel(q1))
             else:
-                q1 = self.dact.step_nonlinear(q, full[d + 1], full[d], self.spec.force)
+                q1 = self.dact.step_nonlinear(q, full[d + 1], full[d], spec.force)
                 x1, v1, i1 = q1
-                F1 = self.spec.force(x1, v1, 0.0)
+                F1 = spec.force(x1, v1, 0.0)
             z1[sl["q"]] = q1
             z1[sl["sh"]] = full[:d + 1]
+        if L.s:   # the specimen's memory advanced along the step, its force at the new state
+            z1[sl["ss"]] = self.spec.advance(z[sl["ss"]], z[L.idx("x")], x1, h)
+            F1 = self.spec.at(z1[sl["ss"]]).force(x1, v1, 0.0)
         xm1, Fm1 = x1 + nx, F1 + nF
         Ffb = Fm1 + self.ctrl.k_i * (r1 - xm1)
         s1 = self.st.correct(s, u_t, Ffb, self.Mr * ag1)

@@ -28,6 +28,7 @@ from hid.arguments import check_mapping, named
 from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.io.specimenfile import is_specimen_file, read_specimen
 from hid.models.electromagnetic import EMActuator
+from hid.models.hysteresis import n_state
 from hid.models.nonlinear import LinearSpecimen, make_specimen, specimen_kinds
 from hid.models.structure import Structure
 from hid.simulation import compiled, metrics, saturation
@@ -80,7 +81,8 @@ def _specimen(specimen, structure: Structure, opts: dict | None):
     if specimen is None or isinstance(specimen, str):
         opts = check_mapping(SimulationError, named("specimen_options"), opts, numbers=True)
         return make_specimen(specimen or "spring", structure.physical_stiffness, **opts)
-    if not all(hasattr(specimen, a) for a in ("force", "initial_stiffness", "linear", "kind")):
+    law = "at" if n_state(specimen) else "force"      # a specimen with memory: at(state)
+    if not all(hasattr(specimen, a) for a in (law, "initial_stiffness", "linear", "kind")):
         raise SimulationError(f"specimen: a {type(specimen).__name__} is not a specimen; give "
                               f"one of {', '.join(specimen_kinds())} or a specimen object "
                               "of hid.models.nonlinear")
@@ -402,6 +404,8 @@ def _ideal_force(spec_obj, r: np.ndarray, dt: float) -> np.ndarray:
     lin = spec_obj.linear()
     if lin is not None:
         return lin.K * r + lin.C * v + lin.M * a
+    if n_state(spec_obj):          # hysteresis: along the whole target history
+        return spec_obj.force_history(np.arange(len(r)) * dt, r)
     return np.array([spec_obj.force(x, vi, ai) for x, vi, ai in zip(r, v, a, strict=True)])
 
 

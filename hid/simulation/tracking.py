@@ -31,8 +31,10 @@ from dataclasses import replace
 import numpy as np
 
 from hid.errors import Fix, SimulationError
+from hid.io.specimenfile import is_specimen_file, read_specimen
 from hid.models.electromagnetic import EMActuator
 from hid.models.hardware import HardwareLimits, exceedances
+from hid.models.hysteresis import dissipated_per_cycle, n_state
 from hid.models.nonlinear import LinearSpecimen, make_specimen
 from hid.simulation.actuator import discretize
 from hid.simulation.common import Warnings
@@ -54,6 +56,8 @@ DIVERGENCE_FLOOR = 0.01
 
 def _tracking_specimen(specimen, specimen_options, des, warnings):
     """The design's specimen: a spring (its damping and mass) or a named kind of its K."""
+    if is_specimen_file(specimen):
+        return read_specimen(specimen)
     if specimen is not None and not isinstance(specimen, str):
         return specimen
     if des.stiffness is None:
@@ -110,13 +114,16 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
     out = {k: np.zeros(N) for k in ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil",
                                     "u_demand", "i_demand")}
     linear = spec_obj.linear() is not None
+    mem = n_state(spec_obj)            # a specimen with memory (hid.models.hysteresis)
+    state = spec_obj.initial_state() if mem else None
     q = np.zeros(3)
     line = [0.0] * (d + 2)          # demanded coil voltages u_n, u_n-1, ..., u_n-d-1
     e_int = e_prev = 0.0
     for n in range(N):
         x, v, i = float(q[0]), float(q[1]), float(q[2])
         a = dact.accel(q) if linear else 0.0
-        F = spec_obj.force(x, v, a)
+        spec = spec_obj.at(state) if mem else spec_obj
+        F = spec.force(x, v, a)
         xm = x + (noise_x[n] if noise_x is not None else 0.0)
         Fm = F + (noise_F[n] if noise_F is not None else 0.0)
         u, e_int, e_prev = ctrl.coil(float(r[n]), xm, Fm, e_int, e_prev, h, R, Bl)
@@ -130,7 +137,9 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
             return {k: val[:n + 1] for k, val in out.items()}, n
         if n + 1 < N:
             q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if linear else
-                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec_obj.force))
+                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
+            if mem:
+                state = spec_obj.advance(state, x, float(q[0]), h)
     return out, None
 
 
@@ -169,7 +178,8 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
         ``"model"``; of the run only ``dt`` and ``duration`` apply).
     specimen : str or specimen object, optional
         None or ``"spring"`` for the design's linear specimen, a named nonlinear kind
-        (``"stiffening"``, ``"contact"``, ``"friction"``) of its stiffness, or an object.
+        (``"stiffening"``, ``"contact"``, ``"friction"``, ``"bouc_wen"``) of its stiffness,
+        a ``hid.specimen/1`` file (``.toml``, an identified specimen), or an object.
     specimen_options : dict, optional
         Options of a named specimen (SI).
     limits : HardwareLimits or dict, optional
@@ -221,6 +231,7 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
                             dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
                             None if lin is None else [lin.K, lin.C, lin.M])
     res = _result(H, k, r, ref, config, lim, radius, limit, warnings)
+    res.specimen_energy = _specimen_energy(spec_obj, ref, res.t, H)
     meas = _measured(measured)
     if meas is not None:
         res.measured = meas
@@ -264,6 +275,16 @@ def _result(H: dict[str, np.ndarray], k: int | None, r: np.ndarray, ref: Referen
     if ref.band_hz is not None and res.stable:
         res.frfs = [empirical_frf(res.histories.r, H["x"], dt, ref.band_hz)]
     return res
+
+
+def _specimen_energy(spec_obj, ref: Reference, t, H) -> dict[str, float] | None:
+    """The energy a specimen with memory dissipated over the last period of a periodic
+    (sine or square) command; None otherwise."""
+    f = ref.metadata.get("f") if ref.kind in ("sine", "square") else None
+    if not n_state(spec_obj) or not f:
+        return None
+    W = dissipated_per_cycle(t, H["x"], H["F"], 1.0 / float(f))
+    return None if W is None else {"dissipated_per_cycle_J": W, "period_s": 1.0 / float(f)}
 
 
 def dispatch(params, design, structure, reference_spec, gains, act_opts, run, noise, specimen,

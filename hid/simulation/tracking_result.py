@@ -139,6 +139,9 @@ class TrackingResult(SimulationResult):
         Prediction minus recording: rms_m, peak_m, nrms_pct, samples.
     recording : str, default "tracking"
         The run file's recording name.
+    specimen_energy : dict, optional
+        A specimen with memory under a periodic command: the energy it dissipated over
+        the last whole period, ``{"dissipated_per_cycle_J", "period_s"}``.
     checked : dict of str to numpy.ndarray, optional
         The history each limit is checked on, by quantity (the amplifier's: demanded,
         the current as ``(u - Bl x') / R``, the current the voltage would drive).
@@ -153,6 +156,7 @@ class TrackingResult(SimulationResult):
     prediction_error: dict[str, float] | None = None
     checked: dict[str, np.ndarray] = field(default_factory=dict)
     recording: str = "tracking"
+    specimen_energy: dict[str, float] | None = None
 
     def summary(self) -> dict[str, Any]:
         """JSON-safe summary (SI): mode, tracking, limits_exceeded, peaks, config."""
@@ -177,6 +181,8 @@ class TrackingResult(SimulationResult):
             out["closed_loop_frf"] = frf_dict(self.frfs[0])
         if self.prediction_error is not None:
             out["prediction_error"] = dict(self.prediction_error)
+        if self.specimen_energy is not None:
+            out["specimen_energy"] = dict(self.specimen_energy)
         out["config"] = self.config.to_dict()
         out["warnings"] = list(self.warnings)
         return out
