@@ -128,6 +128,10 @@ def command(
     if mc is not None:
         err(_mc_text(mc))
     line, *more = _run_lines(res, the_plan)
+    if getattr(res, "dynamic_ff", None):
+        from hid.simulation.dynamic_ff_sim import line as dff_line
+
+        more.append(dff_line(res.dynamic_ff))
     for text in (f"{line}; wrote {output}", *more):
         err(text)
 

@@ -123,6 +123,9 @@ FIELDS: dict[str, Field] = {
     "controller.pid_kd": Field("float", 0.0, "gains.pid_kd", "PID derivative gain, V s/m"),
     "controller.gain_schedule": Field("str", None, "gains.gain_schedule", "vary Kp with "
                                       "the specimen's tangent stiffness: law or online"),
+    "controller.dynamic_ff": Field("str", None, "gains.dynamic_ff", "run the filtered "
+                                   "dynamic force feedforward (ff_if): design or "
+                                   "ORDER@CUTOFF_HZ; compared with the run without it"),
     "controller.allow_unstable": Field("bool", False, "allow_unstable", "run a design "
                                        "flagged UNSTABLE anyway (refused otherwise)"),
     "specimen.kind": Field("source", "spring", "specimen", "spring, stiffening, contact, "

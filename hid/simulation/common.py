@@ -66,6 +66,10 @@ class SimulationResult(Result):
     limits_exceeded : list of LimitExceeded, optional
         The hardware limits the run passed (:mod:`hid.models.hardware`), each also a
         warning starting with LIMIT.
+    dynamic_ff : dict, optional
+        With ``gains.dynamic_ff``: the tracking error with and without the dynamic force
+        feedforward, from the two time-domain runs
+        (:func:`hid.simulation.dynamic_ff_sim.comparison`).
     """
 
     t: np.ndarray
@@ -80,6 +84,7 @@ class SimulationResult(Result):
     frfs: list = field(default_factory=list)
     elapsed_s: float = 0.0
     limits_exceeded: list = field(default_factory=list)
+    dynamic_ff: dict | None = None
 
     @property
     def h(self) -> float:
@@ -126,6 +131,8 @@ class SimulationResult(Result):
         if H.u_coil is not None:
             out["peak_coil_voltage"] = float(np.max(np.abs(H.u_coil))) if len(H.F) else 0.0
         out["limits_exceeded"] = [e.to_dict() for e in self.limits_exceeded]
+        if self.dynamic_ff is not None:
+            out["dynamic_ff"] = dict(self.dynamic_ff)
         out["steps"] = int(len(self.t) - 1)
         out["elapsed_s"] = self.elapsed_s
         out["config"] = self.config.to_dict()

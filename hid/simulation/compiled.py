@@ -44,7 +44,8 @@ def supported(loop: HybridLoop) -> bool:
     except ImportError:  # pragma: no cover - numba is a dependency
         return False
     return (type(loop.spec) in SPECIMEN_CODES and loop.sched is None
-            and getattr(loop, "sat", None) is None)   # the current clamp, end stops
+            and getattr(loop, "sat", None) is None   # the current clamp, end stops
+            and getattr(loop, "dff", None) is None)  # the dynamic feedforward's filter
 
 
 def _specimen_params(spec) -> tuple[int, np.ndarray]:

@@ -56,12 +56,14 @@ class Layout:
     size: int = 0
     g: int = 0          # states of a gain schedule (hid.simulation.schedule), last
     s: int = 0          # the specimen's memory (hid.models.hysteresis), after them
+    f: int = 0          # the dynamic feedforward's filter (hid.simulation.dynamic_ff_sim)
 
     def __post_init__(self) -> None:
         parts = [("u", self.n), ("v", self.n), ("a", self.n), ("rint", 1), ("ag", 1),
                  ("rh", max(self.p, 1)), ("q", 1 if self.ideal else 3),
                  ("xh", 2), ("sh", self.d + 1), ("eint", 1), ("eprev", 1)]
-        parts += [(name, 1) for name in REGISTERS] + [("gs", self.g), ("ss", self.s)]
+        parts += [(name, 1) for name in REGISTERS] + [("gs", self.g), ("ss", self.s),
+                                                   ("fs", self.f)]
         i = 0
         for name, k in parts:
             self.sl[name] = slice(i, i + k)
@@ -103,6 +105,7 @@ class HybridLoop:
         self.ideal = dact is None
         #: the current clamp and end stops (hid.simulation.saturation.attach); None: none
         self.sat = None
+        self.dff = None   # the dynamic force feedforward (hid.simulation.dynamic_ff_sim)
 
     # -- one step -----------------------------------------------------------------
     def initial(self, ag0: float) -> np.ndarray:
@@ -141,6 +144,8 @@ class HybridLoop:
                 ctrl, z1[sl["gs"]] = self.sched.controller(ctrl, z[sl["gs"]], xm, Fm)
             u_c, e_int, e = ctrl.coil(r_s, xm, Fm, z[L.idx("eint")], z[L.idx("eprev")],
                                       h, self.R, self.Bl)
+            if L.f:   # the dynamic force feedforward's filter (on the measured force)
+                u_c, z1[sl["fs"]] = self.dff.apply(u_c, z[sl["fs"]], Fm, ctrl.u_max)
             s_n = u_c / self.dact.G_v
             full = np.concatenate(([s_n], z[sl["sh"]]))
             d = self.dact.d

@@ -125,6 +125,11 @@ class Gains:
         Vary Kp with the specimen's tangent stiffness (eq 7.13, see
         :mod:`hid.simulation.schedule`): ``"law"`` (the specimen's own stiffness law) or
         ``"online"`` (estimated from the measured force and displacement); None: fixed.
+    dynamic_ff : str, optional
+        Run the filtered dynamic force feedforward (ff_if only,
+        :mod:`hid.simulation.dynamic_ff_sim`): ``"design"`` (designed as ``hid design``
+        does) or ``"ORDER@CUTOFF_HZ"``; the run is repeated without it and the tracking
+        errors compared. None: none.
     """
 
     scheme: str | None = None
@@ -133,6 +138,7 @@ class Gains:
     pid_ki: float = 0.0
     pid_kd: float = 0.0
     gain_schedule: str | None = None
+    dynamic_ff: str | None = None
 
     def __post_init__(self) -> None:
         if self.scheme is not None:
@@ -147,6 +153,9 @@ class Gains:
         if self.gain_schedule is not None and self.gain_schedule not in ("law", "online"):
             raise SimulationError(_field("gains.gain_schedule"), f" = {self.gain_schedule!r}"
                                   " must be 'law' or 'online' (or left out: a fixed Kp)")
+        if self.dynamic_ff is not None:
+            _kind("gains.dynamic_ff", self.dynamic_ff, (str,), "'design' or "
+                  "'ORDER@CUTOFF_HZ'")
 
 
 @dataclass(frozen=True)

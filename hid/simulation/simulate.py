@@ -31,7 +31,7 @@ from hid.models.electromagnetic import EMActuator
 from hid.models.hysteresis import n_state
 from hid.models.nonlinear import LinearSpecimen, make_specimen, specimen_kinds
 from hid.models.structure import Structure
-from hid.simulation import compiled, metrics, saturation
+from hid.simulation import compiled, dynamic_ff_sim, metrics, saturation
 from hid.simulation.actuator import discretize
 from hid.simulation.amplification import amplification_matrix, stability_limit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
@@ -324,14 +324,19 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
     if run.compare_numerical or limit is None:
         numerical, limit = _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit,
                                                 warnings, _part(progress, 0.0, 0.5))
-    loop = build_loop(act if kind == "model" else None, st, spec_obj, ctrl, integ, dt,
-                      act_opts.extrapolation, lead, delay, loop_schedule(
-                          gains.gain_schedule, ctrl, spec_obj, act.k, act.R, act.Bl))
-    prog = _part(progress, 0.5 if numerical is not None else 0.0, 1.0)
-    Z, k, radius = _run(loop, ag, noises, limit, fast, prog)
-    clamped = saturation.reaches(loop, lim, Z) and saturation.attach(loop, lim)
-    if clamped:   # the current clamp and end stops act: again on the Python path
-        Z, k, _ = _run(loop, ag, noises, limit, fast, prog)   # radius: the unclamped loop's
+    def runs(dff):   # the loop (with the dynamic feedforward dff or without) and its run
+        loop = build_loop(act if kind == "model" else None, st, spec_obj, ctrl, integ, dt,
+                          act_opts.extrapolation, lead, delay, loop_schedule(
+                              gains.gain_schedule, ctrl, spec_obj, act.k, act.R, act.Bl))
+        dynamic_ff_sim.attach(loop, dff)
+        return (loop, *_clamped_run(loop, lim, ag, noises, limit, fast,
+                                    _part(progress, 0.5 if numerical is not None else 0.0, 1.0)))
+
+    dff = (dynamic_ff_sim.make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act,
+                                          spec_obj.initial_stiffness, ctrl.kp, dt,
+                                          act.delay("xs_v") if delay is None else delay, ps)
+           if kind == "model" else None)
+    loop, Z, k, radius, clamped = runs(dff)
     H = _histories(loop, Z, ag, spec_obj, dt)
     config = em_run_config(ps, sha, gm, run.scale, integ, dt, kind, ctrl, spec_obj, st,
                      act_opts.extrapolation, lead, noise.x, noise.F, limit, loop, fast)
@@ -340,8 +345,23 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
     _verdict(res, k, radius, limit, _unstable_hint(ctrl, kind, numerical, k))
     _attach_frfs(res, gm, st.n)
     add_exceedances(res, lim, clamped)
+    if dff is not None:    # the same run without the dynamic feedforward, compared
+        H0 = _histories(loop, runs(None)[1])
+        res.dynamic_ff = dynamic_ff_sim.comparison(dff, (H.r, H.x), (H0.r, H0.x),
+                                                   float(res.t[-1]))
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _clamped_run(loop, lim, ag, noises, limit, fast, progress):
+    """(Z, k, radius, clamped) of :func:`_run`, again with the current clamp and end stops
+    when the run comes near them (:mod:`hid.simulation.saturation`; the radius is the
+    unclamped loop's)."""
+    Z, k, radius = _run(loop, ag, noises, limit, fast, progress)
+    clamped = saturation.reaches(loop, lim, Z) and saturation.attach(loop, lim)
+    if clamped:
+        Z, k, _ = _run(loop, ag, noises, limit, fast, progress)
+    return Z, k, radius, clamped
 
 
 def _design_and_specimen(design, params_path, structure, specimen, specimen_options,

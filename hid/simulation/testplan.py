@@ -259,7 +259,7 @@ class TestPlan:
 
         v = self.values
         g = {k: v[f"controller.{k}"] for k in ("scheme", "kp", "k_i", "pid_ki", "pid_kd",
-                                                "gain_schedule")}
+                                                "gain_schedule", "dynamic_ff")}
         a = {k: v[f"actuator.{k}"] for k in ("kind", "delay", "u_max", "extrapolation",
                                               "extrapolation_lead")}
         limits = {q: v[f"limits.{q}"] for q in ("current", "voltage", "stroke", "velocity",

@@ -39,6 +39,7 @@ from hid.models.nonlinear import LinearSpecimen, make_specimen
 from hid.simulation.actuator import discretize
 from hid.simulation.common import Warnings
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius
+from hid.simulation.dynamic_ff_sim import comparison, make_dynamic_ff
 from hid.simulation.histories import Histories
 from hid.simulation.hwlimits import limits_of
 from hid.simulation.loop import assemble
@@ -106,10 +107,11 @@ class _Amplifier:
 
 
 def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Amplifier,
-                 R: float, Bl: float, noise_x=None, noise_F=None, limit: float = math.inf
-                 ) -> tuple[dict[str, np.ndarray], int | None]:
+                 R: float, Bl: float, noise_x=None, noise_F=None, limit: float = math.inf,
+                 dff=None) -> tuple[dict[str, np.ndarray], int | None]:
     """The per-step tracking loop (module doc); returns the histories and the index at
-    which |x| passed ``limit`` (None if it did not)."""
+    which |x| passed ``limit`` (None if it did not). ``dff``: the dynamic force
+    feedforward's filter (:mod:`hid.simulation.dynamic_ff_sim`) or None."""
     N, h, d, G_v = len(r), dact.h, dact.d, dact.G_v
     out = {k: np.zeros(N) for k in ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil",
                                     "u_demand", "i_demand")}
@@ -119,6 +121,7 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
     q = np.zeros(3)
     line = [0.0] * (d + 2)          # demanded coil voltages u_n, u_n-1, ..., u_n-d-1
     e_int = e_prev = 0.0
+    w = None if dff is None else np.zeros(dff.n)
     for n in range(N):
         x, v, i = float(q[0]), float(q[1]), float(q[2])
         a = dact.accel(q) if linear else 0.0
@@ -127,6 +130,8 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
         xm = x + (noise_x[n] if noise_x is not None else 0.0)
         Fm = F + (noise_F[n] if noise_F is not None else 0.0)
         u, e_int, e_prev = ctrl.coil(float(r[n]), xm, Fm, e_int, e_prev, h, R, Bl)
+        if dff is not None:
+            u, w = dff.apply(u, w, Fm, None)     # the amplifier limits the sum below
         line = [u, *line[:-1]]
         u_new, u_old = amp.apply(line[d], v), amp.apply(line[d + 1], v)
         for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F), ("x_meas", xm),
@@ -225,13 +230,19 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     nF = rng.normal(0, noise.F, len(r)) if noise.F else None
     limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(r), initial=0.0)))
     amp = _Amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act.R, act.Bl)
-    H, k = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
+    dff = make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act, spec_obj.initial_stiffness,
+                          ctrl.kp, dt, act.delay("xs_v") if act_opts.delay is None
+                          else act_opts.delay, ps)
+    H, k = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit, dff)
     config = TrackingConfig(sha, ref.name, ref.kind, dt, ctrl.scheme, ctrl.kp, ctrl.ki, ctrl.kd,
                             ctrl.k_ff, spec_obj.kind, spec_obj.initial_stiffness,
                             dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
                             None if lin is None else [lin.K, lin.C, lin.M])
     res = _result(H, k, r, ref, config, lim, radius, limit, warnings)
     res.specimen_energy = _specimen_energy(spec_obj, ref, res.t, H)
+    if dff is not None:    # the same run without the dynamic feedforward, compared
+        H0, _ = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
+        res.dynamic_ff = comparison(dff, (r, H["x"]), (r, H0["x"]), float(res.t[-1]))
     meas = _measured(measured)
     if meas is not None:
         res.measured = meas

@@ -123,6 +123,9 @@ class TrackingResult(SimulationResult):
         Time (s), the histories (one "DOF": the actuator) and the configuration.
     stable, diverged_at, message, warnings, loop_spectral_radius, numerical, frfs, elapsed_s
         As for :class:`SimulationResult` (``frfs``: the chirp's empirical x/r).
+    dynamic_ff : dict, optional
+        As for :class:`SimulationResult`: the tracking error with and without the
+        dynamic force feedforward (``gains.dynamic_ff``).
     reference : Reference, optional
         The command.
     u_demand : numpy.ndarray, optional
@@ -183,6 +186,8 @@ class TrackingResult(SimulationResult):
             out["prediction_error"] = dict(self.prediction_error)
         if self.specimen_energy is not None:
             out["specimen_energy"] = dict(self.specimen_energy)
+        if self.dynamic_ff is not None:
+            out["dynamic_ff"] = dict(self.dynamic_ff)
         out["config"] = self.config.to_dict()
         out["warnings"] = list(self.warnings)
         return out
