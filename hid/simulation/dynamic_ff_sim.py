@@ -20,7 +20,7 @@ ratio.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -41,14 +41,17 @@ class DynamicFFRun:
     D: float
     order: int
     cutoff_hz: float
+    u_max: float | None = None     # the amplifier limit on the sum (attach moves it here)
 
     @property
     def n(self) -> int:
         return self.A.shape[0]
 
     def apply(self, u: float, w: np.ndarray, F: float, u_max: float | None):
-        """(coil voltage with the dynamic term, the filter's next state)."""
+        """(coil voltage with the dynamic term, the filter's next state); the sum is
+        clipped at ``u_max`` (or the limit :func:`attach` moved here)."""
         u = u + float(self.C @ w) + self.D * F
+        u_max = self.u_max if u_max is None else u_max
         if u_max is not None:
             u = min(max(u, -u_max), u_max)
         return u, self.A @ w + self.B * F
@@ -114,7 +117,9 @@ def attach(loop, dff: DynamicFFRun | None) -> None:
 
     L = loop.lay
     loop.lay = Layout(L.n, L.p, L.d, L.ideal, g=L.g, s=L.s, f=dff.n)
-    loop.dff = dff
+    # the amplifier limits the sum, not the P law alone: the limit moves to the filter
+    loop.dff = replace(dff, u_max=loop.ctrl.u_max)
+    loop.ctrl = replace(loop.ctrl, u_max=None)
 
 
 def error_rms(r: np.ndarray, x: np.ndarray) -> float:

@@ -117,3 +117,15 @@ def test_cli_reports_the_comparison_and_refuses_a_bad_filter(tmp_path):
                             str(tmp_path / "c.mcap")])
     assert r.exit_code != 0 and "controller.dynamic_ff" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_the_amplifier_limit_clips_the_sum_in_the_hybrid_run():
+    g = {"kp": 925.0, "k_i": 4900.0, "scheme": "ff_if", "dynamic_ff": "2@40"}
+    free = simulate(thesis_parameters(), gains=g, run={"duration": 3.0})
+    u_max = 0.5 * float(np.max(np.abs(free.histories.u_coil)))
+    res = simulate(thesis_parameters(), gains=g, run={"duration": 3.0},
+                   actuator={"u_max": u_max})
+    u = res.histories.u_coil
+    assert np.max(np.abs(u)) <= u_max * (1 + 1e-12)
+    assert np.mean(np.abs(u) >= u_max * (1 - 1e-12)) > 0.01        # it did saturate
+    assert res.config.u_max == u_max
