@@ -40,7 +40,7 @@ STOP_STIFFNESS_RATIO = 1000.0
 #: a step whose start and end are within this fraction of every limit is taken exact
 MARGIN = 0.02
 #: radians of the stop's contact oscillation per RK4 substep (at most)
-STOP_RESOLUTION = 0.2
+STOP_RESOLUTION = 0.1
 #: a current within this fraction of the limit counts as held at it (saturated)
 HELD = 1e-9
 

@@ -17,9 +17,10 @@ amplifier): the coil voltage is clipped at the voltage limit (and at
 ``ActuatorOptions.u_max``); with a current limit I the voltage is held within
 ``Bl x' +- R I``, the voltage that drives the current limit against the back EMF, so the
 coil current cannot run past I at steady state (a current-limited voltage amplifier).
-Stroke, velocity and load-cell force are not saturated (the rig would hit its end stops
-or trip); every quantity that passes its limit is listed (LIMIT), the amplifier's with
-the demanded peak.
+The stroke limit is an end stop (the stiff elastic contact of
+:mod:`hid.simulation.saturation`, its exact step kept while clear of it); velocity and
+load-cell force are not saturated (the rig trips); every quantity that passes its limit
+is listed (LIMIT), the amplifier's with the demanded peak.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from hid.simulation.loop import assemble
 from hid.simulation.loop_builders import tracking_description
 from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise, as_options
 from hid.simulation.reference import Reference, displacement_channel, reference
+from hid.simulation.saturation import Saturation
 from hid.simulation.tracking_metrics import prediction_error, tracking_metrics
 from hid.simulation.tracking_result import TrackingConfig, TrackingResult, empirical_frf
 
@@ -98,6 +100,7 @@ class _Amplifier:
         self.u_max = min(caps) if caps else math.inf
         self.iR = math.inf if limits.current is None else limits.current * R
         self.Bl = Bl
+        self.stop = None    # the stroke's end stops (hid.simulation.saturation) or None
 
     def apply(self, u: float, v: float) -> float:
         if self.iR < math.inf:
@@ -140,7 +143,9 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
             out[key][n] = val
         if not abs(x) <= limit:
             return {k: val[:n + 1] for k, val in out.items()}, n
-        if n + 1 < N:
+        if n + 1 < N and amp.stop is not None:     # the end stops (near them: RK4)
+            q = amp.stop.step(dact, q, u_old / G_v, u_new / G_v, linear, spec.force)
+        elif n + 1 < N:
             q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if linear else
                  dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
             if mem:
@@ -230,6 +235,9 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     nF = rng.normal(0, noise.F, len(r)) if noise.F else None
     limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(r), initial=0.0)))
     amp = _Amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act.R, act.Bl)
+    if saturate:
+        amp.stop = Saturation.of(HardwareLimits(stroke=lim.stroke), dact,
+                                 0.0 if lin is not None else spec_obj.initial_stiffness)
     dff = make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act, spec_obj.initial_stiffness,
                           ctrl.kp, dt, act.delay("xs_v") if act_opts.delay is None
                           else act_opts.delay, ps)

@@ -26,11 +26,13 @@ ACT = {"delay": 0.0}        # the coil sees u_coil[n+1] over [t_n, t_n+1)
 TRACE_RTOL = 1e-3
 
 
-def _oracle(res, I, X):
-    """x, i at the samples of ``res`` from solve_ivp of the clamped actuator with stops."""
+def _oracle(res, I, X, K=None, shift=1):
+    """x, i at the samples of ``res`` from solve_ivp of the clamped actuator with stops
+    (stiffness K, default the hybrid run's spring; the coil voltage over [t_n, t_n+1)
+    is u_coil[n + shift])."""
     a = thesis_actuator()                 # its numbers; the ODE is written here
     m, c, Bl, L, R = a.m, a.c_m + a.K_d, a.Bl, a.L, a.R
-    K = load_structure(None).physical_stiffness          # the spring holds the suspension
+    K = load_structure(None).physical_stiffness if K is None else K   # holds the suspension
     ks = STOP_STIFFNESS_RATIO * K
 
     def stop(x, v):                       # the elastic end stops beyond +-X
@@ -58,7 +60,7 @@ def _oracle(res, I, X):
     h, y, held = res.h, np.zeros(3), False
     out = np.zeros((len(res.t), 3))
     for n in range(len(res.t) - 1):
-        u = float(res.histories.u_coil[n + 1])
+        u = float(res.histories.u_coil[n + shift])
         t, t1 = n * h, (n + 1) * h
         if held and release(t, y, u, held) <= 0:
             held = False
@@ -123,3 +125,23 @@ def test_a_nonlinear_specimen_is_clamped_too():
     res = simulate(thesis_parameters(), limits={"current": 0.5 * i_peak}, **opts)
     assert np.max(np.abs(res.histories.i)) <= 0.5 * i_peak * (1 + 1e-12)
     assert [e.quantity for e in res.limits_exceeded] == ["current"]
+
+
+def test_tracking_end_stop_matches_an_independent_integration():
+    from hid.models.electromagnetic import thesis_actuator
+
+    ps = thesis_parameters()
+    for name in [n for n in ps.parameters if n.startswith("tau_")]:
+        del ps.parameters[name]
+    design = {"kp": 1000.0, "scheme": "none", "stiffness": 1e4}
+    ref = "square:a=0.001,f=0.5,T=3"
+    free = simulate(ps, design=design, reference=ref)
+    X = 0.8 * float(np.max(np.abs(free.histories.x)))
+    res = simulate(ps, design=design, reference=ref, limits={"stroke": X})
+    x_ref, _ = _oracle(res, np.inf, X, K=1e4 + thesis_actuator().k, shift=0)
+    np.testing.assert_allclose(res.histories.x, x_ref, rtol=0, atol=TRACE_RTOL * X)
+    assert X < np.max(np.abs(res.histories.x)) < 1.05 * X
+    assert [e.quantity for e in res.limits_exceeded] == ["stroke"]
+    high = simulate(ps, design=design, reference=ref, limits={"stroke": 1.1 * X / 0.8})
+    assert high.limits_exceeded == []
+    np.testing.assert_array_equal(high.histories.x, free.histories.x)
