@@ -74,9 +74,11 @@ def _parse(spec: str) -> tuple[int, float] | None:
 
 def make_dynamic_ff(spec: str | None, scheme: str, act, K: float, kp: float, dt: float,
                     delay: float | None, ps=None) -> DynamicFFRun | None:
-    """The filter ``spec`` names (module doc) for the run, None for none."""
+    """The filter ``spec`` names (module doc) for the run, None for none; ``delay`` None
+    is the actuator's tau_xs_v."""
     if spec is None:
         return None
+    delay = act.delay("xs_v") if delay is None else delay
     from hid.design.controller_export import dynamic_filter_ss
     from hid.design.dynamic_ff import butterworth, design_dynamic_ff, measured_noise
     from hid.models.specimens import Specimen

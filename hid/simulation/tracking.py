@@ -228,35 +228,58 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     lim = limits_of(ps, limits)
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
-    lin = spec_obj.linear()
     dact, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
-    rng = np.random.default_rng(noise.seed)
-    nx = rng.normal(0, noise.x, len(r)) if noise.x else None
-    nF = rng.normal(0, noise.F, len(r)) if noise.F else None
+    nx, nF = _noises(noise, len(r))
     limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(r), initial=0.0)))
-    amp = _Amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act.R, act.Bl)
-    if saturate:
-        amp.stop = Saturation.of(HardwareLimits(stroke=lim.stroke), dact,
-                                 0.0 if lin is not None else spec_obj.initial_stiffness)
+    amp = _amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act, dact, spec_obj)
     dff = make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act, spec_obj.initial_stiffness,
-                          ctrl.kp, dt, act.delay("xs_v") if act_opts.delay is None
-                          else act_opts.delay, ps)
-    H, k = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit, dff)
-    config = TrackingConfig(sha, ref.name, ref.kind, dt, ctrl.scheme, ctrl.kp, ctrl.ki, ctrl.kd,
-                            ctrl.k_ff, spec_obj.kind, spec_obj.initial_stiffness,
-                            dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
-                            None if lin is None else [lin.K, lin.C, lin.M])
-    res = _result(H, k, r, ref, config, lim, radius, limit, warnings)
+                          ctrl.kp, dt, act_opts.delay, ps)
+    args = (dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
+    H, k = run_tracking(*args, dff)
+    res = _result(H, k, r, ref, _config(sha, ref, dt, ctrl, spec_obj, dact, act_opts, lim,
+                                        noise), lim, radius, limit, warnings)
+    _extras(res, spec_obj, ref, (r, H), dff, lambda: run_tracking(*args)[0],
+            _measured(measured))
+    res.elapsed_s = time.perf_counter() - t0
+    return res
+
+
+def _config(sha, ref, dt, ctrl, spec_obj, dact, act_opts, lim, noise) -> TrackingConfig:
+    """The run's configuration."""
+    lin = spec_obj.linear()
+    return TrackingConfig(sha, ref.name, ref.kind, dt, ctrl.scheme, ctrl.kp, ctrl.ki, ctrl.kd,
+                          ctrl.k_ff, spec_obj.kind, spec_obj.initial_stiffness,
+                          dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
+                          None if lin is None else [lin.K, lin.C, lin.M])
+
+
+def _noises(noise, n: int):
+    """The displacement and load-cell noise samples (None where there is none)."""
+    rng = np.random.default_rng(noise.seed)
+    return (rng.normal(0, noise.x, n) if noise.x else None,
+            rng.normal(0, noise.F, n) if noise.F else None)
+
+
+def _amplifier(u_max, limits: HardwareLimits, act, dact, spec_obj) -> _Amplifier:
+    """The amplifier's saturation and the stroke's end stops (none without limits)."""
+    amp = _Amplifier(u_max, limits, act.R, act.Bl)
+    folded = spec_obj.linear() is not None     # a linear specimen is inside dact
+    amp.stop = Saturation.of(HardwareLimits(stroke=limits.stroke), dact,
+                             0.0 if folded else spec_obj.initial_stiffness)
+    return amp
+
+
+def _extras(res, spec_obj, ref, rH, dff, without, meas) -> None:
+    """The specimen's energy per cycle, the comparison without the dynamic feedforward
+    (``without()``: that run's histories; ``rH``: the command and this run's) and the
+    recorded lab response."""
+    r, H = rH
     res.specimen_energy = _specimen_energy(spec_obj, ref, res.t, H)
     if dff is not None:    # the same run without the dynamic feedforward, compared
-        H0, _ = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
-        res.dynamic_ff = comparison(dff, (r, H["x"]), (r, H0["x"]), float(res.t[-1]))
-    meas = _measured(measured)
+        res.dynamic_ff = comparison(dff, (r, H["x"]), (r, without()["x"]), float(res.t[-1]))
     if meas is not None:
         res.measured = meas
         res.prediction_error = prediction_error(res.t, H["x"], *meas)
-    res.elapsed_s = time.perf_counter() - t0
-    return res
 
 
 def _tracking_loop(act, spec_obj, des, gains, dt: float, delay, warnings):
