@@ -29,9 +29,10 @@ from hid.errors import Advice, Fix, SchemaError, SimulationError
 from hid.io.specimenfile import is_specimen_file, read_specimen
 from hid.models.coil_state import simulation_notes
 from hid.models.electromagnetic import EMActuator
+from hid.models.hysteresis import n_state
 from hid.models.nonlinear import LinearSpecimen, make_specimen, specimen_kinds
 from hid.models.structure import Structure
-from hid.simulation import compiled, metrics
+from hid.simulation import compiled, dynamic_ff_sim, metrics, saturation
 from hid.simulation.actuator import discretize
 from hid.simulation.amplification import amplification_matrix, stability_limit
 from hid.simulation.common import SimulationResult, Warnings, excitation, load_structure
@@ -81,7 +82,8 @@ def _specimen(specimen, structure: Structure, opts: dict | None):
     if specimen is None or isinstance(specimen, str):
         opts = check_mapping(SimulationError, named("specimen_options"), opts, numbers=True)
         return make_specimen(specimen or "spring", structure.physical_stiffness, **opts)
-    if not all(hasattr(specimen, a) for a in ("force", "initial_stiffness", "linear", "kind")):
+    law = "at" if n_state(specimen) else "force"      # a specimen with memory: at(state)
+    if not all(hasattr(specimen, a) for a in (law, "initial_stiffness", "linear", "kind")):
         raise SimulationError(f"specimen: a {type(specimen).__name__} is not a specimen; give "
                               f"one of {', '.join(specimen_kinds())} or a specimen object "
                               "of hid.models.nonlinear")
@@ -305,11 +307,19 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
     if run.compare_numerical or limit is None:
         numerical, limit = _numerical_reference(st, spec_obj, ctrl, integ, dt, ag, fast, limit,
                                                 warnings, _part(progress, 0.0, 0.5))
-    loop = build_loop(act if kind == "model" else None, st, spec_obj, ctrl, integ, dt,
-                      act_opts.extrapolation, lead, delay, loop_schedule(
-                          gains.gain_schedule, ctrl, spec_obj, act.k, act.R, act.Bl))
-    Z, k, radius = _run(loop, ag, noises, limit, fast,
-                        _part(progress, 0.5 if numerical is not None else 0.0, 1.0))
+    def runs(dff):   # the loop (with the dynamic feedforward dff or without) and its run
+        loop = build_loop(act if kind == "model" else None, st, spec_obj, ctrl, integ, dt,
+                          act_opts.extrapolation, lead, delay, loop_schedule(
+                              gains.gain_schedule, ctrl, spec_obj, act.k, act.R, act.Bl))
+        dynamic_ff_sim.attach(loop, dff)
+        return (loop, *_clamped_run(loop, lim, ag, noises, limit, fast,
+                                    _part(progress, 0.5 if numerical is not None else 0.0, 1.0)))
+
+    dff = (dynamic_ff_sim.make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act,
+                                          spec_obj.initial_stiffness, ctrl.kp, dt,
+                                          act.delay("xs_v") if delay is None else delay, ps)
+           if kind == "model" else None)
+    loop, Z, k, radius, clamped = runs(dff)
     H = _histories(loop, Z, ag, spec_obj, dt)
     config = em_run_config(ps, sha, gm, run.scale, integ, dt, kind, ctrl, spec_obj, st,
                      act_opts.extrapolation, lead, noise.x, noise.F, limit, loop, fast)
@@ -317,9 +327,24 @@ def _simulate_em(params, design, structure, ground_motion, gains: Gains,
                            loop_spectral_radius=radius, numerical=numerical)
     _verdict(res, k, radius, limit, _unstable_hint(ctrl, kind, numerical, k))
     _attach_frfs(res, gm, st.n)
-    add_exceedances(res, lim)
+    add_exceedances(res, lim, clamped)
+    if dff is not None:    # the same run without the dynamic feedforward, compared
+        H0 = _histories(loop, runs(None)[1])
+        res.dynamic_ff = dynamic_ff_sim.comparison(dff, (H.r, H.x), (H0.r, H0.x),
+                                                   float(res.t[-1]))
     res.elapsed_s = time.perf_counter() - t0
     return res
+
+
+def _clamped_run(loop, lim, ag, noises, limit, fast, progress):
+    """(Z, k, radius, clamped) of :func:`_run`, again with the current clamp and end stops
+    when the run comes near them (:mod:`hid.simulation.saturation`; the radius is the
+    unclamped loop's)."""
+    Z, k, radius = _run(loop, ag, noises, limit, fast, progress)
+    clamped = saturation.reaches(loop, lim, Z) and saturation.attach(loop, lim)
+    if clamped:
+        Z, k, _ = _run(loop, ag, noises, limit, fast, progress)
+    return Z, k, radius, clamped
 
 
 def _design_and_specimen(design, params_path, structure, specimen, specimen_options,
@@ -382,6 +407,8 @@ def _ideal_force(spec_obj, r: np.ndarray, dt: float) -> np.ndarray:
     lin = spec_obj.linear()
     if lin is not None:
         return lin.K * r + lin.C * v + lin.M * a
+    if n_state(spec_obj):          # hysteresis: along the whole target history
+        return spec_obj.force_history(np.arange(len(r)) * dt, r)
     return np.array([spec_obj.force(x, vi, ai) for x, vi, ai in zip(r, v, a, strict=True)])
 
 

@@ -17,9 +17,10 @@ amplifier): the coil voltage is clipped at the voltage limit (and at
 ``ActuatorOptions.u_max``); with a current limit I the voltage is held within
 ``Bl x' +- R I``, the voltage that drives the current limit against the back EMF, so the
 coil current cannot run past I at steady state (a current-limited voltage amplifier).
-Stroke, velocity and load-cell force are not saturated (the rig would hit its end stops
-or trip); every quantity that passes its limit is listed (LIMIT), the amplifier's with
-the demanded peak.
+The stroke limit is an end stop (the stiff elastic contact of
+:mod:`hid.simulation.saturation`, its exact step kept while clear of it); velocity and
+load-cell force are not saturated (the rig trips); every quantity that passes its limit
+is listed (LIMIT), the amplifier's with the demanded peak.
 """
 
 from __future__ import annotations
@@ -31,19 +32,23 @@ from dataclasses import replace
 import numpy as np
 
 from hid.errors import Fix, SimulationError
+from hid.io.specimenfile import is_specimen_file, read_specimen
 from hid.models.coil_state import simulation_notes
 from hid.models.electromagnetic import EMActuator
 from hid.models.hardware import HardwareLimits, exceedances
+from hid.models.hysteresis import dissipated_per_cycle, n_state
 from hid.models.nonlinear import LinearSpecimen, make_specimen
 from hid.simulation.actuator import discretize
 from hid.simulation.common import Warnings
 from hid.simulation.controller import ControllerSpec, actuator_loop_radius
+from hid.simulation.dynamic_ff_sim import comparison, make_dynamic_ff
 from hid.simulation.histories import Histories
 from hid.simulation.hwlimits import limits_of
 from hid.simulation.loop import assemble
 from hid.simulation.loop_builders import tracking_description
 from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise, as_options
 from hid.simulation.reference import Reference, displacement_channel, reference
+from hid.simulation.saturation import Saturation
 from hid.simulation.tracking_metrics import prediction_error, tracking_metrics
 from hid.simulation.tracking_result import TrackingConfig, TrackingResult, empirical_frf
 
@@ -55,6 +60,8 @@ DIVERGENCE_FLOOR = 0.01
 
 def _tracking_specimen(specimen, specimen_options, des, warnings):
     """The design's specimen: a spring (its damping and mass) or a named kind of its K."""
+    if is_specimen_file(specimen):
+        return read_specimen(specimen)
     if specimen is not None and not isinstance(specimen, str):
         return specimen
     if des.stiffness is None:
@@ -94,6 +101,7 @@ class _Amplifier:
         self.u_max = min(caps) if caps else math.inf
         self.iR = math.inf if limits.current is None else limits.current * R
         self.Bl = Bl
+        self.stop = None    # the stroke's end stops (hid.simulation.saturation) or None
 
     def apply(self, u: float, v: float) -> float:
         if self.iR < math.inf:
@@ -103,24 +111,31 @@ class _Amplifier:
 
 
 def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Amplifier,
-                 R: float, Bl: float, noise_x=None, noise_F=None, limit: float = math.inf
-                 ) -> tuple[dict[str, np.ndarray], int | None]:
+                 R: float, Bl: float, noise_x=None, noise_F=None, limit: float = math.inf,
+                 dff=None) -> tuple[dict[str, np.ndarray], int | None]:
     """The per-step tracking loop (module doc); returns the histories and the index at
-    which |x| passed ``limit`` (None if it did not)."""
+    which |x| passed ``limit`` (None if it did not). ``dff``: the dynamic force
+    feedforward's filter (:mod:`hid.simulation.dynamic_ff_sim`) or None."""
     N, h, d, G_v = len(r), dact.h, dact.d, dact.G_v
     out = {k: np.zeros(N) for k in ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil",
                                     "u_demand", "i_demand")}
     linear = spec_obj.linear() is not None
+    mem = n_state(spec_obj)            # a specimen with memory (hid.models.hysteresis)
+    state = spec_obj.initial_state() if mem else None
     q = np.zeros(dact.n)        # [x, x', i] and a lossy coil's branch states
     line = [0.0] * (d + 2)          # demanded coil voltages u_n, u_n-1, ..., u_n-d-1
     e_int = e_prev = 0.0
+    w = None if dff is None else np.zeros(dff.n)
     for n in range(N):
         x, v, i = float(q[0]), float(q[1]), float(q[2])
         a = dact.accel(q) if linear else 0.0
-        F = spec_obj.force(x, v, a)
+        spec = spec_obj.at(state) if mem else spec_obj
+        F = spec.force(x, v, a)
         xm = x + (noise_x[n] if noise_x is not None else 0.0)
         Fm = F + (noise_F[n] if noise_F is not None else 0.0)
         u, e_int, e_prev = ctrl.coil(float(r[n]), xm, Fm, e_int, e_prev, h, R, Bl)
+        if dff is not None:
+            u, w = dff.apply(u, w, Fm, None)     # the amplifier limits the sum below
         line = [u, *line[:-1]]
         u_new, u_old = amp.apply(line[d], v), amp.apply(line[d + 1], v)
         for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F), ("x_meas", xm),
@@ -129,9 +144,13 @@ def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Ampl
             out[key][n] = val
         if not abs(x) <= limit:
             return {k: val[:n + 1] for k, val in out.items()}, n
-        if n + 1 < N:
+        if n + 1 < N and amp.stop is not None:     # the end stops (near them: RK4)
+            q = amp.stop.step(dact, q, u_old / G_v, u_new / G_v, linear, spec.force)
+        elif n + 1 < N:
             q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if linear else
-                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec_obj.force))
+                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
+        if mem and n + 1 < N:     # the memory advanced along the step, stops or not
+            state = spec_obj.advance(state, x, float(q[0]), h)
     return out, None
 
 
@@ -169,7 +188,8 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
         ``"model"``; of the run only ``dt`` and ``duration`` apply).
     specimen : str or specimen object, optional
         None or ``"spring"`` for the design's linear specimen, a named nonlinear kind
-        (``"stiffening"``, ``"contact"``, ``"friction"``) of its stiffness, or an object.
+        (``"stiffening"``, ``"contact"``, ``"friction"``, ``"bouc_wen"``) of its stiffness,
+        a ``hid.specimen/1`` file (``.toml``, an identified specimen), or an object.
     specimen_options : dict, optional
         Options of a named specimen (SI).
     limits : HardwareLimits or dict, optional
@@ -208,34 +228,58 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     lim = limits_of(ps, limits)
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
-    lin = spec_obj.linear()
     dact, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
-    nx, nF = _sensor_noise(noise, len(r))
+    nx, nF = _noises(noise, len(r))
     limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(r), initial=0.0)))
-    amp = _Amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act.R, act.Bl)
-    H, k = run_tracking(dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
-    config = TrackingConfig(sha, ref.name, ref.kind, dt, ctrl.scheme, ctrl.kp, ctrl.ki, ctrl.kd,
-                            ctrl.k_ff, spec_obj.kind, spec_obj.initial_stiffness,
-                            dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
-                            None if lin is None else [lin.K, lin.C, lin.M])
-    res = _result(H, k, r, ref, config, lim, radius, limit, warnings)
-    _compare(res, _measured(measured), H["x"])
+    amp = _amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act, dact, spec_obj)
+    dff = make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act, spec_obj.initial_stiffness,
+                          ctrl.kp, dt, act_opts.delay, ps)
+    args = (dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
+    H, k = run_tracking(*args, dff)
+    res = _result(H, k, r, ref, _config(sha, ref, dt, ctrl, spec_obj, dact, act_opts, lim,
+                                        noise), lim, radius, limit, warnings)
+    _extras(res, spec_obj, ref, (r, H), dff, lambda: run_tracking(*args)[0],
+            _measured(measured))
     res.elapsed_s = time.perf_counter() - t0
     return res
 
 
-def _sensor_noise(noise: SensorNoise, n: int):
-    """(displacement, force) sensor noise of ``n`` samples, None where none is asked."""
+def _config(sha, ref, dt, ctrl, spec_obj, dact, act_opts, lim, noise) -> TrackingConfig:
+    """The run's configuration."""
+    lin = spec_obj.linear()
+    return TrackingConfig(sha, ref.name, ref.kind, dt, ctrl.scheme, ctrl.kp, ctrl.ki, ctrl.kd,
+                          ctrl.k_ff, spec_obj.kind, spec_obj.initial_stiffness,
+                          dact.d + dact.f, act_opts.u_max, lim.to_dict(), noise.x, noise.F,
+                          None if lin is None else [lin.K, lin.C, lin.M])
+
+
+def _noises(noise, n: int):
+    """The displacement and load-cell noise samples (None where there is none)."""
     rng = np.random.default_rng(noise.seed)
     return (rng.normal(0, noise.x, n) if noise.x else None,
             rng.normal(0, noise.F, n) if noise.F else None)
 
 
-def _compare(res, meas, x: np.ndarray) -> None:
-    """Attach a recorded lab response ``meas`` (t, x) and the prediction's error to it."""
+def _amplifier(u_max, limits: HardwareLimits, act, dact, spec_obj) -> _Amplifier:
+    """The amplifier's saturation and the stroke's end stops (none without limits)."""
+    amp = _Amplifier(u_max, limits, act.R, act.Bl)
+    folded = spec_obj.linear() is not None     # a linear specimen is inside dact
+    amp.stop = Saturation.of(HardwareLimits(stroke=limits.stroke), dact,
+                             0.0 if folded else spec_obj.initial_stiffness)
+    return amp
+
+
+def _extras(res, spec_obj, ref, rH, dff, without, meas) -> None:
+    """The specimen's energy per cycle, the comparison without the dynamic feedforward
+    (``without()``: that run's histories; ``rH``: the command and this run's) and the
+    recorded lab response."""
+    r, H = rH
+    res.specimen_energy = _specimen_energy(spec_obj, ref, res.t, H)
+    if dff is not None:    # the same run without the dynamic feedforward, compared
+        res.dynamic_ff = comparison(dff, (r, H["x"]), (r, without()["x"]), float(res.t[-1]))
     if meas is not None:
         res.measured = meas
-        res.prediction_error = prediction_error(res.t, x, *meas)
+        res.prediction_error = prediction_error(res.t, H["x"], *meas)
 
 
 def _tracking_loop(act, spec_obj, des, gains, dt: float, delay, warnings):
@@ -273,6 +317,16 @@ def _result(H: dict[str, np.ndarray], k: int | None, r: np.ndarray, ref: Referen
     if ref.band_hz is not None and res.stable:
         res.frfs = [empirical_frf(res.histories.r, H["x"], dt, ref.band_hz)]
     return res
+
+
+def _specimen_energy(spec_obj, ref: Reference, t, H) -> dict[str, float] | None:
+    """The energy a specimen with memory dissipated over the last period of a periodic
+    (sine or square) command; None otherwise."""
+    f = ref.metadata.get("f") if ref.kind in ("sine", "square") else None
+    if not n_state(spec_obj) or not f:
+        return None
+    W = dissipated_per_cycle(t, H["x"], H["F"], 1.0 / float(f))
+    return None if W is None else {"dissipated_per_cycle_J": W, "period_s": 1.0 / float(f)}
 
 
 def dispatch(params, design, structure, reference_spec, gains, act_opts, run, noise, specimen,
