@@ -10,7 +10,7 @@ from hid.data.recording import FRF, Recording
 from hid.reports.document import Section
 from hid.reports.fig_frf import frf_unit
 from hid.reports.format import fmt
-from hid.reports.plots import C_MEAS, decimate, mpl_text, new_figure, style_axes
+from hid.reports.plots import C_MEAS, TITLE_Y, decimate, mpl_text, new_figure, style_axes
 
 #: at most this many channels are drawn per recording overview
 MAX_CHANNELS = 4
@@ -46,7 +46,8 @@ def recording_figure(rec: Recording):
         ax.plot(t[sl], c.data[sl], lw=0.7, color=C_MEAS)
         name = c.role if c.name == c.role else f"{c.name} ({c.role})"
         style_axes(ax, ylabel=mpl_text(f"{name}\n[{c.unit}]"))
-    axes[0].set_title(mpl_text(f"{rec.name}: {rec.mode} mode, {rec.stimulus}"), fontsize=10)
+    axes[0].set_title(mpl_text(f"{rec.name}: {rec.mode} mode, {rec.stimulus}"), fontsize=10,
+                      y=TITLE_Y)
     style_axes(axes[-1], xlabel="time [s]")
     return fig
 
@@ -64,7 +65,7 @@ def overview_figure(recs: list[Recording]):
         ax.tick_params(labelsize=7)
         ax.grid(True, color="#dddddd", linewidth=0.5)
         ax.set_title(mpl_text(f"{r.name} ({r.mode}, {r.stimulus}): {c.role}"), loc="left",
-                     fontsize=7.5, pad=2)
+                     fontsize=7.5, pad=2, y=TITLE_Y)
     axes[-1].set_xlabel("time [s]", fontsize=8)
     return fig
 

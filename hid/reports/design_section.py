@@ -21,6 +21,7 @@ from hid.reports.plots import (
     C_WARN,
     SCHEME_COLOURS,
     SCHEME_LABELS,
+    TITLE_Y,
     empty_note,
     legend,
     new_figure,
@@ -239,8 +240,8 @@ def hybrid_figure(res):
         ax.xaxis.get_offset_text().set_fontsize(7)
         style_axes(ax, lab, "max Re(pole) [1/s]")
         legend(ax, loc="best")
-    ax1.set_title(f"Hybrid loop against Kp (K_I = {fmt(h.k_i)} N/m)", fontsize=10)
-    ax2.set_title(f"Against the I-modification K_I (Kp = {fmt(h.kp)})", fontsize=10)
+    ax1.set_title(f"Hybrid loop against Kp (K_I = {fmt(h.k_i)} N/m)", fontsize=10, y=TITLE_Y)
+    ax2.set_title(f"Against the I-modification K_I (Kp = {fmt(h.kp)})", fontsize=10, y=TITLE_Y)
     return fig
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from hid.reports.params_section import fmt
-from hid.reports.plots import SCHEME_COLOURS, legend, new_figure, style_axes
+from hid.reports.plots import SCHEME_COLOURS, TITLE_Y, legend, new_figure, style_axes
 
 
 def dynamic_ff_figure(dff):
@@ -23,8 +23,8 @@ def dynamic_ff_figure(dff):
         ax.axvspan(dff.band_hz[0], dff.band_hz[-1], color="#dddddd", alpha=0.4, lw=0)
         style_axes(ax, "frequency [Hz]", ylab)
         legend(ax, loc="lower right")
-    ax1.set_title(f"Tracking error, Kp = {fmt(dff.kp)} V/m", fontsize=10)
-    ax2.set_title("Actuator deformation per external force", fontsize=10)
+    ax1.set_title(f"Tracking error, Kp = {fmt(dff.kp)} V/m", fontsize=10, y=TITLE_Y)
+    ax2.set_title("Actuator deformation per external force", fontsize=10, y=TITLE_Y)
     return fig
 
 

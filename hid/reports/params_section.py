@@ -14,7 +14,7 @@ import numpy as np
 from hid.models.params import DELAY_PREFIX, ParameterSet, parameter_table
 from hid.reports.document import Section
 from hid.reports.format import fmt
-from hid.reports.plots import new_figure
+from hid.reports.plots import TITLE_Y, new_figure
 
 SUBUNIT = {"s": (1e3, "ms"), "H": (1e3, "mH")}
 
@@ -92,7 +92,7 @@ def correlation_figure(names: list[str], matrix: np.ndarray):
                 ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6.5,
                         color="white" if abs(v) > 0.6 else "black")
     fig.colorbar(im, ax=ax, shrink=0.8, label="correlation")
-    ax.set_title("Parameter correlation matrix", fontsize=10)
+    ax.set_title("Parameter correlation matrix", fontsize=10, y=TITLE_Y)
     return fig
 
 

@@ -23,6 +23,9 @@ DISPLAY_DPI = 110
 #: colours: measured, model, third series, warning
 C_MEAS, C_MODEL, C_THIRD, C_WARN = "#1f5fa8", "#d0481a", "#2b8a3e", "#b00020"
 SCHEME_COLOURS = {"none": "#333333", "ff_r": "#1f5fa8", "ff_x": "#2b8a3e", "ff_if": "#d0481a"}
+#: titles sit just above the axes (given explicitly, matplotlib skips measuring every tick
+#: to see whether the title must move up: no report figure has ticks on top)
+TITLE_Y = 1.0
 SCHEME_LABELS = {"none": "uncompensated", "ff_r": "FF_r", "ff_x": "FF_x", "ff_if": "FF_if"}
 
 
@@ -33,8 +36,12 @@ def mpl_text(text: object) -> str:
 
 
 def new_figure(height: float = 4.0, width: float = WIDTH) -> Figure:
-    """An empty figure with constrained layout (no overlapping labels)."""
-    return Figure(figsize=(width, height), layout="constrained")
+    """An empty figure whose margins are sized from its texts on every draw (no clipped or
+    overlapping labels, at a fraction of constrained layout's cost:
+    :class:`hid.reports.layout.MeasuredLayout`)."""
+    from hid.reports.layout import MeasuredLayout
+
+    return Figure(figsize=(width, height), layout=MeasuredLayout())
 
 
 def style_axes(ax, xlabel: str = "", ylabel: str = "", title: str = "") -> None:
@@ -46,7 +53,7 @@ def style_axes(ax, xlabel: str = "", ylabel: str = "", title: str = "") -> None:
     if ylabel:
         ax.set_ylabel(ylabel, fontsize=9)
     if title:
-        ax.set_title(title, fontsize=10)
+        ax.set_title(title, fontsize=10, y=TITLE_Y)
 
 
 def legend(ax, **kw) -> None:

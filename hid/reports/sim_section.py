@@ -18,6 +18,7 @@ from hid.reports.format import fmt
 from hid.reports.plots import (
     C_MEAS,
     C_MODEL,
+    TITLE_Y,
     decimate,
     empty_note,
     legend,
@@ -164,7 +165,7 @@ def response_figure(run: RunData):
                     label="numerical (ideal actuator)")
         style_axes(ax, ylabel=f"u{j + 1} [mm]")
     legend(axes[0], loc="upper right")
-    axes[0].set_title("Relative displacement of each DOF", fontsize=10)
+    axes[0].set_title("Relative displacement of each DOF", fontsize=10, y=TITLE_Y)
     style_axes(axes[-1], xlabel="time [s]")
     return fig
 
