@@ -13,9 +13,10 @@ import os
 import textwrap
 from datetime import UTC, datetime
 
-import matplotlib.image as mpimg
+import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from PIL import Image
 
 from hid.reports.document import Document, FigureBlock, Heading, Paragraph, Table
 from hid.reports.plots import block_png
@@ -187,8 +188,15 @@ def _row_lines(cells: list[str], widths: list[int], align: str) -> list[str]:
     return lines
 
 
+def _pixels(png: bytes) -> np.ndarray:
+    """The figure's PNG as opaque 8-bit RGB (figures are drawn on white): the PDF embeds
+    it without an alpha mask, and nothing is converted to floats and back."""
+    with Image.open(io.BytesIO(png)) as im:
+        return np.asarray(im.convert("RGB"))
+
+
 def _figure(pages: _Pages, block: FigureBlock, number: int) -> None:
-    img = mpimg.imread(io.BytesIO(block_png(block)), format="png")
+    img = _pixels(block_png(block))
     fw, fh = block.figure.get_size_inches()
     w = min(fw, TEXT_W)
     h = w * fh / fw

@@ -64,7 +64,11 @@ def legend(ax, **kw) -> None:
 
 
 def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
-    """The figure as PNG bytes (Agg renderer; no display needed)."""
+    """The figure as PNG bytes (Agg renderer; no display needed); log axes' minor ticks
+    drawn as two artists each (:func:`hid.reports.log_minor.lighten`)."""
+    from hid.reports.log_minor import lighten
+
+    lighten(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, facecolor="white")
     return buf.getvalue()
