@@ -65,7 +65,7 @@ def _apply(fig, grid, renderer) -> bool:
         if not _set_grid(fig, grid, needs):
             return False
         extra = {ax: meter.legend_overhang(ax) for ax in base}
-        new = {ax: {s: b[s] + extra[ax][s] for s in SIDES} for ax, b in base.items()}
+        new = {ax: {s: max(b[s], extra[ax][s]) for s in SIDES} for ax, b in base.items()}
         if all(abs(new[ax][s] - needs[ax][s]) < 0.01 for ax in base for s in SIDES):
             return True
         needs = new
