@@ -160,18 +160,20 @@ class _Meter:
         near_on = kw.get("labelbottom", kw.get("labelleft", True))
         far_on = kw.get("labeltop", kw.get("labelright", False))
         name = "xtick" if across == 1 else "ytick"
-        fontsize = kw.get("labelsize", mpl.rcParams[f"{name}.labelsize"])
+        rc_size = mpl.rcParams[f"{name}.labelsize"]
+        fontsize = {"major": kw.get("labelsize", rc_size),     # minor labels have their own
+                    "minor": axis.get_tick_params(which="minor").get("labelsize", rc_size)}
         rotation = kw.get("labelrotation", 0.0)
         pad = (kw.get("size", mpl.rcParams[f"{name}.major.size"])
                + kw.get("pad", mpl.rcParams[f"{name}.major.pad"])) / 72
         labels = _tick_labels(axis) if (near_on or far_on) else []
-        sizes = [self.size(s, fontsize, rotation) for s in labels if s]
+        sizes = [self.size(s, fontsize[which], rotation) for s, which in labels]
         if not sizes:
             return (pad if near_on else 0.0, 0.0), 0.0, 0.0, 0.0
         extent = max(s[across] for s in sizes) + pad
         offset = axis.major.formatter.get_offset() if hasattr(
             axis.major.formatter, "get_offset") else ""
-        off_h = self.size(offset, fontsize)[1] + 0.04 if offset else 0.0
+        off_h = self.size(offset, fontsize["major"])[1] + 0.04 if offset else 0.0
         return ((extent if near_on else 0.0, extent if far_on else 0.0),
                 sizes[0][1 - across], sizes[-1][1 - across], off_h)
 
@@ -192,9 +194,9 @@ class _Meter:
         return out
 
 
-def _tick_labels(axis) -> list[str]:
-    """The tick label strings the axis will draw (major, and labelled minor ones), in
-    order along the axis, without creating Tick artists."""
+def _tick_labels(axis) -> list[tuple[str, str]]:
+    """The tick labels the axis will draw, as (text, 'major' or 'minor'), in order along
+    the axis, without creating Tick artists."""
     lo, hi = sorted(axis.get_view_interval())
     tol = 1e-9 * max(abs(lo), abs(hi), 1e-300)
 
@@ -202,10 +204,12 @@ def _tick_labels(axis) -> list[str]:
         return [x for x in locs if lo - tol <= x <= hi + tol]
 
     major = shown(axis.get_majorticklocs())
-    pairs = list(zip(major, axis.major.formatter.format_ticks(major), strict=True))
+    pairs = [(x, s, "major") for x, s in
+             zip(major, axis.major.formatter.format_ticks(major), strict=True)]
     minor = shown(axis.get_minorticklocs())
     if minor:
-        pairs += zip(minor, axis.minor.formatter.format_ticks(minor), strict=True)
+        pairs += [(x, s, "minor") for x, s in
+                  zip(minor, axis.minor.formatter.format_ticks(minor), strict=True)]
         # format_ticks set the major formatter's state last for the draw that follows
         axis.major.formatter.format_ticks(major)
-    return [s for _, s in sorted(pairs) if s]
+    return [(s, which) for _, s, which in sorted(pairs) if s]

@@ -131,3 +131,23 @@ def test_short_log_axis_keeps_matplotlib_minor_ticks_and_labels():
     lighten(fig)
     assert isinstance(ax.xaxis.get_minor_locator(), LogLocator)
     assert not ax.collections
+
+
+def test_minor_tick_labels_of_a_short_log_axis_are_measured_at_their_own_size():
+    """A log axis under a decade is labelled by its minor ticks (rcParams size, not the
+    major labels' 8 pt): the axis label stays clear of them and inside the figure."""
+    fig = new_figure(3.0)
+    ax = fig.subplots()
+    ax.semilogy(np.linspace(1, 10, 50), np.linspace(4.237, 4.261, 50))
+    style_axes(ax, "frequency [Hz]", "|H| [A/V]")
+    png_bytes(fig)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    r = canvas.get_renderer()
+    lo, hi = ax.get_ylim()
+    labels = [t for t in ax.get_yticklabels(minor=True) + ax.get_yticklabels()
+              if t.get_text() and lo <= t.get_position()[1] <= hi]
+    assert labels
+    ylabel = ax.yaxis.label.get_window_extent(r)
+    assert ylabel.x0 >= -1
+    assert ylabel.x1 <= min(t.get_window_extent(r).x0 for t in labels) + 1
