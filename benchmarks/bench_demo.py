@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -51,41 +52,49 @@ for k in range({BASE_FIGURES}):
 """
 
 
-def _run(args: list[str], tree: Path, jobs: str | None = None) -> tuple[float, str, list]:
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _run(args: list[str], tree: Path, jobs: str | None = None
+         ) -> tuple[float, str, list, float]:
     env = {**os.environ, "PYTHONPATH": str(tree)}
     env.pop("HID_JOBS", None)
     if jobs is not None:
         env["HID_JOBS"] = jobs
     load = list(os.getloadavg())
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _children_cpu()
     proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env,
                           cwd=tempfile.gettempdir())
     wall = time.perf_counter() - t0
+    cpu = _children_cpu() - c0     # CPU seconds of the process and its forked workers
     if proc.returncode != 0:
         raise RuntimeError(f"{args} failed ({proc.returncode}): {proc.stderr[-2000:]}")
-    return wall, proc.stdout, load
+    return wall, proc.stdout, load, cpu
 
 
 def one_round(tree: Path, tmp: Path, k: int, cases: list[str]) -> dict[str, dict]:
     out: dict[str, dict] = {}
-    wall, _, load = _run(["-c", BASELINE], tree)
-    out["baseline"] = {"wall_s": wall, "load1": load[0]}
+    wall, _, load, cpu = _run(["-c", BASELINE], tree)
+    out["baseline"] = {"wall_s": wall, "load1": load[0], "cpu_s": cpu}
     demo_dir = tmp / f"demo{k}"
     for name, jobs in (("demo", None), ("demo jobs=1", "1")):
         if name not in cases and name != "demo":
             continue
-        wall, stdout, load = _run(["-m", "hid", "demo", "-o", str(demo_dir), "--json",
+        wall, stdout, load, cpu = _run(["-m", "hid", "demo", "-o", str(demo_dir), "--json",
                                    "--quiet", "--force"], tree, jobs)
         summary = json.loads(stdout)
-        out[name] = {"wall_s": wall, "load1": load[0], "steps_s": summary["timings_s"],
+        out[name] = {"wall_s": wall, "load1": load[0], "cpu_s": cpu,
+                     "steps_s": summary["timings_s"],
                      "skipped": summary["skipped"]}
     inputs = [str(demo_dir / n) for n in ("params.toml", "design.toml", "run.mcap")]
     for suffix in ("html", "pdf"):
         if f"report {suffix}" not in cases:
             continue
-        wall, _, load = _run(["-m", "hid", "report", *inputs, "-o",
+        wall, _, load, cpu = _run(["-m", "hid", "report", *inputs, "-o",
                               str(tmp / f"r{k}.{suffix}"), "--force"], tree)
-        out[f"report {suffix}"] = {"wall_s": wall, "load1": load[0]}
+        out[f"report {suffix}"] = {"wall_s": wall, "load1": load[0], "cpu_s": cpu}
     return out
 
 
@@ -103,9 +112,12 @@ def main(argv: list[str] | None = None) -> dict:
         rounds = [one_round(a.tree.resolve(), Path(tmp), k, cases) for k in range(a.repeats)]
     best = {c: min(r[c]["wall_s"] for r in rounds) for c in rounds[0]}
     ratio = {c: best[c] / best["baseline"] for c in best}
+    cpu = {c: min(r[c].get("cpu_s", float("nan")) for r in rounds) for c in rounds[0]}
+    cpu_ratio = {c: cpu[c] / cpu["baseline"] for c in cpu}
     result = {"benchmark": "hid demo and hid report vs a bare matplotlib figure loop",
               "label": a.label, "tree": str(a.tree), "target_s": TARGET_S,
               "best_wall_s": best, "ratio_to_baseline": ratio,
+              "best_cpu_s": cpu, "cpu_ratio_to_baseline": cpu_ratio,
               "demo_meets_target": best["demo"] < TARGET_S, "rounds": rounds,
               "run_utc": datetime.now(UTC).isoformat(timespec="seconds"),
               "wall_s": time.perf_counter() - t0,
@@ -127,8 +139,12 @@ def _markdown(r: dict) -> str:
              f"{len(r['rounds'])} alternated rounds: **{r['best_wall_s']['demo']:.1f} s** "
              f"({'meets' if r['demo_meets_target'] else 'MISSES'} it at this load). The "
              f"baseline draws {BASE_FIGURES} figures in one matplotlib loop.", "",
-             "| case | best wall [s] | ratio to baseline |", "| --- | ---: | ---: |"]
-    lines += [f"| {c} | {r['best_wall_s'][c]:.1f} | {r['ratio_to_baseline'][c]:.2f} |"
+             "CPU time (user + system of the process and its drawing workers) is the "
+             "measure least disturbed by the other jobs on a shared machine.", "",
+             "| case | best wall [s] | ratio to baseline | best CPU [s] | CPU ratio |",
+             "| --- | ---: | ---: | ---: | ---: |"]
+    lines += [f"| {c} | {r['best_wall_s'][c]:.1f} | {r['ratio_to_baseline'][c]:.2f} | "
+              f"{r['best_cpu_s'][c]:.1f} | {r['cpu_ratio_to_baseline'][c]:.2f} |"
               for c in cases]
     lines += ["", "Every run (wall s @ 1-minute load average when it started):", "",
               "| round | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]

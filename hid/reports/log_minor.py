@@ -3,12 +3,12 @@
 A report figure's log axes (FRFs, robustness measures, spectra) carry eight minor grid
 lines per decade. Matplotlib draws each as a :class:`~matplotlib.axis.Tick` (a grid
 line, two marks and two labels, each built, styled and measured), which was a third of
-the time of drawing the report. For a log axis spanning more than one decade (where
-matplotlib labels no minor tick) :func:`lighten` replaces them, just before a figure is
+the time of drawing the report. For a log axis spanning more than one decade whose
+minor ticks matplotlib leaves unlabelled, :func:`lighten` replaces them, just before a figure is
 rendered, by one :class:`~matplotlib.collections.LineCollection` of grid lines and one
-line of tick marks at the same positions, in the same style. Axes of a decade or less
-keep matplotlib's minor ticks (their labels are needed to read the axis), and so do
-axes over ten decades (matplotlib draws no minor ticks there).
+line of tick marks at the same positions, in the same style. Axes whose minor ticks
+matplotlib labels (a decade or two: the labels are needed to read the axis) keep them,
+and so do axes over ten decades (matplotlib draws no minor ticks there).
 """
 
 from __future__ import annotations
@@ -46,6 +46,9 @@ def _minor_positions(axis) -> np.ndarray | None:
     decades = math.log10(hi / lo)
     if not MIN_DECADES < decades <= MAX_DECADES:
         return None
+    shown = [x for x in axis.get_minorticklocs() if lo <= x <= hi]
+    if any(axis.minor.formatter.format_ticks(shown)):
+        return None             # minor ticks labelled (few decades): they stay Ticks
     n = np.arange(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
     v = (np.arange(2, 10)[None, :] * 10.0 ** n[:, None]).ravel()
     return v[(v >= lo) & (v <= hi)]

@@ -151,3 +151,14 @@ def test_minor_tick_labels_of_a_short_log_axis_are_measured_at_their_own_size():
     ylabel = ax.yaxis.label.get_window_extent(r)
     assert ylabel.x0 >= -1
     assert ylabel.x1 <= min(t.get_window_extent(r).x0 for t in labels) + 1
+
+
+def test_log_axis_with_labelled_minor_ticks_keeps_them():
+    """1.3 decades: matplotlib labels some minor ticks (6e-1 ... 6e0); they must stay."""
+    fig = new_figure(3.0)
+    ax = fig.subplots()
+    ax.semilogy([1, 2], [0.35, 7.0])
+    ax.set_ylim(0.35, 7.0)
+    lighten(fig)
+    assert isinstance(ax.yaxis.get_minor_locator(), LogLocator)
+    assert any(t.get_text() for t in ax.get_yticklabels(minor=True))
