@@ -90,14 +90,16 @@ def test_min_max_decimation_keeps_every_buckets_peaks():
     assert decimate(1000, limit, [y[:1000]]) == slice(None, None, 1)   # short: every point
 
 
-def test_hid_report_prints_progress_lines_when_piped(tmp_path):
+def test_hid_report_prints_progress_lines_when_piped(tmp_path, monkeypatch):
+    import hid.cli.common
     from hid.datasets import example_session_path
 
+    # the quiet first seconds off: a fast machine draws the figures inside them
+    monkeypatch.setattr(hid.cli.common, "PROGRESS_QUIET_S", 0.0)
     out = tmp_path / "r.html"
     res = CliRunner().invoke(app, ["report", str(example_session_path()), "-o", str(out)])
     assert res.exit_code == 0, res.output
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("progress: hid report")]
-    # the first seconds are quiet (a quick error stays one line); the figures take longer
     assert any("drawing the figures" in ln for ln in lines), res.stderr
     assert out.read_text(encoding="utf-8").count("<img ") >= 1
 

@@ -46,10 +46,10 @@ def test_every_registered_view_names_a_result_type():
         assert isinstance(cls, type) and issubclass(cls, Result), view
 
 
-def test_every_result_type_has_a_view_but_the_simulation_monte_carlo():
+def test_every_result_type_has_a_view():
     missing = {c.__name__ for c in _all_result_types() if view_of(_bare(c)) is None}
-    # SimulationMonteCarlo has had no report section (it reports through its draws)
-    assert missing == {"SimulationMonteCarlo"}
+    assert missing == set()
+    assert "SimulationMonteCarlo" in {c.__name__ for c in _all_result_types()}
 
 
 def test_a_subclass_gets_its_own_view_else_its_bases():
