@@ -16,7 +16,7 @@ memory), each speed as a ratio against a baseline run in the same script.
    (``--batch``: this section only, merged into the last results; ``--no-1e4`` keeps the
    last real run).
 6. The Monte-Carlo linear fast path (hid.simulation.lti_peaks) against the bare numba
-   loop (``--lti``: this section only, merged).
+   loop (``--lti``: this section only, merged; ``--steps``: sections 1 and 6, merged).
 
 Writes benchmarks/results/monte_carlo.json and monte_carlo.md. BLAS pinned to one
 thread. Runtime: several minutes (the N = 10^5 memory run dominates).
@@ -323,6 +323,15 @@ def bench_lti_peaks(steps: int = 1_000_000, repeat: int = 3) -> dict:
 
 
 def main() -> None:
+    if "--steps" in sys.argv:     # only the steps/s of every path (and the linear one), merged
+        res = json.loads((OUT / "monte_carlo.json").read_text())
+        load0 = os.getloadavg()[0]
+        res["steps"], res["lti_peaks"] = bench_steps(), bench_lti_peaks()
+        res["steps"]["load_average"] = [load0, os.getloadavg()[0]]
+        (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
+        (OUT / "monte_carlo.md").write_text(_markdown(res))
+        print(_markdown(res))
+        return
     if "--lti" in sys.argv:       # only the linear fast-path section, merged
         res = json.loads((OUT / "monte_carlo.json").read_text())
         res["lti_peaks"] = bench_lti_peaks()
@@ -365,6 +374,10 @@ def _markdown(res: dict) -> str:
         if isinstance(v, dict):
             lines.append(f"| {name} | {v['steps']} | {v['steps_per_s']:.3g} | "
                          f"{v.get('ratio_to_bare', 1.0):.3g} |")
+    if "load_average" in s:
+        lines += ["", f"The steps/s table was measured on its own (``--steps``) at load "
+                  f"{s['load_average'][0]:.2f} / {s['load_average'][1]:.2f} (before/after) on "
+                  f"{res.get('cores', 2)} cores."]
     lines += ["", "| Monte-Carlo (in process, one core) | n | draws/s | 1e4 draws (min) |",
               "| --- | --- | --- | --- |"]
     for name, v in res["draws"].items():

@@ -19,6 +19,7 @@ writes the file.
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,9 +52,12 @@ def _gains(res) -> tuple[float, float, float]:
 def dynamic_filter_ss(dff, dt: float):
     """Tustin discretisation (A, B, C, D) of ``(L / Bl) s H(s)`` (F in N -> coil volts)."""
     R, L, Bl = dff.coil
-    num = np.polymul([L / Bl, 0.0], dff.filter.b)
-    A, B, C, D, _ = signal.cont2discrete(signal.tf2ss(num, dff.filter.a), dt,
-                                         method="bilinear")
+    num = np.trim_zeros(np.polymul([L / Bl, 0.0], dff.filter.b), "f")
+    with warnings.catch_warnings():   # tf2ss drops the numerator's vanishing leading
+        # terms (a proper filter's); its BadCoefficients warning says only that
+        warnings.simplefilter("ignore", signal.BadCoefficients)
+        ss = signal.tf2ss(num, dff.filter.a)
+    A, B, C, D, _ = signal.cont2discrete(ss, dt, method="bilinear")
     return A, B, C, D
 
 
