@@ -416,6 +416,11 @@ def _lti_lines(b: dict | None) -> list[str]:
     return lines
 
 
+def _load_during(full: dict, b: dict) -> list[float]:
+    """The load average around the real 1e4 run: its own, else its section's."""
+    return full.get("load_during", [b["load_before"], b["load_after"]])
+
+
 def _batch_lines(b: dict | None) -> list[str]:
     if not b:
         return []
@@ -435,8 +440,8 @@ def _batch_lines(b: dict | None) -> list[str]:
                   f"scheduler: {full['where']}): {full['minutes']:.3g} min "
                   f"({full['draws_per_s']:.3g} draws/s), P(unstable) = "
                   f"{full['p_unstable']:.4g}; load average "
-                  f"{'/'.join(f'{x:.1f}' for x in full.get('load_during', []))} (before/"
-                  "after its benchmark run)."]
+                  f"{'/'.join(f'{x:.1f}' for x in _load_during(full, b))}"
+                  " (before/after its benchmark section)."]
     return lines
 
 
