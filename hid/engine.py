@@ -121,7 +121,8 @@ def run(func: Callable[[Any, Chunk], Any], context: Any, chunks: list[Chunk],
     chunks : list of Chunk
         From :func:`plan`.
     reduce : callable
-        Called in this process with ``(chunk.index, result)`` as each chunk finishes.
+        Called in this process with ``(chunk.index, result)``, in the chunks' order: a
+        chunk that finishes early waits for the ones before it.
     scheduler : str, optional
         Where to run (see the module docstring).
     progress : callable, optional
@@ -134,13 +135,20 @@ def run(func: Callable[[Any, Chunk], Any], context: Any, chunks: list[Chunk],
         scheduler's address.
     """
     total, done = sum(c.size for c in chunks), 0
+    order, waiting = [c.index for c in chunks], {}
 
     def finish(c: Chunk, result: Any) -> None:
+        # reduced in the chunks' order, whatever order they finish in: the same floating-
+        # point sums on any number of workers, and an interrupted run's draws are always
+        # the first ones (a partial result equals a full run of as many draws)
         nonlocal done
-        reduce(c.index, result)
-        done += c.size
-        if progress is not None:
-            progress(done, total)
+        waiting[c.index] = (c, result)
+        while order and order[0] in waiting:
+            ready, res = waiting.pop(order.pop(0))
+            reduce(ready.index, res)
+            done += ready.size
+            if progress is not None:
+                progress(done, total)
 
     try:
         return _run(func, context, list(chunks), finish, scheduler, total, lambda: done)

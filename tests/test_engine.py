@@ -68,6 +68,23 @@ def _whoami(context, chunk):
     return os.getpid()
 
 
+def _late_first(context, chunk):
+    """The first chunks take longest, so they finish after the later ones."""
+    time.sleep(0.15 * (context - chunk.index))
+    return chunk.index
+
+
+def test_chunks_are_reduced_in_their_order_whatever_order_they_finish(cluster):
+    """Reduced in index order although chunk 0 finishes last: an interrupted run's draws
+    are then the first ones, and the sums are the same on any number of workers."""
+    chunks = engine.plan(800, 0, 100)
+    seen, progress = [], []
+    engine.run(_late_first, len(chunks), chunks, lambda i, r: seen.append((i, r)), cluster,
+               progress=lambda done, total: progress.append(done))
+    assert seen == [(c.index, c.index) for c in chunks]
+    assert progress == [100 * (k + 1) for k in range(len(chunks))]
+
+
 def test_local_cluster_gives_the_same_answer():
     ps = _params()
     a = design_monte_carlo(ps, 500, seed=4, scheduler="synchronous", **KW)
