@@ -73,17 +73,8 @@ class BoucWen:
         tt, xx = np.asarray(t, float).tolist(), np.asarray(x, float).tolist()
         z = [0.0] * len(xx)
         zi = z[0] = float(z0)
-        f = self.zdot
         for i in range(len(xx) - 1):
-            dt = tt[i + 1] - tt[i]
-            h = dt / BW_SUBSTEPS
-            xd = (xx[i + 1] - xx[i]) / dt
-            for _ in range(BW_SUBSTEPS):
-                k1 = f(zi, xd)
-                k2 = f(zi + 0.5 * h * k1, xd)
-                k3 = f(zi + 0.5 * h * k2, xd)
-                k4 = f(zi + h * k3, xd)
-                zi += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            zi = advance_z(self.zdot, zi, xx[i], xx[i + 1], tt[i + 1] - tt[i], BW_SUBSTEPS)
             z[i + 1] = zi
         return self.alpha * self.k * np.asarray(xx) + (1.0 - self.alpha) * self.k * np.asarray(z)
 

@@ -26,6 +26,7 @@ specimen force fourth order); the plain coil keeps its RK4.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -83,14 +84,7 @@ class DiscreteActuator:
                         a10 * x + a11 * v + a12 * i + c1 + f1 * F,
                         a20 * x + a21 * v + a22 * i + c2 + f2 * F)
 
-            for _ in range(self.substeps):
-                k1 = rhs(x, v, i)
-                k2 = rhs(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], i + 0.5 * dt * k1[2])
-                k3 = rhs(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], i + 0.5 * dt * k2[2])
-                k4 = rhs(x + dt * k3[0], v + dt * k3[1], i + dt * k3[2])
-                x += dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-                v += dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-                i += dt / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+            x, v, i = rk4_substeps(rhs, x, v, i, dt, self.substeps)
         return np.array([x, v, i])
 
     def _step_etd(self, q, s_old: float, s_new: float, force) -> np.ndarray:
@@ -109,6 +103,23 @@ class DiscreteActuator:
     def accel(self, q: np.ndarray, F: float = 0.0) -> float:
         """x'' from the state (voltage has no direct path to the acceleration)."""
         return float(self.A[1] @ q + self.B_F[1] * F)
+
+
+def rk4_substeps(rhs, x: float, v: float, i: float, dt: float, n: int,
+                 limit: float = math.inf) -> tuple[float, float, float]:
+    """``n`` classical RK4 steps of ``dt`` of ``(x, v, i)' = rhs(x, v, i)`` in scalar
+    arithmetic; the current held within +-``limit`` after each step (inf: not held)."""
+    for _ in range(n):
+        k1 = rhs(x, v, i)
+        k2 = rhs(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], i + 0.5 * dt * k1[2])
+        k3 = rhs(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], i + 0.5 * dt * k2[2])
+        k4 = rhs(x + dt * k3[0], v + dt * k3[1], i + dt * k3[2])
+        x += dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v += dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        i += dt / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+        if limit != math.inf:
+            i = min(max(i, -limit), limit)
+    return x, v, i
 
 
 def discretize(act: EMActuator, h: float, delay: float | None = None, K: float = 0.0,

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hid.models.hardware import HardwareLimits
+from hid.simulation.actuator import rk4_substeps
 
 #: the end stop's stiffness over the stiffness the actuator works against
 STOP_STIFFNESS_RATIO = 1000.0
@@ -116,15 +117,7 @@ class Saturation:
                 return (a00 * x + a01 * v + a02 * i + b0 * s + f0 * F,
                         a10 * x + a11 * v + a12 * i + b1 * s + f1 * F, di)
 
-            for _ in range(self.substeps):
-                k1 = rhs(x, v, i)
-                k2 = rhs(x + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], i + 0.5 * dt * k1[2])
-                k3 = rhs(x + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], i + 0.5 * dt * k2[2])
-                k4 = rhs(x + dt * k3[0], v + dt * k3[1], i + dt * k3[2])
-                x += dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-                v += dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-                i += dt / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
-                i = min(max(i, -I), I)
+            x, v, i = rk4_substeps(rhs, x, v, i, dt, self.substeps, I)
         return np.array([x, v, i])
 
 
