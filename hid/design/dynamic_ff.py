@@ -20,6 +20,13 @@ the coil voltage acts on ``-Q S + Bl Kp a``, so the loop in the form of
 from :mod:`hid.design.routh` and :mod:`hid.design.delay` with the filter in the loop.
 Load-cell noise n_F enters like F in the feedforward: ``x D = Q n_F``.
 
+The formulas above are for the plain coil. The loop itself has the fitted coil's
+``Z_e = N/D`` (a lossy coil, creep: :func:`hid.models.coil.coil_impedance`), with the
+plant ``x P = Bl D u - N F`` (``P`` from :meth:`EMActuator.plant_poly`), while the
+feedforward keeps ``Q`` (the controller's model of the coil is R + L s)::
+
+    plant = a (P + N S),  fb0 = -D Q S,  fb1 = Bl D a,  x/F_ext = -(N a - D Q) / char
+
 Designing the filter (:func:`design_dynamic_ff`): for each order in :data:`ORDERS`,
 the highest cutoff on a grid up to a quarter of the sampling rate that keeps
 
@@ -54,6 +61,7 @@ from hid.arguments import named
 from hid.design.delay import delay_margin, kp_max_delay
 from hid.design.routh import stable_gain_intervals
 from hid.errors import DesignError
+from hid.models.coil import coil_impedance
 from hid.models.control import closed_loop
 from hid.models.electromagnetic import EMActuator
 from hid.models.loop import LoopPolys
@@ -88,15 +96,24 @@ class FilteredFF:
         return padd(act.R * self.a, pmul(np.array([act.L, 0.0]), self.b))
 
     def loop(self, act: EMActuator, spec: Specimen) -> LoopPolys:
-        """The loop with this feedforward, in the delay form of the module doc."""
+        """The loop with this feedforward, in the delay form of the module doc, with the
+        actuator's coil Z_e = N/D (``plant = a (P + N S)``, ``fb0 = -D Q S``,
+        ``fb1 = Bl D a``; D = 1 for the plain coil)."""
         S = spec.poly()
-        plant = pmul(self.a, act.plant_poly(S, plain_coil=True))
-        return LoopPolys(plant, -pmul(self.q(act), S), act.Bl * self.a)
+        _, zd = coil_impedance(act).polys()
+        plant = pmul(self.a, act.plant_poly(S))
+        return LoopPolys(plant, -pmul(zd, pmul(self.q(act), S)), act.Bl * pmul(zd, self.a))
 
     def closed_loop(self, act: EMActuator, spec: Specimen, kp: float):
         """(num_r, num_n, den): x = (num_r r + num_n n_F) / den (n_F: load-cell noise)."""
         lp = self.loop(act, spec)
-        return act.Bl * kp * self.a, self.q(act), lp.char_poly(kp)
+        _, zd = coil_impedance(act).polys()
+        return kp * lp.fb1, pmul(zd, self.q(act)), lp.char_poly(kp)
+
+
+def _static_noise_num(act: EMActuator) -> np.ndarray:
+    """x = D R n_F / den: the load-cell noise through the static ff_if (D of Z_e = N/D)."""
+    return act.R * coil_impedance(act).polys()[1]
 
 
 def butterworth(order: int, cutoff_hz: float) -> FilteredFF:
@@ -215,7 +232,8 @@ class _Case:
         if filt is None:
             cl = closed_loop(self.act, self.kp, "ff_if", self.spec)
             return np.abs(np.polyval(cl.num_f, s) / np.polyval(cl.den, s))
-        num = padd(pmul(np.array([self.act.L, self.act.R]), filt.a), -filt.q(self.act))
+        zn, zd = coil_impedance(self.act).polys()
+        num = padd(pmul(zn, filt.a), -pmul(zd, filt.q(self.act)))
         den = filt.loop(self.act, self.spec).char_poly(self.kp)
         return np.abs(np.polyval(num, s) / np.polyval(den, s))
 
@@ -229,7 +247,8 @@ def design_dynamic_ff(act: EMActuator, spec: Specimen, kp: float, dt: float | No
     Parameters
     ----------
     act : EMActuator
-        The actuator (plain coil R + L s).
+        The actuator; the loop has its coil's Z_e(s) (the feedforward's model of the
+        coil is R + L s, what the controller applies).
     spec : Specimen
         The specimen (stiffness, damping, mass).
     kp : float
@@ -276,7 +295,7 @@ def design_dynamic_ff(act: EMActuator, spec: Specimen, kp: float, dt: float | No
 def _case(act, spec, kp, h, delay, force_noise, displacement_noise) -> _Case:
     static = closed_loop(act, kp, "ff_if", spec)
     sigma = 1.0 if force_noise is None else force_noise
-    x_static = noise_rms(np.array([act.R]), static.den, sigma, h)
+    x_static = noise_rms(_static_noise_num(act), static.den, sigma, h)
     if displacement_noise is not None and force_noise is not None:
         sensor = noise_rms(static.num_r, static.den, displacement_noise, h)
         budget = float(np.hypot(x_static, sensor))
@@ -312,7 +331,7 @@ def _result(case: _Case, filt: FilteredFF, kept: list, displacement_noise,
         None if case.delay is None else _finite(kp_max_delay(lp, case.delay)),
         delay_margin(lp, kp), case.margin_static,
         noise_rms(num_n, den, case.sigma_f, case.h),
-        noise_rms(np.array([act.R]), static.den, case.sigma_f, case.h), sensor, f,
+        noise_rms(_static_noise_num(act), static.den, case.sigma_f, case.h), sensor, f,
         np.abs(1 - h_st), np.abs(1 - h_dyn), case.compliance(None, f),
         case.compliance(filt, f), kept, note, case.band_hz, (act.R, act.L, act.Bl))
 

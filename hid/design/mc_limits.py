@@ -32,7 +32,7 @@ from hid.design.hybrid import ki_bounds, max_real
 from hid.design.routh import stable_gain_intervals
 from hid.models.electromagnetic import EMActuator
 from hid.models.hybrid_loop import hybrid_actuator
-from hid.models.loop import LoopPolys, feedforward_gains
+from hid.models.loop import LoopPolys, feedforward_gains, loop_polys_with_gains
 from hid.models.params import DELAY_PREFIX, ParameterSet
 from hid.models.polynomial import padd
 from hid.models.specimens import Specimen
@@ -106,16 +106,14 @@ class DesignCase:
 def mismatched_loop(case: DesignCase, act: EMActuator) -> LoopPolys:
     """The drawn actuator's loop with the feedforward gains designed for the estimate.
 
-    The plant is the drawn actuator's; the gains ``g_x``, ``g_F`` (volts per metre, per
+    The plant and its coil Z_e(s) are the drawn actuator's; the gains ``g_x``, ``g_F`` (volts per metre, per
     newton) are those :func:`hid.models.loop.feedforward_gains` gives for the point
     estimate, as the controller would apply them; the drawn Bl turns volts into force.
     """
     est, _ = case.actuator(case.params)
     spec = case.specimen
-    g = feedforward_gains(est, case.scheme, spec, case.error_factor)
-    plant = act.plant_poly(spec.poly(), plain_coil=True)
-    fb0 = -act.Bl * padd(np.array([g.g_x]), g.g_F * spec.poly())
-    return LoopPolys(plant, fb0, np.array([act.Bl]))
+    return loop_polys_with_gains(act, spec,
+                                 feedforward_gains(est, case.scheme, spec, case.error_factor))
 
 
 def _sampled_error(case: DesignCase, act: EMActuator) -> float:

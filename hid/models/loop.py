@@ -69,7 +69,13 @@ def loop_polys(act: EMActuator, scheme: str = "none", spec: Specimen | None = No
     (:func:`hid.models.coil.coil_impedance`): ``N (m s^2 + c s + k + S) + Bl^2 s D`` and
     ``Bl D (Kp - g_x - g_F S)``; D = 1 for the plain coil R + L s."""
     spec = spec or Specimen()
-    g = feedforward_gains(act, scheme, spec, error_factor)
+    return loop_polys_with_gains(act, spec, feedforward_gains(act, scheme, spec, error_factor))
+
+
+def loop_polys_with_gains(act: EMActuator, spec: Specimen, g: FeedforwardGains) -> LoopPolys:
+    """:func:`loop_polys` with given feedforward gains ``g`` (volts per metre and per
+    newton, as a controller applies them): the plant and its coil Z_e are ``act``'s, so a
+    controller designed for another actuator (a Monte-Carlo draw) meets this one."""
     coil = coil_impedance(act)
     if coil.plain:
         plant = act.plant_poly(spec.poly(), plain_coil=True)
