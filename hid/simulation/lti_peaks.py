@@ -21,6 +21,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from hid.simulation.lti_lanes import run_lanes
+
+#: from this many draws a batch runs with the draws innermost (lti_lanes); fewer run
+#: one after another (a block's lanes are padded to 8: few draws would waste them)
+LANES_MIN = 12
+
 
 def split(A: np.ndarray, out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(core indices, the core's rows of the output map, ``out``'s rows) of ``A``."""
@@ -93,7 +99,8 @@ def _row(y, nu, iF, ir, ix, peaks, sse, d):
 
 
 def run_peaks(systems: list[tuple[np.ndarray, np.ndarray, np.ndarray]], W: np.ndarray,
-              limit: float, u: np.ndarray, iF: int, ir: int, ix: int):
+              limit: float, u: np.ndarray, iF: int, ir: int, ix: int,
+              lanes: bool | None = None):
     """Peaks of every draw's linear loop ``(A, B, z0)`` (the same structure), in one call.
 
     Parameters
@@ -108,6 +115,10 @@ def run_peaks(systems: list[tuple[np.ndarray, np.ndarray, np.ndarray]], W: np.nd
         State indices of the displacements u_j.
     iF, ir, ix : int
         State indices of the interface force, the command r and the actuator position x.
+    lanes : bool, optional
+        Run with the draws innermost (:mod:`hid.simulation.lti_lanes`) or one draw
+        after another (:func:`lti_peaks`); default: innermost from :data:`LANES_MIN`
+        draws. The two give the same sums, term by term.
 
     Returns
     -------
@@ -134,9 +145,13 @@ def run_peaks(systems: list[tuple[np.ndarray, np.ndarray, np.ndarray]], W: np.nd
     used = np.nonzero(np.any(W != 0, axis=0))[0]     # inputs that are all zero: left out
     used = used if used.size else np.array([0])
     W = np.ascontiguousarray(W[:, used], float)
-    Ac, Bc, Cy, Dy = (np.ascontiguousarray(np.swapaxes(x, 1, 2), float)
-                      for x in (Ac, Bc[:, :, used], Cy, Dy[:, :, used]))
-    lti_peaks(Ac, Bc, Cy, Dy, zc0, y0, W, float(limit), nu, nu, nu + 2, nu + 1, peaks,
-              sse, stop)
+    if (D >= LANES_MIN) if lanes is None else lanes:     # SIMD across the draws
+        run_lanes(Ac, Bc[:, :, used], Cy, Dy[:, :, used], zc0, y0, W, limit, nu, peaks,
+                  sse, stop)
+    else:
+        Ac, Bc, Cy, Dy = (np.ascontiguousarray(np.swapaxes(x, 1, 2), float)
+                          for x in (Ac, Bc[:, :, used], Cy, Dy[:, :, used]))
+        lti_peaks(Ac, Bc, Cy, Dy, zc0, y0, W, float(limit), nu, nu, nu + 2, nu + 1,
+                  peaks, sse, stop)
     rows = np.where(stop >= 0, stop + 1, W.shape[0] + 1)
     return peaks, np.sqrt(sse / rows), stop

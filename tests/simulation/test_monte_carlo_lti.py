@@ -1,7 +1,9 @@
 """The linear fast path of Monte-Carlo draws (hid.simulation.lti_peaks): peaks and
 tracking error without histories equal the blocked LTI kernel's (run_lti) and the Python
 per-step loop's to 1e-9 relative; a loop whose spectral radius exceeds 1 is UNSTABLE
-even when it has not yet diverged; a diverging draw stops where run_lti stops."""
+even when it has not yet diverged; a diverging draw stops where run_lti stops. Both of
+its kernels (SIMD across draws, and one draw after another) equal an independent numpy
+loop of the full state."""
 
 from __future__ import annotations
 
@@ -79,3 +81,77 @@ def test_unstable_radius_is_unstable_before_it_diverges():
     assert (radius > 1).any()
     np.testing.assert_array_equal(bad, radius > 1 + 1e-7)
     assert np.isfinite(values[:, :-1]).all()          # none diverged within 0.3 s
+
+
+def _systems(case, pss):
+    loops = [MC.draw_loop(case, p) for p in pss]
+    L = loops[0].lay
+    W = loops[0].inputs(case.ag, *case.noise)
+    systems = [(A, B, z0 * case.ag[0]) for A, B, z0 in (lp.lti() for lp in loops)]
+    u = np.arange(L.sl["u"].start, L.sl["u"].stop)
+    return systems, W, (u, L.idx("F"), L.idx("r"), L.idx("x"))
+
+
+def _numpy_reference(systems, W, limit, u, iF, ir, ix):
+    """Written independently of hid.simulation.lti_peaks: the full recurrence
+    z_(k+1) = A z_k + B w_k of every draw (no core split, numpy's own sums); a draw
+    diverges at the first row k >= 1 where |u_j| or |x| exceeds the limit or is not
+    finite; peaks and rms over the rows 0..that row (all rows if none)."""
+    A = np.array([s[0] for s in systems])
+    B = np.array([s[1] for s in systems])
+    z = np.array([s[2] for s in systems])
+    Z = np.empty((len(W) + 1, *z.shape))
+    Z[0] = z
+    with np.errstate(all="ignore"):
+        for k, w in enumerate(W):
+            z = np.einsum("dij,dj->di", A, z) + B @ w
+            Z[k + 1] = z
+        bad = ~np.all(np.abs(Z[:, :, np.r_[u, ix]]) <= limit, axis=2)
+        bad[0] = False
+        peaks, rms, stop = [], [], []
+        for d in range(len(systems)):
+            k = int(np.argmax(bad[:, d])) if bad[:, d].any() else -1
+            Zd = Z[:k + 1 if k >= 0 else None, d]
+            e = Zd[:, ir] - Zd[:, ix]
+            peaks.append(np.r_[np.max(np.abs(Zd[:, u]), axis=0), np.max(np.abs(Zd[:, iF])),
+                               np.max(np.abs(e))])
+            rms.append(np.sqrt(np.mean(e * e)))
+            stop.append(k)
+    return np.array(peaks), np.array(rms), np.array(stop)
+
+
+@pytest.mark.parametrize("lanes", [True, False])
+def test_both_paths_equal_an_independent_numpy_loop(lanes):
+    """Kp = 2100 V/m over 6 s: most draws diverge, each at its own step, the others do
+    not; SIMD across draws (lanes) and one draw after another give the independent
+    loop's divergence step exactly, its peaks and rms within 1e-9 relative."""
+    from hid.simulation.lti_peaks import run_peaks
+
+    case, pss = _setup(2100.0, 6.0)
+    systems, W, rows = _systems(case, pss)
+    peaks, rms, stop = run_peaks(systems, W, case.limit, *rows, lanes=lanes)
+    ref_peaks, ref_rms, ref_stop = _numpy_reference(systems, W, case.limit, *rows)
+    np.testing.assert_array_equal(stop, ref_stop)
+    assert 0 < (stop >= 0).sum() < len(stop)
+    assert len(set(stop[stop >= 0])) > 1                   # at different steps
+    np.testing.assert_allclose(peaks, ref_peaks, rtol=RTOL)
+    np.testing.assert_allclose(rms, ref_rms, rtol=RTOL)
+
+
+def test_lanes_over_several_blocks_equal_the_per_draw_path():
+    """70 draws (more than one block of 64, not a multiple of the padding of 8): each
+    lane's peaks, rms and divergence step are the per-draw path's (the same sums, term by
+    term: equal to rounding), whatever its block and lane."""
+    from hid.simulation import lti_lanes
+    from hid.simulation.lti_peaks import run_peaks
+
+    case, pss = _setup(2100.0, 6.0)
+    systems, W, rows = _systems(case, pss)
+    order = np.random.default_rng(3).integers(0, len(systems), 70)
+    batch = [systems[i] for i in order]
+    assert len(batch) > lti_lanes.BLOCK and len(batch) % lti_lanes.PAD
+    one = run_peaks(systems, W, case.limit, *rows, lanes=False)
+    many = run_peaks(batch, W, case.limit, *rows, lanes=True)
+    np.testing.assert_array_equal(many[2], one[2][order])
+    for got, want in zip(many[:2], one[:2], strict=True):
+        np.testing.assert_allclose(got, want[order], rtol=1e-14, atol=0)
