@@ -15,8 +15,10 @@ memory), each speed as a ratio against a baseline run in the same script.
    per-draw path on the same draws, and one real run of 10^4 stiffening rehearsals
    (``--batch``: this section only, merged into the last results; ``--no-1e4`` keeps the
    last real run).
-6. The Monte-Carlo linear fast path (hid.simulation.lti_peaks) against the bare numba
-   loop (``--lti``: this section only, merged; ``--steps``: sections 1 and 6, merged).
+6. The Monte-Carlo linear fast path (hid.simulation.lti_peaks) on a chunk of draws
+   (SIMD across draws, hid.simulation.lti_lanes; the per-draw kernel on the same draws)
+   and on one draw, against the bare numba loop (``--lti``: this section only, merged;
+   ``--steps``: sections 1 and 6, merged).
 
 Writes benchmarks/results/monte_carlo.json and monte_carlo.md. BLAS pinned to one
 thread. Runtime: several minutes (the N = 10^5 memory run dominates).
@@ -287,37 +289,75 @@ def bench_batch(full: bool = True) -> dict:
     return out
 
 
-def bench_lti_peaks(steps: int = 1_000_000, repeat: int = 3) -> dict:
+def _linear_chunk(steps: int):
+    """One chunk (MC.CHUNK draws) of the linear Experiment 3 loop as ``simulate
+    --monte-carlo`` draws it, over ``steps`` of El Centro (repeated)."""
+    from hid.design.draws import distribution, with_values
+    from hid.simulation import monte_carlo as MC
+    from hid.simulation.simulate import simulate
+
+    ps, args = _uncertain(), dict(structure=STRUCTURE, specimen="spring", gains=GAINS, run={})
+    dist = distribution(ps)
+    case = MC._case(ps, dist, simulate(ps, **args), args)
+    rows = dist.sample(MC.CHUNK, np.random.default_rng(7))
+    loops = [MC.draw_loop(case, with_values(ps, dist.names, r))
+             for r in rows[dist.valid(rows, ps.actuator)]]
+    ag = _ag(steps)
+    return [(A, B, z0 * ag[0]) for A, B, z0 in (lp.lti() for lp in loops)], loops[0], ag
+
+
+def _times(fn) -> np.ndarray:
+    """(wall-clock, CPU) seconds of one call (the machine is shared: both)."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return np.array([time.perf_counter() - t0, time.process_time() - c0])
+
+
+def bench_lti_peaks(steps: int = 1_000_000, batch_steps: int = 200_000,
+                    repeat: int = 5) -> dict:
     """The Monte-Carlo linear fast path (hid.simulation.lti_peaks: the core states only,
-    the reported peaks read as rows, no histories) against the bare numba loop of the
-    full state size, best of ``repeat`` each, interleaved; run_lti (records every
-    history) once beside them."""
+    the reported peaks read as rows, no histories) on one chunk of draws (SIMD across
+    the draws, and the per-draw kernel on the same draws) and on one draw, against the
+    bare numba loop of the full state size: best of ``repeat`` each (wall and CPU time),
+    interleaved; run_lti (one draw, records every history) once beside them. Steps of
+    a batch are draw-steps."""
     from hid.simulation.lti_peaks import run_peaks
 
-    loop = _loop()
-    A, B, z0 = loop.lti()
-    L, n = loop.lay, A.shape[0]
-    ag = _ag(steps)
-    W = loop.inputs(ag)
+    systems, loop, ag = _linear_chunk(batch_steps)
+    L, n, D = loop.lay, systems[0][0].shape[0], len(systems)
     check, keep = _check(loop)
     u = np.arange(L.sl["u"].start, L.sl["u"].stop)
     args = (10.0, u, L.idx("F"), L.idx("r"), L.idx("x"))
-    out = {"load_before": os.getloadavg()[0], "state_size": n, "steps": steps}
-    run_peaks([(A, B, z0 * ag[0])], W[:10], *args)
-    b0 = B[:, 0].copy()
-    w0 = W[:, 0].copy()
-    bare_loop(A, b0, w0[:10], np.zeros(n))
-    t_bare = t_peaks = np.inf
-    for _ in range(repeat):
-        t_bare = min(t_bare, _rate(lambda: bare_loop(A, b0, w0, np.zeros(n)), steps)[0])
-        t_peaks = min(t_peaks, _rate(lambda: run_peaks([(A, B, z0 * ag[0])], W, *args),
-                                     steps)[0])
-    t_lti = _rate(lambda: run_lti(A, B, z0 * ag[0], W, 10.0, check, keep), steps)[0]
-    r_bare = steps / t_bare
-    for name, t in (("bare numba loop", t_bare), ("lti_peaks (Monte-Carlo linear path)",
-                                                  t_peaks), ("run_lti (records histories)",
-                                                             t_lti)):
-        out[name] = {"time_s": t, "steps_per_s": steps / t, "ratio_to_bare": steps / t / r_bare}
+    W1, Wb = loop.inputs(_ag(steps)), loop.inputs(ag)
+    stop = run_peaks(systems, Wb, *args)[2]
+    A, B, z0 = systems[int(np.argmax(stop < 0))]       # a draw that runs to the end
+    b0, w0 = B[:, 0].copy(), W1[:, 0].copy()
+    out = {"load_before": os.getloadavg()[0], "state_size": n, "steps": steps,
+           "draws": D, "batch_steps": batch_steps, "draws_diverged": int((stop >= 0).sum())}
+    cases = {"bare numba loop (one draw)": (lambda: bare_loop(A, b0, w0, np.zeros(n)), steps),
+             f"lti_peaks, {D} draws, SIMD across draws": (
+                 lambda: run_peaks(systems, Wb, *args, lanes=True), D * batch_steps),
+             f"lti_peaks, the same {D} draws one after another": (
+                 lambda: run_peaks(systems, Wb, *args, lanes=False), D * batch_steps),
+             "lti_peaks, one draw": (lambda: run_peaks([(A, B, z0)], W1, *args), steps),
+             "run_lti, one draw (records histories)": (
+                 lambda: run_lti(A, B, z0, W1, 10.0, check, keep), steps)}
+    _ = bare_loop(A, b0, w0[:10], np.zeros(n)), run_peaks(systems[:1], Wb[:9], *args)  # compile
+    best = {name: np.full(2, np.inf) for name in cases}
+    for i in range(repeat):                  # interleaved: the load varies
+        for name, (fn, _) in cases.items():
+            if i == 0 or not name.startswith("run_lti"):
+                best[name] = np.minimum(best[name], _times(fn))
+    bare = steps / best["bare numba loop (one draw)"]
+    for name, (_, k) in cases.items():
+        rate = k / best[name]
+        out[name] = {"steps": k, "time_s": best[name][0], "cpu_s": best[name][1],
+                     "steps_per_s": rate[0], "steps_per_cpu_s": rate[1],
+                     "ratio_to_bare": rate[0] / bare[0], "ratio_to_bare_cpu": rate[1] / bare[1]}
+    one, many = (run_peaks(systems, Wb, *args, lanes=x) for x in (False, True))
+    out["max_rel_difference_simd_vs_per_draw"] = float(max(
+        np.max(np.abs(a - b) / np.abs(a)) for a, b in zip(one[:2], many[:2], strict=True)))
+    out["same_divergence_steps"] = bool(np.array_equal(one[2], many[2]))
     out["load_after"] = os.getloadavg()[0]
     return out
 
@@ -407,12 +447,23 @@ def _lti_lines(b: dict | None) -> list[str]:
     if not b:
         return []
     lines = ["", f"Linear fast path of the Monte-Carlo draws ({b['state_size']}-state "
-             f"Experiment 3 loop, {b['steps']} steps, best of 3; load average "
-             f"{b['load_before']:.2f} before, {b['load_after']:.2f} after):", "",
-             "| path | steps/s | ratio to bare numba loop |", "| --- | --- | --- |"]
+             f"Experiment 3 loop; a chunk of {b.get('draws', 1)} drawn actuators over "
+             f"{b.get('batch_steps', b['steps'])} steps ({b.get('draws_diverged', 0)} diverged), "
+             f"one draw (stable) over {b['steps']}; "
+             "steps of a batch are draw-steps; best of 5, interleaved; load average "
+             f"{b['load_before']:.2f} before, {b['load_after']:.2f} after; CPU time beside "
+             "wall-clock, as the machine is shared):", "",
+             "| path | steps | steps/s | ratio to bare numba loop | steps/CPU-s | ratio (CPU) |",
+             "| --- | --- | --- | --- | --- | --- |"]
     for name, v in b.items():
         if isinstance(v, dict):
-            lines.append(f"| {name} | {v['steps_per_s']:.3g} | {v['ratio_to_bare']:.3g} |")
+            lines.append(f"| {name} | {v.get('steps', b['steps'])} | {v['steps_per_s']:.3g} | "
+                         f"{v['ratio_to_bare']:.3g} | {v.get('steps_per_cpu_s', np.nan):.3g} | "
+                         f"{v.get('ratio_to_bare_cpu', np.nan):.3g} |")
+    if "max_rel_difference_simd_vs_per_draw" in b:
+        lines += ["", "SIMD across draws against the per-draw kernel on the same draws: peaks "
+                  f"and rms differ by {b['max_rel_difference_simd_vs_per_draw']:.2g} relative "
+                  f"at most; the same divergence steps: {b['same_divergence_steps']}."]
     return lines
 
 
