@@ -155,3 +155,44 @@ def test_lanes_over_several_blocks_equal_the_per_draw_path():
     np.testing.assert_array_equal(many[2], one[2][order])
     for got, want in zip(many[:2], one[:2], strict=True):
         np.testing.assert_allclose(got, want[order], rtol=1e-14, atol=0)
+
+
+def _synthetic(D, rng):
+    """Random loops with the structure of a hybrid loop's: five core states (u_1, u_2,
+    x and two more), pure output registers F and r (zero columns), two inputs; half
+    stable (spectral radius 0.95), half unstable (1.3: overflow near step 2700)."""
+    systems = []
+    for d in range(D):
+        A = np.zeros((7, 7))
+        core = rng.normal(size=(5, 5))
+        A[:5, :5] = core * (0.95 if d % 2 else 1.3) / max(abs(np.linalg.eigvals(core)))
+        A[5:, :5] = rng.normal(size=(2, 5))
+        systems.append((A, rng.normal(size=(7, 2)), rng.normal(size=7)))
+    return systems
+
+
+@pytest.mark.parametrize("limit", [1e3, 1e300])
+def test_nan_and_growth_stop_each_draw_at_its_own_step_on_both_paths(limit):
+    """Stable draws, draws that grow past the limit (1e300: a few steps short of
+    overflow) and two draws with a NaN in their initial state (NaN from step 1 on) in
+    one batch: each stops at the independent numpy loop's step and leaves the other
+    lanes alone; peaks (NaN where the reference's are) and rms as the reference's.
+    (No limit at all is left out: where a state overflows, 0 * inf differs between a
+    dense product, which the reference is, and one that skips the zero terms.)"""
+    from hid.simulation.lti_peaks import run_peaks
+
+    rng = np.random.default_rng(5)
+    systems, W = _synthetic(40, rng), rng.normal(size=(3000, 2))
+    for d in (4, 7):
+        systems[d][2][3] = np.nan
+    rows = (np.array([0, 1]), 5, 6, 2)                     # u, F, r, x
+    ref = _numpy_reference(systems, W, limit, *rows)
+    stable, grew = np.r_[1:7:2, 9:40:2], np.r_[0:4:2, 6:40:2]
+    assert (ref[2][stable] < 0).all() and (ref[2][grew] > 1).all()
+    assert len(set(ref[2][grew])) > 5                      # each at its own step
+    assert ref[2][4] == ref[2][7] == 1
+    for lanes in (True, False):
+        peaks, rms, stop = run_peaks(systems, W, limit, *rows, lanes=lanes)
+        np.testing.assert_array_equal(stop, ref[2])
+        np.testing.assert_allclose(peaks, ref[0], rtol=RTOL, equal_nan=True)
+        np.testing.assert_allclose(rms, ref[1], rtol=RTOL, equal_nan=True)
