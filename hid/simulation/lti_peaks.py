@@ -9,11 +9,16 @@ force, of r - x, the sum of (r - x)^2) and the divergence check are each one row
 ``y_(k+1) = A[i, core] z_k + B[i] w_k`` read from the core state and the input, so per step
 the cost is the core's recurrence plus a few dot products, and the memory is the state.
 
-The draws of a batch share the layout (the same loop structure), not the matrices; they
-run one after another inside one compiled call. The loop's verdict is the per-step
-path's: a draw diverges at the first step where a checked state exceeds the limit (or is
-not finite); the spectral radius is reported beside it by the caller, so an unstable loop
-is UNSTABLE even when it has not yet diverged.
+The draws of a batch share the layout (the same loop structure), not the matrices. From
+:data:`LANES_MIN` draws they run side by side, the draws innermost so that each
+multiply-add is one vector instruction over several draws (:mod:`hid.simulation.lti_lanes`,
+about twice the speed on a chunk of 25); fewer run one after another inside one compiled
+call (:func:`lti_peaks`). Both sum each row's terms in the same order.
+
+The loop's verdict is the per-step path's: a draw diverges at the first step where a
+checked state exceeds the limit (or is not finite); the spectral radius is reported
+beside it by the caller, so an unstable loop is UNSTABLE even when it has not yet
+diverged.
 """
 
 from __future__ import annotations
