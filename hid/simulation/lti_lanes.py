@@ -15,6 +15,13 @@ A draw that diverges stops at its own step exactly as on the per-draw path (its 
 that step counted, ``stop[d] = k + 1``); its values and state are then set to zero, so
 its lane computes zeros that change neither its peaks nor its sum, and the block ends
 when every draw has stopped. No ``fastmath``: NaN and inf are detected as divergence.
+
+Measured and left out (Experiment 3 loop, 25 draws): the real Schur form of the core
+map (orthogonal Q, quasi-triangular T) has more nonzeros than the map itself (262 with
+the output rows C Q, against 119: the map is already sparse), runs slower, and moves the
+peaks by up to 7e-9 relative; straight-line code generated per pattern compiles in 8-16 s
+and is not faster; a lane count fixed at compile time is unrolled to scalar code (numba
+leaves LLVM's SLP vectoriser off), so the lane count is a run-time bound.
 """
 
 from __future__ import annotations
