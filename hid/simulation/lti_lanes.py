@@ -18,10 +18,12 @@ when every draw has stopped. No ``fastmath``: NaN and inf are detected as diverg
 
 Measured and left out (Experiment 3 loop, 25 draws): the real Schur form of the core
 map (orthogonal Q, quasi-triangular T) has more nonzeros than the map itself (262 with
-the output rows C Q, against 119: the map is already sparse), runs slower, and moves the
-peaks by up to 7e-9 relative; straight-line code generated per pattern compiles in 8-16 s
-and is not faster; a lane count fixed at compile time is unrolled to scalar code (numba
-leaves LLVM's SLP vectoriser off), so the lane count is a run-time bound.
+the output rows C Q, against 119: the map is already sparse), runs slower, and is less
+accurate (peaks and rms off an extended-precision run by up to 6e-9 relative over El
+Centro, against 4e-15 for the map as it is); straight-line code generated per pattern
+compiles in 8-16 s and is not faster; a lane count fixed at compile time is unrolled to
+scalar code (numba leaves LLVM's SLP vectoriser off), so the lane count is a run-time
+bound.
 """
 
 from __future__ import annotations

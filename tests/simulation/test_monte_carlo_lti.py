@@ -92,15 +92,15 @@ def _systems(case, pss):
     return systems, W, (u, L.idx("F"), L.idx("r"), L.idx("x"))
 
 
-def _numpy_reference(systems, W, limit, u, iF, ir, ix):
+def _numpy_reference(systems, W, limit, u, iF, ir, ix, dtype=np.longdouble):
     """Written independently of hid.simulation.lti_peaks: the full recurrence
-    z_(k+1) = A z_k + B w_k of every draw (no core split, numpy's own sums); a draw
-    diverges at the first row k >= 1 where |u_j| or |x| exceeds the limit or is not
-    finite; peaks and rms over the rows 0..that row (all rows if none)."""
-    A = np.array([s[0] for s in systems])
-    B = np.array([s[1] for s in systems])
-    z = np.array([s[2] for s in systems])
-    Z = np.empty((len(W) + 1, *z.shape))
+    z_(k+1) = A z_k + B w_k of every draw (no core split, numpy's own sums, in extended
+    precision unless ``dtype``); a draw diverges at the first row k >= 1 where |u_j| or
+    |x| exceeds the limit or is not finite; peaks and rms over the rows 0..that row (all
+    rows if none)."""
+    A, B, z = (np.array([s[i] for s in systems], dtype) for i in range(3))
+    W = np.asarray(W, dtype)
+    Z = np.empty((len(W) + 1, *z.shape), dtype)
     Z[0] = z
     with np.errstate(all="ignore"):
         for k, w in enumerate(W):
@@ -117,14 +117,15 @@ def _numpy_reference(systems, W, limit, u, iF, ir, ix):
                                np.max(np.abs(e))])
             rms.append(np.sqrt(np.mean(e * e)))
             stop.append(k)
-    return np.array(peaks), np.array(rms), np.array(stop)
+    return np.array(peaks, float), np.array(rms, float), np.array(stop)
 
 
 @pytest.mark.parametrize("lanes", [True, False])
 def test_both_paths_equal_an_independent_numpy_loop(lanes):
     """Kp = 2100 V/m over 6 s: most draws diverge, each at its own step, the others do
     not; SIMD across draws (lanes) and one draw after another give the independent
-    loop's divergence step exactly, its peaks and rms within 1e-9 relative."""
+    loop's divergence step exactly, its peaks and rms within 1e-9 relative (in fact
+    1.3e-13: the truth is an extended-precision run)."""
     from hid.simulation.lti_peaks import run_peaks
 
     case, pss = _setup(2100.0, 6.0)
@@ -176,7 +177,8 @@ def test_nan_and_growth_stop_each_draw_at_its_own_step_on_both_paths(limit):
     """Stable draws, draws that grow past the limit (1e300: a few steps short of
     overflow) and two draws with a NaN in their initial state (NaN from step 1 on) in
     one batch: each stops at the independent numpy loop's step and leaves the other
-    lanes alone; peaks (NaN where the reference's are) and rms as the reference's.
+    lanes alone; peaks (NaN where the reference's are) and rms as the reference's (in
+    float64 as hid, whose sum of squares overflows past 1e154).
     (No limit at all is left out: where a state overflows, 0 * inf differs between a
     dense product, which the reference is, and one that skips the zero terms.)"""
     from hid.simulation.lti_peaks import run_peaks
@@ -186,7 +188,7 @@ def test_nan_and_growth_stop_each_draw_at_its_own_step_on_both_paths(limit):
     for d in (4, 7):
         systems[d][2][3] = np.nan
     rows = (np.array([0, 1]), 5, 6, 2)                     # u, F, r, x
-    ref = _numpy_reference(systems, W, limit, *rows)
+    ref = _numpy_reference(systems, W, limit, *rows, dtype=float)
     stable, grew = np.r_[1:7:2, 9:40:2], np.r_[0:4:2, 6:40:2]
     assert (ref[2][stable] < 0).all() and (ref[2][grew] > 1).all()
     assert len(set(ref[2][grew])) > 5                      # each at its own step
