@@ -23,7 +23,8 @@ import numpy as np
 
 from hid.design.delay import kp_max_delay
 from hid.design.routh import stable_gain_intervals
-from hid.models.current_amp import current_loop_polys, is_ideal
+from hid.models.current_amp import is_ideal
+from hid.models.current_loop import current_loop_polys
 from hid.models.electromagnetic import EMActuator
 from hid.models.params import ParameterSet
 from hid.models.specimens import Specimen

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hid.data.recording import FRF
+from hid.errors import DesignError
 from hid.models.electromagnetic import EMActuator, decay_of_mechanics
 from hid.models.hydraulic import HydraulicActuator
 
@@ -127,7 +128,7 @@ class Problem:
         try:
             return predict_path(self.actuator, values, item.path, item.frf.freq_hz,
                                 item.added_mass, tau)
-        except OverflowError:  # a trial step far outside the physical range
+        except (OverflowError, DesignError):  # a trial step far outside the physical range
             return np.full(item.frf.freq_hz.shape, np.nan, dtype=complex)
 
     def predict_decay(self, values: dict[str, float], item: DecayItem) -> tuple[float, float]:
@@ -163,7 +164,8 @@ def em_actuator(values: dict[str, float], added_mass: float = 0.0) -> EMActuator
     return EMActuator(values["m"] + added_mass, values["c_m"], values["K_d"], values["k"],
                       values["Bl"], values["L"], values["R"], values["G_c"], values["G_v"],
                       values.get("L2"), values.get("R2"), {}, values.get("K_s"),
-                      values.get("creep"), values.get("K_e"))
+                      values.get("creep"), values.get("K_e"), values.get("f_ic"),
+                      values.get("f_ia"))
 
 
 def predict_path(actuator: str, values: dict[str, float], path: str, freq_hz: np.ndarray,

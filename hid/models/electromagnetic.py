@@ -61,7 +61,7 @@ CREEP_REF_HZ = 1.0
 
 
 #: the optional parameters of EMActuator (None: not in the model)
-_OPTIONAL = ("L2", "R2", "K_s", "creep", "K_e")
+_OPTIONAL = ("L2", "R2", "K_s", "creep", "K_e", "f_ic", "f_ia")
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,11 @@ class EMActuator:
     K_e : float, optional
         Semi-inductance in parallel with ``L2`` (and ``R2`` if given: the L2R2K coil; else
         the LK coil), ohm s^0.5; None for none.
+    f_ic, f_ia : float, optional
+        The current amplifier's inner loop (:mod:`hid.models.current_amp`): its bandwidth
+        with the coil blocked and its integrator corner, Hz; ``f_ic`` None for the ideal
+        amplifier, ``f_ia`` None or 0 for a P loop. The current-mode stimulus paths
+        contain it.
     """
 
     m: float
@@ -118,12 +123,14 @@ class EMActuator:
     K_s: float | None = None
     creep: float | None = None
     K_e: float | None = None
+    f_ic: float | None = None
+    f_ia: float | None = None
 
     def __post_init__(self) -> None:
         """Every parameter a finite real number (the optional ones may be None), every
         delay too; else a one-line DesignError naming it."""
         for name in ("m", "c_m", "K_d", "k", "Bl", "L", "R", "G_c", "G_v", "L2", "R2",
-                     "K_s", "creep", "K_e"):
+                     "K_s", "creep", "K_e", "f_ia"):
             value = getattr(self, name)
             if value is None and name in _OPTIONAL:
                 continue
@@ -135,6 +142,26 @@ class EMActuator:
                 for k, v in self.delays.items()):
             raise DesignError(f"EMActuator: delays = {shown(self.delays)} must map path "
                               "names to finite delays in seconds (for example {'xs_v': 0.002})")
+        self._check_amplifier()
+
+    def _check_amplifier(self) -> None:
+        """f_ic None, inf or above R / (2 pi L) (a positive loop gain); f_ia >= 0."""
+        if self.f_ia is not None and self.f_ia < 0:
+            raise DesignError(f"EMActuator: f_ia = {shown(self.f_ia)} Hz must be >= 0 (0 for "
+                              "a P current loop)")
+        f = self.f_ic
+        if f is None or (is_real(f) and f == np.inf):
+            return
+        lo = self.R / (2 * np.pi * self.L) if self.L > 0 else np.inf
+        if not is_real(f) or not np.isfinite(f) or not f > lo:
+            raise DesignError(f"EMActuator: f_ic = {shown(f)} Hz must exceed R / (2 pi L) = "
+                              f"{lo:.4g} Hz (the current loop's gain K_a = 2 pi f_ic L - R "
+                              "> 0), or be left out for an ideal amplifier")
+
+    @property
+    def finite_amplifier(self) -> bool:
+        """True when the current amplifier has a finite bandwidth ``f_ic``."""
+        return self.f_ic is not None and bool(np.isfinite(self.f_ic))
 
     @classmethod
     def from_params(cls, ps: ParameterSet) -> EMActuator:
@@ -147,7 +174,8 @@ class EMActuator:
             raise DesignError(f"parameter set lacks {', '.join(missing)}")
         return cls(ps["m"], ps["c_m"], ps["K_d"], ps["k"], ps["Bl"], ps["L"], ps["R"],
                    ps.get("G_c", 1.0), ps.get("G_v", 1.0), ps.get("L2"), ps.get("R2"),
-                   dict(ps.delays), ps.get("K_s"), ps.get("creep"), ps.get("K_e"))
+                   dict(ps.delays), ps.get("K_s"), ps.get("creep"), ps.get("K_e"),
+                   ps.get("f_ic"), ps.get("f_ia"))
 
     @property
     def c(self) -> float:
@@ -206,6 +234,10 @@ class EMActuator:
         out, inp, mode = path[0], path[1], path[3]
         s = 2j * np.pi * np.asarray(freq_hz, dtype=float)
         pw = s ** _OUT_POWER.get(out, 0)
+        if mode == "c" and inp == "s" and self.finite_amplifier:
+            from hid.models.current_amp import current_mode_response
+
+            return current_mode_response(self, path, freq_hz)
         if mode == "c":
             if out == "i":
                 return np.full(s.shape, self.G_c, dtype=complex)
@@ -265,6 +297,10 @@ class EMActuator:
         if path not in PATHS:
             raise DesignError(f"unknown path '{path}'; known: {', '.join(PATHS)}")
         out, inp, mode = path[0], path[1], path[3]
+        if mode == "c" and inp == "s" and self.finite_amplifier:
+            from hid.models.current_amp import current_mode_tf
+
+            return current_mode_tf(self, path)
         if mode == "c":
             mech = self.mech_poly("current")
             if out == "i":  # current monitor over stimulus: the amplifier gain

@@ -39,6 +39,8 @@ EM_PARAMETERS: dict[str, tuple[str, str, bool, bool]] = {
               " w_ref = 2 pi 1 Hz", True, False),
     "f_ic": ("Hz", "current amplifier bandwidth: its inner current loop's -3 dB frequency with "
              "the coil blocked (hid.models.current_amp); absent: ideal", True, False),
+    "f_ia": ("Hz", "current amplifier's integrator corner: its inner loop K_a (1 + 2 pi f_ia / s) "
+             "(hid.models.current_amp); 0 or absent: a P loop", False, False),
     "c": ("N s/m", "voltage-mode damping c = c_m + K_d (fitted when the data cannot split it)",
           False, False),   # >= 0 as c_m and K_d are: a negligible damping is fixed at 0
 }
