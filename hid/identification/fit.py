@@ -21,6 +21,11 @@ from dataclasses import replace
 from typing import Any
 
 from hid.errors import ConvergenceError, DataFormatError, IdentifiabilityError, joined
+from hid.identification.amp_in_fit import (
+    amplifier_in_fit,
+    amplifier_start,
+    carried_amplifier,
+)
 from hid.identification.coil_models import wants_selection
 from hid.identification.fit_args import check_fit_args
 from hid.identification.fit_assemble import JOINT_METHOD, add_loo, assemble  # noqa: F401
@@ -181,13 +186,16 @@ def _fit(data, known, params_in: ParameterSet | None, sd: float | None, a: dict[
         return decay_only(g, kn, params_in, actuator, problems, band, FitResult,
                           a["mapping"])
     say(0.3, "initial guess and identifiability")
+    kn.update(carried_amplifier(params_in, kn, g.frfs))     # held without a monitor
     start = initial_guess(actuator, items, decays, base_values(actuator, params_in), kn)
+    amplifier_start(start, kn, g.frfs, actuator)             # its loop from the first fit on
     try:
         prob, sol, names, models, close = select(
             actuator, items, decays, start, kn, a["coil"], a["creep"],
             lambda p: fit_model(p, kn, strict, a["n_starts"], a["max_nfev"]), say)
     except ConvergenceError as e:
         raise with_band(e, items, band) from None
+    sol, names = amplifier_in_fit(prob, sol, names, kn, g.frfs, a["max_nfev"])  # is_c
     say(0.85, "uncertainty and validation")
     result, post, cov, honest = _result(prob, sol, names, kn, params_in, g, problems, sd, a)
     result.models = models

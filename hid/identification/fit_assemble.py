@@ -148,12 +148,32 @@ def _combination_values(prob: Problem, post: Identifiability,
     return out
 
 
-def record_in_fit(ps: ParameterSet, frfs, problems: list) -> None:
-    """The current amplifier's bandwidth from a recorded is_c FRF
-    (:func:`hid.identification.amp_bandwidth.record_bandwidth`), with its warning."""
+def record_in_fit(ps: ParameterSet, frfs, problems: list, prob: Problem) -> None:
+    """The current amplifier: the joint fit's when it contained a resolved one
+    (:mod:`hid.identification.amp_in_fit`; ``f_ia`` 0 for a P loop), else its fit to a
+    recorded is_c FRF (:func:`hid.identification.amp_bandwidth.record_bandwidth`), with
+    its warning; ``ps.diagnostics["amplifier_in_fit"]`` names the model the joint fit's
+    current-mode paths contained."""
     from hid.identification.amp_bandwidth import fit_warning, record_bandwidth
+    from hid.models.current_amp import describe
 
-    note = fit_warning(record_bandwidth(ps, frfs), ps)
+    v = prob.values
+    ps.diagnostics["amplifier_in_fit"] = describe(v.get("f_ic"), v.get("f_ia"))
+    if prob.amp:
+        if "f_ia" not in prob.amp:
+            ps.set("f_ia", 0.0, status="estimated", note="P loop: the F-test found no "
+                   "integrator in the current monitor")
+        amp = {**prob.amp_fit.summary(), "in_joint_fit": True, "model":
+               ps.diagnostics["amplifier_in_fit"], "f_ic_hz": float(ps["f_ic"]),
+               "std_hz": ps["f_ic"].std}
+        if "f_ia" in prob.amp:
+            amp.update(f_ia_hz=float(ps["f_ia"]), f_ia_std_hz=ps["f_ia"].std)
+        ps.diagnostics["current_amplifier"] = amp
+        return
+    res = record_bandwidth(ps, frfs) if prob.amp_fit is None else prob.amp_fit
+    if prob.amp_fit is not None:
+        res.apply(ps)
+    note = fit_warning(res, ps)
     if note:
         problems.append(note)
         ps.diagnostics["problems"] = list(problems)
@@ -180,7 +200,7 @@ def assemble(prob, sol, cov, s2, post, kn, params_in, g, problems, band, options
                       "decays": g.decays.summary() if g.decays.decays else {},
                       "problems": list(problems), "combinations": combos}
     ps.identifiability = post.summary()
-    record_in_fit(ps, g.frfs, problems)      # the current amplifier's bandwidth (is_c)
+    record_in_fit(ps, g.frfs, problems, prob)  # the current amplifier (is_c)
     if params_in is not None:
         ps.sensors = dict(params_in.sensors)
     ps.sensors.update(_sensors(g))

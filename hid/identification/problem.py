@@ -13,6 +13,7 @@ creep add their own parameters.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -85,6 +86,8 @@ class Problem:
     free: list[str] = field(default_factory=list)
     coil: str = "L"                     # a key of COIL_NAMES
     creep: bool = False
+    amp: tuple[str, ...] = ()           # the current amplifier's f_ic (, f_ia) in the fit
+    amp_fit: Any = None                 # its own fit to the monitor (amp_bandwidth)
 
     @property
     def extended(self) -> bool:
@@ -94,7 +97,7 @@ class Problem:
     def physical(self) -> tuple[str, ...]:
         if self.actuator == "hydraulic":
             return HYD_NAMES
-        return EM_NAMES + COIL_NAMES[self.coil] + (("creep",) if self.creep else ())
+        return EM_NAMES + COIL_NAMES[self.coil] + (("creep",) if self.creep else ()) + self.amp
 
     def delay_names(self) -> list[str]:
         out: list[str] = []

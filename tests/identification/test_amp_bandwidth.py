@@ -185,7 +185,22 @@ def test_design_note_names_the_limit():
     assert "150 Hz" in note and f"{_eig_limit(150.0, 0.0):.4g}" in note
 
 
-def _session(monitor):
+def _displacement(f_ic, f, rng):
+    """xs_c of the same amplifier (ideal: Bl G_c / (m s^2 + c_m s + k)), 2 ms delay, 1 %."""
+    s = 2j * np.pi * f
+    if f_ic is None:
+        h = ACT.Bl * ACT.G_c / (ACT.m * s ** 2 + ACT.c_m * s + ACT.k)
+    else:
+        A, B, Cx, _ = amplifier_ss(f_ic)
+        h = np.array([Cx @ np.linalg.solve(sk * np.eye(3) - A, B) for sk in s])
+    h = h * np.exp(-s * 2e-3)
+    sd = 0.01 * np.abs(h)
+    noise = sd * (rng.standard_normal(len(f)) + 1j * rng.standard_normal(len(f))) / np.sqrt(2)
+    return FRF(f, h + noise, "stimulus", "displacement", "current", variance=sd ** 2,
+               name="xs_c")
+
+
+def _session(monitor, f_ic):
     import sys
     from pathlib import Path
 
@@ -197,7 +212,7 @@ def _session(monitor):
     rng = np.random.default_rng(5)
     f = np.geomspace(0.3, 60.0, 80)
     fz = np.geomspace(1.0, 500.0, 80)
-    frfs = [noisy_frf(ACT, "xs_c", f, 0.01, rng, 2e-3), monitor,
+    frfs = [_displacement(f_ic, f, rng), monitor,
             noisy_frf(ACT, "ui_v", fz, 0.005, rng, name="z0"),
             noisy_frf(ACT, "ui_v", fz, 0.005, rng, added_mass=0.5, name="z1")]
     return Session(frfs=frfs)
@@ -207,13 +222,17 @@ def _session(monitor):
 def test_hid_fit_records_the_bandwidth_when_the_monitor_is_recorded(f_ic):
     from hid.identification.fit import fit
 
-    res = fit(_session(monitor_frf(f_ic)), n_starts=1, fit_delays=True)
+    res = fit(_session(monitor_frf(f_ic), f_ic), n_starts=1, fit_delays=True)
     diag = res.params.diagnostics["current_amplifier"]
     if f_ic is None:
         assert "f_ic" not in res.params and diag["resolved"] is False
-    else:
+        assert res.params.diagnostics["amplifier_in_fit"] == "ideal current amplifier"
+    else:   # the joint fit contains the P loop it resolved (and says which)
         assert res.params["f_ic"] == pytest.approx(f_ic, rel=BANDWIDTH_REL)
-        assert any("ideal amplifier" in p for p in res.problems)
+        assert res.params.diagnostics["amplifier_in_fit"].startswith("P current loop")
+        assert res.params["f_ia"] == 0.0 and diag["law"] == "P"
+        assert res.params["c_m"] == pytest.approx(ACT.c_m, rel=0.03)
+        assert not any("ideal amplifier" in p for p in res.problems)
 
 
 def test_design_and_simulation_say_where_the_bandwidth_enters():
