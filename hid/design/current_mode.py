@@ -2,8 +2,9 @@
 
 The loop ``s = Kp_c (r - x)`` (Kp_c: stimulus units per m; the amplifier makes
 ``G_c s`` amperes) around the actuator in current mode, with the amplifier's inner current
-loop of bandwidth ``f_ic`` (:mod:`hid.models.current_amp`) and the coil's Z_e. Its
-characteristic polynomial is :func:`hid.models.current_amp.current_loop_polys`; the
+loop -- P of bandwidth ``f_ic``, or PI with the integrator corner ``f_ia`` as well
+(:mod:`hid.models.current_amp`) -- and the coil's Z_e. Its characteristic polynomial is
+:func:`hid.models.current_loop.current_loop_polys`; the
 stable Kp_c are the Routh intervals of ``plant + Kp_c fb1``
 (:func:`hid.design.routh.stable_gain_intervals`) and, with a pure delay on the stimulus,
 the phase-condition limit of :func:`hid.design.delay.kp_max_delay`.
@@ -23,7 +24,7 @@ import numpy as np
 
 from hid.design.delay import kp_max_delay
 from hid.design.routh import stable_gain_intervals
-from hid.models.current_amp import is_ideal
+from hid.models.current_amp import amplifier_of, describe, is_ideal
 from hid.models.current_loop import current_loop_polys
 from hid.models.electromagnetic import EMActuator
 from hid.models.params import ParameterSet
@@ -42,30 +43,38 @@ class CurrentModeLimits:
     kp_max: float
     delay: float
     kp_max_delay: float | None
+    f_ia: float = 0.0
 
     def summary(self) -> dict[str, Any]:
         """JSON-safe dict (inf as None)."""
         def fin(v):
             return None if v is None or not np.isfinite(v) else float(v)
 
-        return {"f_ic_hz": fin(self.f_ic), "kp_max": fin(self.kp_max), "delay_s": self.delay,
+        return {"amplifier": describe(fin(self.f_ic), self.f_ia), "f_ic_hz": fin(self.f_ic),
+                "f_ia_hz": self.f_ia, "kp_max": fin(self.kp_max), "delay_s": self.delay,
                 "kp_max_delay": fin(self.kp_max_delay)}
 
 
 def current_mode_limits(act: EMActuator | ParameterSet, f_ic: float | None = None,
-                        spec: Specimen | None = None, delay: float = 0.0) -> CurrentModeLimits:
-    """The current-mode P loop's gain limits with the current amplifier of bandwidth f_ic.
+                        spec: Specimen | None = None, delay: float = 0.0,
+                        f_ia: float | None = None) -> CurrentModeLimits:
+    """The current-mode P loop's gain limits with the current amplifier (P or PI loop).
 
     Parameters
     ----------
     act : EMActuator or ParameterSet
-        The actuator; a parameter set also gives ``f_ic`` when it holds one.
+        The actuator; its own ``f_ic`` and ``f_ia`` (or the parameter set's) when it
+        holds them.
     f_ic : float, optional
-        Current-loop bandwidth, Hz; None takes the parameter set's (ideal without one).
+        Current-loop bandwidth, Hz; None takes the actuator's (ideal without one), inf
+        the ideal amplifier.
     spec : Specimen, optional
         The rigidly attached linear specimen.
     delay : float, default 0.0
         Pure delay on the stimulus, s.
+    f_ia : float, optional
+        The PI loop's integrator corner, Hz; None takes the actuator's (a P loop without
+        one), 0 the P loop.
 
     Returns
     -------
@@ -73,14 +82,14 @@ def current_mode_limits(act: EMActuator | ParameterSet, f_ic: float | None = Non
         The delay-free and the delayed limits.
     """
     if isinstance(act, ParameterSet):
-        f_ic = act.get("f_ic") if f_ic is None else f_ic
         act = EMActuator.from_params(act)
-    f = float("inf") if is_ideal(f_ic) else float(f_ic)
-    lp = current_loop_polys(act, f_ic, spec)
+    fic, fia = amplifier_of(act, f_ic, f_ia)
+    lp = current_loop_polys(act, float("inf") if fic is None else fic, spec, fia)
     iv = stable_gain_intervals(lp.plant, lp.fb1)
     kp_max = next((hi for lo, hi in iv if lo == 0.0), 0.0)
     kd = kp_max_delay(lp, float(delay)) if delay > 0 else None
-    return CurrentModeLimits(f, float(kp_max), float(delay), kd)
+    return CurrentModeLimits(float("inf") if fic is None else fic, float(kp_max),
+                             float(delay), kd, fia if fic is not None else 0.0)
 
 
 def bandwidth_note(ps: ParameterSet, spec: Specimen | None = None) -> str | None:
@@ -90,7 +99,8 @@ def bandwidth_note(ps: ParameterSet, spec: Specimen | None = None) -> str | None
     if is_ideal(f_ic):
         return None
     lim = current_mode_limits(ps, spec=spec)
-    return (f"current amplifier bandwidth f_ic = {float(f_ic):.4g} Hz: run in current mode, a "
+    return (f"current amplifier: {describe(lim.f_ic, lim.f_ia)} (bandwidth f_ic = "
+            f"{float(f_ic):.4g} Hz): run in current mode, a "
             f"P loop is stable below Kp_c = {lim.kp_max:.4g} per m (delay free; unbounded "
             "with an ideal amplifier); the voltage-mode loops designed here do not contain "
             "the current amplifier")
