@@ -193,8 +193,18 @@ def _table(result) -> None:
     _decay_lines(result)
     _mode_lines(result)
     _models(result)
+    _amplifier(result)
     if result.thiele_small is not None:
         _thiele_small(result.thiele_small)
+
+
+def _amplifier(result) -> None:
+    """The current-amplifier model the fit found (or held), when it is in question."""
+    from hid.identification.amp_words import amplifier_line
+
+    line = amplifier_line(result.params)
+    if line:
+        typer.echo(line)
 
 
 def _decay_lines(result) -> None:

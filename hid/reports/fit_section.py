@@ -163,8 +163,18 @@ def add_fit(sec: Section, ps: ParameterSet, frfs: list[FRF] | None = None,
     add_frfs(sec, ps, list(frfs or []), what)
     add_parameters(sec, ps, source, with_verdicts=True, recordings=recordings)
     add_models(sec, [_candidate(m) for m in ps.diagnostics.get("models", [])])
+    _add_amplifier(sec, ps)
     ts = ps.diagnostics.get("thiele_small")
     add_thiele_small(sec, ThieleSmall.from_dict(ts) if ts else None)
+
+
+def _add_amplifier(sec: Section, ps: ParameterSet) -> None:
+    """Which current-amplifier model the current-mode paths contain (when in question)."""
+    from hid.identification.amp_words import amplifier_line
+
+    line = amplifier_line(ps)
+    if line:
+        sec.para(line)
 
 
 def _candidate(m: dict) -> ModelCandidate:
