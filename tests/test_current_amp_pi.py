@@ -149,3 +149,20 @@ def test_parameter_file_round_trips_the_amplifier(tmp_path):
     assert back["f_ia"] == pytest.approx(18.5) and back["f_ia"].std == pytest.approx(1.5)
     act = type(ACT).from_params(back)
     assert (act.f_ic, act.f_ia) == (pytest.approx(210.0), pytest.approx(18.5))
+
+
+@pytest.mark.parametrize("f_ia", [0.0, 20.0])
+def test_current_mode_state_space_contains_the_amplifier(f_ia):
+    """EMActuator.state_space('current') with the amplifier: its A, B against the test's
+    state space (the same physics, written here), and its outputs' FRFs against the
+    actuator's own current-mode paths; the force input is -1/m on x''."""
+    act = replace(ACT, f_ic=200.0, f_ia=f_ia)
+    A, B, C, D = act.state_space("current")
+    A0, B0 = inner_loop_ss(ACT, 200.0, f_ia)
+    np.testing.assert_allclose(A, A0, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(B[:, 0], B0, rtol=1e-12, atol=1e-12)
+    assert B[1, 1] == pytest.approx(-1 / ACT.m)
+    for row, path in ((0, "xs_c"), (3, "is_c")):
+        h = scipy_frf(A, B[:, 0], C[row], F) + D[row, 0]
+        np.testing.assert_allclose(h, act.response(path, F, delay=False), rtol=EXACT)
+    assert len(ACT.state_space("current")[0]) == 2          # the ideal amplifier

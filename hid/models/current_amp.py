@@ -69,6 +69,9 @@ class Actuator(Protocol):
     """What this module reads of an :class:`~hid.models.electromagnetic.EMActuator`
     (which imports this module, so it is not imported here)."""
 
+    m: float
+    c_m: float
+    k: float
     L: float
     R: float
     Bl: float
@@ -181,6 +184,26 @@ def loop_polynomials(act: Actuator, f_ic: float | None = None, spec_poly=None,
     return trim(plant), trim(act.Bl * act.G_c * q)
 
 
+def current_mode_state_space(act: Actuator) -> tuple[np.ndarray, ...]:
+    """(A, B, C, D) of the actuator in current mode inside its finite amplifier (plain
+    coil), in :meth:`~hid.models.electromagnetic.EMActuator.state_space`'s convention:
+    inputs [stimulus, interface force F], outputs [x, x', x'', i]; states [x, x', i, q]
+    for the PI loop (``q`` the integral of the current error ``g s - i``), [x, x', i]
+    for the P loop (module doc)."""
+    fic, fia = amplifier_of(act)
+    m, c, k, Bl, L, R = act.m, act.c_m, act.k, act.Bl, act.L, act.R
+    ka, wi = loop_gain(act, fic), 2 * np.pi * fia
+    g = act.G_c if fia else act.G_c * (ka + R) / ka
+    A = np.array([[0, 1, 0, 0], [-k / m, -c / m, Bl / m, 0],
+                  [0, -Bl / L, -(R + ka) / L, ka * wi / L], [0, 0, -1.0, 0]])
+    B = np.array([[0, 0], [0, -1 / m], [ka * g / L, 0], [g, 0]])
+    n = 4 if fia else 3
+    A, B = A[:n, :n], B[:n]
+    C = np.vstack([np.eye(n)[:2], A[1], np.eye(n)[2]])
+    D = np.array([[0, 0], [0, 0], B[1], [0, 0]])
+    return A, B, C, D
+
+
 def current_mode_tf(act: Actuator, path: str) -> tuple[np.ndarray, np.ndarray]:
     """(num, den) of a current-mode stimulus path with the actuator's finite amplifier
     (rational coils): ``den`` is the loop's plant, ``x/s = fb1 / plant`` and
@@ -192,5 +215,6 @@ def current_mode_tf(act: Actuator, path: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 __all__ = ["current_monitor", "current_mode_response", "current_mode_tf",
+           "current_mode_state_space",
            "loop_polynomials", "Actuator", "input_impedance", "loop_gain", "beta", "is_ideal",
            "amplifier_of", "describe", "monitor_shape"]

@@ -346,7 +346,9 @@ class EMActuator:
         """Continuous (A, B, C, D) with inputs [stimulus, interface force F].
 
         voltage mode: states [x, x', i]; current and current-off: states [x, x']
-        (current-off ignores the stimulus). Outputs: [x, x', x'', i].
+        (current-off ignores the stimulus); current mode with a finite amplifier:
+        the states of :func:`hid.models.current_amp.current_mode_state_space` (plain coil).
+        Outputs: [x, x', x'', i].
         """
         m, k, Bl = self.m, self.k, self.Bl
         if mode == "voltage":
@@ -361,6 +363,13 @@ class EMActuator:
             return A, B, C, D
         if mode not in ("current", "current-off"):
             raise DesignError(f"mode '{mode}' is not voltage, current or current-off")
+        if mode == "current" and self.finite_amplifier:
+            if self.L2 is not None or not self.rational:
+                raise DesignError("state_space: lossy coil models and creep are "
+                                  "frequency-domain only")
+            from hid.models.current_amp import current_mode_state_space
+
+            return current_mode_state_space(self)
         gc = self.G_c if mode == "current" else 0.0
         c = self.c_m
         A = np.array([[0, 1], [-k / m, -c / m]])
