@@ -166,3 +166,20 @@ def test_current_mode_state_space_contains_the_amplifier(f_ia):
         h = scipy_frf(A, B[:, 0], C[row], F) + D[row, 0]
         np.testing.assert_allclose(h, act.response(path, F, delay=False), rtol=EXACT)
     assert len(ACT.state_space("current")[0]) == 2          # the ideal amplifier
+
+
+@pytest.mark.parametrize("f_ia", [0.0, 15.0])
+def test_current_mode_state_space_with_the_lossy_coil(f_ia):
+    """The L2R2 coil's branch state inside the amplifier's loop: the FRFs of
+    EMActuator.state_space('current') against the test's five-state (four for P) system."""
+    L2, R2 = 0.03, 8.0
+    act = replace(ACT, L2=L2, R2=R2, f_ic=150.0, f_ia=f_ia)
+    A, B, C, D = act.state_space("current")
+    A0, B0 = inner_loop_ss(ACT, 150.0, f_ia, (L2, R2))
+    x, _, i = _outputs(len(B0))
+    np.testing.assert_allclose(scipy_frf(A, B[:, 0], C[0], F),
+                               scipy_frf(A0, B0, x, F), rtol=EXACT)
+    np.testing.assert_allclose(scipy_frf(A, B[:, 0], C[3], F),
+                               scipy_frf(A0, B0, i, F), rtol=EXACT)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
+                               np.sort_complex(np.linalg.eigvals(A0)), rtol=1e-9)

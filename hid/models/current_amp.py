@@ -185,20 +185,30 @@ def loop_polynomials(act: Actuator, f_ic: float | None = None, spec_poly=None,
 
 
 def current_mode_state_space(act: Actuator) -> tuple[np.ndarray, ...]:
-    """(A, B, C, D) of the actuator in current mode inside its finite amplifier (plain
-    coil), in :meth:`~hid.models.electromagnetic.EMActuator.state_space`'s convention:
-    inputs [stimulus, interface force F], outputs [x, x', x'', i]; states [x, x', i, q]
-    for the PI loop (``q`` the integral of the current error ``g s - i``), [x, x', i]
-    for the P loop (module doc)."""
+    """(A, B, C, D) of the actuator in current mode inside its finite amplifier, in
+    :meth:`~hid.models.electromagnetic.EMActuator.state_space`'s convention: inputs
+    [stimulus, interface force F], outputs [x, x', x'', i]; states [x, x', i, q, z] with
+    ``q`` the integral of the current error ``g s - i`` (PI loop only) and ``z`` the
+    rational coil's loss-branch states (:meth:`hid.models.coil.CoilImpedance.branch_state_space`:
+    ``v_b = C_b z + D_b i``, none for the plain coil)."""
     fic, fia = amplifier_of(act)
     m, c, k, Bl, L, R = act.m, act.c_m, act.k, act.Bl, act.L, act.R
     ka, wi = loop_gain(act, fic), 2 * np.pi * fia
     g = act.G_c if fia else act.G_c * (ka + R) / ka
-    A = np.array([[0, 1, 0, 0], [-k / m, -c / m, Bl / m, 0],
-                  [0, -Bl / L, -(R + ka) / L, ka * wi / L], [0, 0, -1.0, 0]])
-    B = np.array([[0, 0], [0, -1 / m], [ka * g / L, 0], [g, 0]])
-    n = 4 if fia else 3
-    A, B = A[:n, :n], B[:n]
+    Ab, Bb, Cb, Db = coil_impedance(act).branch_state_space()
+    nb = len(Ab)
+    n = (4 if fia else 3) + nb
+    A, B = np.zeros((n, n)), np.zeros((n, 2))
+    A[0, 1] = 1.0
+    A[1, :3] = [-k / m, -c / m, Bl / m]
+    A[2, :3] = [0.0, -Bl / L, -(R + Db + ka) / L]
+    B[1, 1], B[2, 0] = -1 / m, ka * g / L
+    if fia:
+        A[2, 3], A[3, 2], B[3, 0] = ka * wi / L, -1.0, g
+    if nb:
+        A[2, n - nb:] = -np.ravel(Cb) / L
+        A[n - nb:, 2] = np.ravel(Bb)
+        A[n - nb:, n - nb:] = Ab
     C = np.vstack([np.eye(n)[:2], A[1], np.eye(n)[2]])
     D = np.array([[0, 0], [0, 0], B[1], [0, 0]])
     return A, B, C, D

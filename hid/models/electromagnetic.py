@@ -364,8 +364,8 @@ class EMActuator:
         if mode not in ("current", "current-off"):
             raise DesignError(f"mode '{mode}' is not voltage, current or current-off")
         if mode == "current" and self.finite_amplifier:
-            if self.L2 is not None or not self.rational:
-                raise DesignError("state_space: lossy coil models and creep are "
+            if not self.rational:
+                raise DesignError("state_space: a semi-inductance or creep is "
                                   "frequency-domain only")
             from hid.models.current_amp import current_mode_state_space
 
