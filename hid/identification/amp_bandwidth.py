@@ -277,8 +277,8 @@ def _without_amplifier(ps: ParameterSet) -> EMActuator:
 def fit_warning(res: BandwidthFit | None, ps: ParameterSet) -> str | None:
     """What a resolved amplifier means for the rest of the fit, in one line (None when
     not resolved or when the joint fit already contained it)."""
-    if res is None or not res.resolved or ps.diagnostics.get("amplifier_in_fit", "").startswith(
-            ("P", "PI")):
+    in_fit = ps.diagnostics.get("amplifier_in_fit", "")
+    if res is None or not res.resolved or in_fit.startswith(("P current", "PI current")):
         return None
     extra = float(ps["Bl"]) ** 2 * res.beta if "Bl" in ps else float("nan")
     return (f"{res.verdict()}; the current-mode paths were fitted with an ideal amplifier, "

@@ -168,6 +168,9 @@ def record_in_fit(ps: ParameterSet, frfs, problems: list, prob: Problem) -> None
                "std_hz": ps["f_ic"].std}
         if "f_ia" in prob.amp:
             amp.update(f_ia_hz=float(ps["f_ia"]), f_ia_std_hz=ps["f_ia"].std)
+        amp["verdict"] = (f"current amplifier: {amp['model']}, fitted with the actuator "
+                          f"(law by the F-test on {amp['frf']} alone, p = "
+                          f"{amp['f_test']['p_value']:.2g})")
         ps.diagnostics["current_amplifier"] = amp
         return
     res = record_bandwidth(ps, frfs) if prob.amp_fit is None else prob.amp_fit
