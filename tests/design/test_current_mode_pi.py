@@ -70,3 +70,23 @@ def test_the_parameter_set_and_the_actuator_carry_the_pi_amplifier():
     assert current_mode_limits(act, spec=Specimen(K=1e4)).kp_max == pytest.approx(
         want, rel=LIMIT_REL)
     assert current_mode_limits(act, float("inf")).kp_max == float("inf")   # ideal
+
+
+@pytest.mark.parametrize("delay", [1e-3, 3e-3])
+def test_pi_current_mode_limit_with_a_delay_is_the_nyquist_crossing(delay):
+    """With a pure delay on the stimulus the limit is where Kp G(jw) e^{-jw tau} first
+    reaches -1: the smallest 1/|G| over the frequencies where angle(G) - w tau is an odd
+    multiple of -pi (G = x/s of the state space written here, phase unwrapped)."""
+    A, B, Cx = closed_loop(200.0, 20.0, 1e4)
+    w = np.geomspace(1.0, 2e4, 400001)
+    G = np.array([Cx @ np.linalg.solve(1j * wk * np.eye(4) - A, B) for wk in w[::100]])
+    # refine on the fine grid by interpolating the smooth |G| and unwrapped phase
+    wc = w[::100]
+    ph = np.interp(w, wc, np.unwrap(np.angle(G))) - w * delay
+    mag = np.exp(np.interp(w, wc, np.log(np.abs(G))))
+    k = np.floor((ph + np.pi) / (2 * np.pi))          # which odd multiple of pi
+    cross = np.nonzero(np.diff(k) != 0)[0]
+    want = np.min(1.0 / mag[cross])
+    got = current_mode_limits(ACT, 200.0, Specimen(K=1e4), delay=delay, f_ia=20.0)
+    assert got.kp_max_delay == pytest.approx(want, rel=1e-3)
+    assert got.kp_max_delay < got.kp_max                # the delay costs gain
