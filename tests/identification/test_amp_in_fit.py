@@ -101,3 +101,23 @@ def test_a_known_amplifier_is_held_in_the_fit():
     assert ps.diagnostics["amplifier_in_fit"] == (
         f"PI current loop, f_ic = {F_IC:.4g} Hz, f_ia = {F_IA:.4g} Hz")
     assert ps["c_m"] == pytest.approx(ACT.c_m, rel=C_M_REL)
+
+
+def test_a_parameter_files_amplifier_is_held_without_a_monitor():
+    """The displacement data of the PI session and a parameter file that carries the
+    amplifier (estimated earlier): the fit's current-mode paths contain it, c_m comes out
+    right, and the summary says it was held."""
+    from dataclasses import replace
+
+    from hid.identification.amp_words import amplifier_line
+    from hid.models.params import thesis_parameters
+
+    ps_in = thesis_parameters()            # an earlier fit's file: nothing held ...
+    ps_in.parameters = {n: replace(p, status="estimated")
+                        for n, p in ps_in.parameters.items() if not n.startswith("tau_")}
+    ps_in.set("f_ic", F_IC, std=0.1, status="estimated")     # ... and its amplifier
+    ps_in.set("f_ia", F_IA, std=0.01, status="estimated")
+    ps = fit(session(False), params_in=ps_in, n_starts=1, fit_delays=False).params
+    assert ps.diagnostics["amplifier_in_fit"].startswith("PI current loop")
+    assert ps["c_m"] == pytest.approx(ACT.c_m, rel=C_M_REL)
+    assert amplifier_line(ps).endswith("(held)")
