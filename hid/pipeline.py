@@ -155,11 +155,16 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     out.mkdir(parents=True, exist_ok=True)
     st = _State(out, force, progress or (lambda f, t="": None),
                 DemoResult(out, files, commands=_commands(files)))
-    st.run("ingest", lambda: _ingest(st))
-    st.run("fit", lambda: _fit(st) if st.objects["ingest"] else _skip("ingest"))
-    st.run("design", lambda: _design(st) if st.objects["fit"] else _skip("fit"))
-    st.run("simulate", lambda: _simulate(st) if st.objects["design"] else _skip("design"))
-    st.run("report", lambda: _report(st))
+    from threadpoolctl import threadpool_limits
+
+    # every matrix of the demo is small (a 12-column Jacobian, 10x10 loops): BLAS's thread
+    # pool only costs here (a 1500 x 12 SVD took 0.3 s instead of 1 ms on a loaded machine)
+    with threadpool_limits(1):
+        st.run("ingest", lambda: _ingest(st))
+        st.run("fit", lambda: _fit(st) if st.objects["ingest"] else _skip("ingest"))
+        st.run("design", lambda: _design(st) if st.objects["fit"] else _skip("fit"))
+        st.run("simulate", lambda: _simulate(st) if st.objects["design"] else _skip("design"))
+        st.run("report", lambda: _report(st))
     st.say(1.0, "done")
     return st.result
 

@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 
 from hid.design.gain_limits import kp_limits
 from hid.models.electromagnetic import EMActuator
-from hid.models.hybrid_loop import hybrid_actuator, hybrid_system, physical_specimen
+from hid.models.hybrid_loop import HybridLoop, hybrid_actuator, hybrid_system, physical_specimen
 from hid.models.structure import Structure
 
 #: scan points for a gain (log spaced for Kp, linear for K_I)
@@ -42,8 +42,8 @@ def max_real(act: EMActuator, structure: Structure, kp: float, scheme: str, k_i:
                          true_stiffness, delay).max_real()
 
 
-def _intervals(f, grid: np.ndarray) -> list[tuple[float, float]]:
-    """Intervals of grid where f < 0, edges refined by Brent."""
+def _intervals(f, grid: np.ndarray) -> tuple[list[tuple[float, float]], np.ndarray]:
+    """Intervals of grid where f < 0, edges refined by Brent, and f on the grid."""
     vals = np.array([f(g) for g in grid])
     out: list[tuple[float, float]] = []
     start = grid[0] if vals[0] < 0 else None
@@ -58,7 +58,7 @@ def _intervals(f, grid: np.ndarray) -> list[tuple[float, float]]:
                 start = None
     if start is not None:
         out.append((float(start), float("inf")))
-    return out
+    return out, vals
 
 
 @dataclass
@@ -125,11 +125,13 @@ def kp_bounds(act: EMActuator, structure: Structure, scheme: str = "ff_if", k_i:
                                                     error_factor=error_factor).kp_max,
                                           nan=1e4))
     grid = np.r_[0.0, np.geomspace(kp_hi * 1e-4, kp_hi, N_SCAN)]
+    loop = HybridLoop.prepare(act, structure, scheme, error_factor)
 
     def f(kp):
-        return max_real(act, structure, kp, scheme, k_i, error_factor, delay=delay)
+        return loop.system(kp, k_i, delay).max_real()
 
-    return _intervals(f, grid), grid, np.array([f(g) for g in grid])
+    iv, vals = _intervals(f, grid)
+    return iv, grid, vals
 
 
 def ki_bounds(act: EMActuator, structure: Structure, kp: float, scheme: str = "ff_if",
@@ -140,11 +142,13 @@ def ki_bounds(act: EMActuator, structure: Structure, kp: float, scheme: str = "f
     if ki_hi is None:
         ki_hi = 20.0 * max(spec.K, float(np.max(np.diag(structure.K))))
     grid = np.linspace(0.0, ki_hi, N_SCAN)
+    loop = HybridLoop.prepare(act, structure, scheme, error_factor, true_stiffness)
 
     def f(ki):
-        return max_real(act, structure, kp, scheme, ki, error_factor, true_stiffness, delay)
+        return loop.system(kp, ki, delay).max_real()
 
-    return _intervals(f, grid), grid, np.array([f(g) for g in grid])
+    iv, vals = _intervals(f, grid)
+    return iv, grid, vals
 
 
 def first_ki_interval(act: EMActuator, structure: Structure, kp: float, scheme: str = "ff_if",

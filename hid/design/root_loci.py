@@ -39,7 +39,7 @@ from hid.design.gain_limits import gain_intervals, kp_limits
 from hid.design.impedance import root_locus
 from hid.design.result_types import RootLocus
 from hid.models.electromagnetic import EMActuator
-from hid.models.hybrid_loop import hybrid_system
+from hid.models.hybrid_loop import HybridLoop
 from hid.models.specimens import Specimen
 
 #: points of every marked locus
@@ -190,9 +190,10 @@ def ki_locus(act: EMActuator, spec: Specimen, kp: float) -> MarkedLocus:
 def hybrid_ki_locus(act: EMActuator, structure, hb) -> MarkedLocus:
     """Eigenvalues of the hybrid loop ``hb`` (a :class:`~hid.design.hybrid.HybridBounds`)
     against K_I at its Kp, delay and E_F (Fig 7.10)."""
+    loop = HybridLoop.prepare(act, structure, hb.scheme, hb.error_factor)
+
     def at(v):
-        ev = hybrid_system(act, structure, hb.kp, hb.scheme, float(v), hb.error_factor,
-                           delay=hb.delay).eigenvalues()
+        ev = loop.system(hb.kp, float(v), hb.delay).eigenvalues()
         return ev[np.lexsort((ev.imag, ev.real))]
 
     b = _bounds(hb.ki_intervals, at)

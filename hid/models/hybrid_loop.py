@@ -36,7 +36,13 @@ import numpy as np
 
 from hid.errors import DesignError
 from hid.models.electromagnetic import EMActuator
-from hid.models.loop import feedback_row, feedforward_gains, plant_state_space
+from hid.models.loop import (
+    FeedforwardGains,
+    PlantSS,
+    feedback_row,
+    feedforward_gains,
+    plant_state_space,
+)
 from hid.models.specimens import Specimen
 from hid.models.structure import Structure
 
@@ -129,78 +135,107 @@ def hybrid_system(act: EMActuator, structure: Structure, kp: float, scheme: str 
 
     ``true_stiffness`` is the lab spring's actual stiffness when it differs from the
     structure's estimate (default: equal); ``delay`` (s) the loop delay on the coil
-    voltage (Pade sections, see the module doc).
+    voltage (Pade sections, see the module doc). A scan over Kp or K_I builds the
+    :class:`HybridLoop` once and calls :meth:`HybridLoop.system` per gain (same numbers).
     """
-    base = _hybrid_system(act, structure, kp, scheme, k_i, error_factor, true_stiffness)
-    if not delay > 0:
-        return base
-    return _with_delay(base, act, structure, kp, scheme, error_factor, true_stiffness, delay)
+    return HybridLoop.prepare(act, structure, scheme, error_factor,
+                              true_stiffness).system(kp, k_i, delay)
 
 
-def _with_delay(base: HybridSystem, act, structure, kp, scheme, error_factor, true_stiffness,
-                delay: float) -> HybridSystem:
-    """Cut the loop at the coil voltage u and put the Pade chain in between."""
-    n = base.n_dof
-    spec = physical_specimen(structure, true_stiffness)
-    act = hybrid_actuator(act, structure, spec.K)
-    ss = plant_state_space(act, spec)
-    est = physical_specimen(structure)
-    g = feedforward_gains(act, scheme, est, error_factor)
-    ky = feedback_row(act, kp, scheme, est, error_factor)
-    N = base.A.shape[0]
-    # u = U z (the control law on the undelayed states); base.A holds ss.B u in the rows
-    U = np.zeros(N)
-    U[:n] = (kp + g.g_r) * structure.physical_vector()
-    U[2 * n:] = ky @ ss.C
-    Bu = np.zeros(N)
-    Bu[2 * n:] = ss.B[:, 0]
-    A0 = base.A - np.outer(Bu, U)            # the plant without its voltage input
-    w_max = _omega_max(base.A)
-    Ap, Bp, Cp, Dp = pade_chain(delay, delay_sections(delay, w_max))
-    m = Ap.shape[0]
-    A = np.zeros((N + m, N + m))
-    A[:N, :N] = A0 + Dp[0, 0] * np.outer(Bu, U)
-    A[:N, N:] = np.outer(Bu, Cp[0])
-    A[N:, :N] = Bp @ U[None, :]
-    A[N:, N:] = Ap
-    B = np.vstack([base.B, np.zeros((m, base.B.shape[1]))])
-    C = np.hstack([base.C, np.zeros((base.C.shape[0], m))])
-    return HybridSystem(A, B, C, n)
+@dataclass(frozen=True)
+class HybridLoop:
+    """The parts of the hybrid loop that do not depend on Kp, K_I or the delay.
+
+    Built once by :meth:`prepare` (the actuator as the loop sees it, its plant with the
+    specimen, the feedforward gains, the numerical substructure), so a scan over the
+    gains does only the gain-dependent arithmetic and the eigenvalues.
+    """
+
+    n: int
+    b: np.ndarray
+    r: np.ndarray
+    Kn: np.ndarray
+    Minv: np.ndarray
+    damp: np.ndarray
+    ss: PlantSS
+    g: FeedforwardGains
+
+    @classmethod
+    def prepare(cls, act: EMActuator, structure: Structure, scheme: str = "ff_if",
+                error_factor: float = 1.0,
+                true_stiffness: float | None = None) -> HybridLoop:
+        """The gain-free parts for ``act`` on ``structure`` (a DesignError as
+        :func:`hybrid_system` would raise it: no physical spring, unknown scheme, a
+        spring softer than the suspension it holds)."""
+        spec = physical_specimen(structure, true_stiffness)
+        act = hybrid_actuator(act, structure, spec.K)
+        M, Cn, Kn = structure.numerical()
+        ss = plant_state_space(act, spec)
+        est = physical_specimen(structure)   # what ff_r / ff_x assume: the estimate
+        g = feedforward_gains(act, scheme, est, error_factor)
+        feedback_row(act, 0.0, scheme, est, error_factor)   # checks the scheme
+        Minv = np.linalg.inv(M)
+        return cls(structure.n, structure.physical_vector(), structure.r, Kn, Minv,
+                   -Minv @ Cn, ss, g)
+
+    def system(self, kp: float, k_i: float = 0.0, delay: float = 0.0) -> HybridSystem:
+        """The loop at gains ``kp``, ``k_i`` with the loop ``delay`` (s)."""
+        base = self._undelayed(kp, k_i)
+        if not delay > 0:
+            return base
+        return self._with_delay(base, kp, delay)
+
+    def _feedback(self, kp: float) -> np.ndarray:
+        """K_y of :func:`hid.models.loop.feedback_row` with the prepared gains."""
+        return np.array([-kp + self.g.g_x, self.g.g_F])
+
+    def _undelayed(self, kp: float, k_i: float) -> HybridSystem:
+        n, b, ss, Minv = self.n, self.b, self.ss, self.Minv
+        ky = self._feedback(kp)
+        na = ss.A.shape[0]           # 3, or more with a lossy coil's branch states
+        A = np.zeros((2 * n + na, 2 * n + na))
+        A[:n, n:2 * n] = np.eye(n)
+        # force fed back to the numerical model: F + K_I (b q - x)
+        f_act = ss.C[1] - k_i * ss.C[0]          # on actuator states
+        f_num = k_i * b                          # on q
+        A[n:2 * n, :n] = -Minv @ (self.Kn + np.outer(b, f_num))
+        A[n:2 * n, n:2 * n] = self.damp
+        A[n:2 * n, 2 * n:] = -Minv @ np.outer(b, f_act)
+        # actuator: z' = A_a z + B_a u, u = (Kp + g_r) b q + ky C_a z
+        A[2 * n:, 2 * n:] = ss.A + ss.B @ (ky @ ss.C)[None, :]
+        A[2 * n:, :n] = (kp + self.g.g_r) * ss.B @ b[None, :]
+        B = np.zeros((2 * n + na, 1))
+        B[n:2 * n, 0] = -self.r
+        C = np.zeros((3, 2 * n + na))
+        C[0, :n] = b
+        C[1:, 2 * n:] = ss.C
+        return HybridSystem(A, B, C, n)
+
+    def _with_delay(self, base: HybridSystem, kp: float, delay: float) -> HybridSystem:
+        """Cut the loop at the coil voltage u and put the Pade chain in between."""
+        n, ss = self.n, self.ss
+        ky = self._feedback(kp)
+        N = base.A.shape[0]
+        # u = U z (the control law on the undelayed states); base.A holds ss.B u in the rows
+        U = np.zeros(N)
+        U[:n] = (kp + self.g.g_r) * self.b
+        U[2 * n:] = ky @ ss.C
+        Bu = np.zeros(N)
+        Bu[2 * n:] = ss.B[:, 0]
+        A0 = base.A - np.outer(Bu, U)            # the plant without its voltage input
+        w_max = _omega_max(base.A)
+        Ap, Bp, Cp, Dp = pade_chain(delay, delay_sections(delay, w_max))
+        m = Ap.shape[0]
+        A = np.zeros((N + m, N + m))
+        A[:N, :N] = A0 + Dp[0, 0] * np.outer(Bu, U)
+        A[:N, N:] = np.outer(Bu, Cp[0])
+        A[N:, :N] = Bp @ U[None, :]
+        A[N:, N:] = Ap
+        B = np.vstack([base.B, np.zeros((m, base.B.shape[1]))])
+        C = np.hstack([base.C, np.zeros((base.C.shape[0], m))])
+        return HybridSystem(A, B, C, n)
 
 
 def _omega_max(A: np.ndarray) -> float:
     """The highest natural frequency |lambda| of the loop without its control input."""
     return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
-
-
-def _hybrid_system(act: EMActuator, structure: Structure, kp: float, scheme: str,
-                   k_i: float, error_factor: float,
-                   true_stiffness: float | None) -> HybridSystem:
-    spec = physical_specimen(structure, true_stiffness)
-    act = hybrid_actuator(act, structure, spec.K)
-    M, Cn, Kn = structure.numerical()
-    n = structure.n
-    b = structure.physical_vector()
-    ss = plant_state_space(act, spec)
-    est = physical_specimen(structure)   # what ff_r / ff_x assume: the estimate
-    g = feedforward_gains(act, scheme, est, error_factor)
-    ky = feedback_row(act, kp, scheme, est, error_factor)
-    Minv = np.linalg.inv(M)
-    na = ss.A.shape[0]           # 3, or more with a lossy coil's branch states
-    A = np.zeros((2 * n + na, 2 * n + na))
-    A[:n, n:2 * n] = np.eye(n)
-    # force fed back to the numerical model: F + K_I (b q - x)
-    f_act = ss.C[1] - k_i * ss.C[0]          # on actuator states
-    f_num = k_i * b                          # on q
-    A[n:2 * n, :n] = -Minv @ (Kn + np.outer(b, f_num))
-    A[n:2 * n, n:2 * n] = -Minv @ Cn
-    A[n:2 * n, 2 * n:] = -Minv @ np.outer(b, f_act)
-    # actuator: z' = A_a z + B_a u, u = (Kp + g_r) b q + ky C_a z
-    A[2 * n:, 2 * n:] = ss.A + ss.B @ (ky @ ss.C)[None, :]
-    A[2 * n:, :n] = (kp + g.g_r) * ss.B @ b[None, :]
-    B = np.zeros((2 * n + na, 1))
-    B[n:2 * n, 0] = -structure.r
-    C = np.zeros((3, 2 * n + na))
-    C[0, :n] = b
-    C[1:, 2 * n:] = ss.C
-    return HybridSystem(A, B, C, n)
