@@ -35,7 +35,7 @@ STEPS = {"ingest": (0.0, "ingesting the bundled example session"),
          "fit": (0.02, "fitting the actuator parameters"),
          "design": (0.22, "designing the controller for the bundled specimen"),
          "simulate": (0.3, "simulating the hybrid test under El Centro 1940"),
-         "report": (0.34, "drawing the figures and writing the HTML report")}
+         "report": (0.34, "assembling the report")}
 PDF_AT = 0.88
 #: the command each step is equivalent to (shown in the report's overview)
 COMMANDS = {"ingest": "hid ingest {example} -o {session}",
@@ -100,6 +100,10 @@ class _State:
     say: Progress
     result: DemoResult
     objects: dict[str, Any] = field(default_factory=dict)
+    #: the report sections made as soon as their step ended (demo_report.step_section)
+    built: dict[str, Any] = field(default_factory=dict)
+    #: time spent building those sections (counted in the report step), s
+    early: float = 0.0
 
     def run(self, step: str, func: Callable[[], Any]) -> Any:
         """Run one step, timing it; a hid error skips it visibly (anything else is a bug
@@ -115,6 +119,28 @@ class _State:
         self.result.timings[step] = time.perf_counter() - t0
         self.objects[step] = value
         return value
+
+    def section(self, step: str) -> None:
+        """Build the report section of a step that ran, as soon as it ends, and hand its
+        figures to a background process: they are drawn while the next steps compute
+        (on one core, they are drawn with the rest of the report)."""
+        if self.objects.get(step) is None:
+            return
+        from hid.reports.demo_report import step_section
+        from hid.reports.prerender import draw_in_background
+
+        t0 = time.perf_counter()
+        self.built[step] = step_section(step, self.objects, self.result.skipped)
+        draw_in_background(self.built[step][0].figures)
+        self.early += time.perf_counter() - t0
+
+    def stop_drawing(self) -> None:
+        """Stop the background drawing of figures nobody waited for (an interrupt, an
+        error)."""
+        for sec, _ in self.built.values():
+            for block in sec.figures:
+                if block.pending is not None:
+                    block.pending.close()
 
 
 def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
@@ -160,11 +186,19 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     # every matrix of the demo is small (a 12-column Jacobian, 10x10 loops): BLAS's thread
     # pool only costs here (a 1500 x 12 SVD took 0.3 s instead of 1 ms on a loaded machine)
     with threadpool_limits(1):
-        st.run("ingest", lambda: _ingest(st))
-        st.run("fit", lambda: _fit(st) if st.objects["ingest"] else _skip("ingest"))
-        st.run("design", lambda: _design(st) if st.objects["fit"] else _skip("fit"))
-        st.run("simulate", lambda: _simulate(st) if st.objects["design"] else _skip("design"))
-        st.run("report", lambda: _report(st))
+        try:
+            st.run("ingest", lambda: _ingest(st))
+            st.run("fit", lambda: _fit(st) if st.objects["ingest"] else _skip("ingest"))
+            st.section("fit")
+            st.run("design", lambda: _design(st) if st.objects["fit"] else _skip("fit"))
+            st.section("design")
+            st.run("simulate",
+                   lambda: _simulate(st) if st.objects["design"] else _skip("design"))
+            st.section("simulate")
+            st.run("report", lambda: _report(st))
+        finally:
+            st.stop_drawing()
+    st.result.timings["report"] += st.early
     st.say(1.0, "done")
     return st.result
 
@@ -240,7 +274,8 @@ def _report(st: _State):
     r = st.result
     doc, failed = demo_document(st.objects, out_dir=r.out_dir, files=r.files,
                                 commands=r.commands, timings=r.timings,
-                                summaries=r.summaries, skipped=dict(r.skipped))
+                                summaries=r.summaries, skipped=dict(r.skipped),
+                                built=st.built)
     r.skipped.update(failed)
     start = STEPS["report"][0]
 
@@ -249,9 +284,12 @@ def _report(st: _State):
                f"drawing the figures ({done}/{total})")
 
     try:
-        write_document(doc, st.result.files["html"], force=st.force, progress=drawn)
-        st.say(PDF_AT, "writing the PDF report")
-        write_document(doc, st.result.files["pdf"], force=st.force)
+        # the PDF first: it places the figures in order as the background processes finish
+        # them (those not handed over are drawn first, in as many processes as allowed)
+        st.say(start, "drawing the figures and writing the PDF report")
+        write_document(doc, st.result.files["pdf"], force=st.force, progress=drawn)
+        st.say(PDF_AT, "writing the HTML report")
+        write_document(doc, st.result.files["html"], force=st.force)
     finally:
         doc.close()
     return True

@@ -11,22 +11,33 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from hid.reports.document import Document
+from hid.reports.document import Document, Section
 from hid.reports.format import fmt
 from hid.reports.report import new_document
 
 OUTPUT = {"ingest": "session", "fit": "params", "design": "design", "simulate": "run"}
 
 
+#: each step's section title, in the report's order
+TITLES = {"fit": "Identification of the actuator",
+          "design": "Controller design for the bundled specimen",
+          "simulate": "Hybrid simulation: El Centro 1940"}
+
+Built = tuple[Section, dict[str, str]]
+
+
 def demo_document(objects: Mapping[str, Any], *, out_dir: Path, files: Mapping[str, Path],
                   commands: Mapping[str, str], timings: Mapping[str, float],
-                  summaries: Mapping[str, Any], skipped: Mapping[str, str]
+                  summaries: Mapping[str, Any], skipped: Mapping[str, str],
+                  built: Mapping[str, Built] | None = None
                   ) -> tuple[Document, dict[str, str]]:
     """The document of a demo run, and the sections that could not be drawn.
 
     ``objects`` holds each step's library result or None; ``files``, ``commands``,
     ``timings``, ``summaries`` and ``skipped`` are the demo's record (the fields of
-    :class:`hid.pipeline.DemoResult`). A section whose step did not run says why; a
+    :class:`hid.pipeline.DemoResult`); ``built`` the sections already made by
+    :func:`step_section` (as soon as their step ended, so that their figures could be
+    drawn while the next steps ran). A section whose step did not run says why; a
     section that fails to draw says so in the report, and is returned as
     ``{"report <step>": why}`` for the caller to record, instead of losing the whole
     report.
@@ -35,28 +46,36 @@ def demo_document(objects: Mapping[str, Any], *, out_dir: Path, files: Mapping[s
                        [files["session"]])
     doc.facts[0] = ("output folder", str(out_dir))
     _overview(doc, files, commands, timings, summaries, skipped)
+    failed: dict[str, str] = {}
+    for step in TITLES:
+        sec, why = (built or {}).get(step) or step_section(step, objects, skipped)
+        doc.sections.append(sec)
+        failed.update(why)
+    return doc, failed
+
+
+def step_section(step: str, objects: Mapping[str, Any], skipped: Mapping[str, str]
+                 ) -> Built:
+    """The report section of ``step`` ('fit', 'design' or 'simulate') from the results of
+    the steps so far, and ``{"report <step>": why}`` if it could not be drawn."""
     ing = objects.get("ingest")
     recs = ing.session.recordings if ing is not None else []
     fit = objects.get("fit")
-    failed: dict[str, str] = {}
-    for step, title, draw in (
-            ("fit", "Identification of the actuator", lambda sec: _fit(sec, fit, recs)),
-            ("design", "Controller design for the bundled specimen",
-             lambda sec: _design(sec, objects["design"], fit, recs)),
-            ("simulate", "Hybrid simulation: El Centro 1940",
-             lambda sec: _simulation(sec, objects["simulate"]))):
-        sec = doc.section(title)
-        if objects.get(step) is None:
-            sec.para(skipped.get(step, f"the {step} step did not run"), "skipped")
-            continue
-        try:
-            draw(sec)
-        except Exception as exc:  # noqa: BLE001 - keep the rest of the report
-            why = f"this section could not be drawn ({type(exc).__name__}: {exc})"
-            sec.blocks = [b for b in sec.blocks if not hasattr(b, "figure")]
-            sec.para(why + "; please report it", "skipped")
-            failed[f"report {step}"] = why
-    return doc, failed
+    draw = {"fit": lambda sec: _fit(sec, fit, recs),
+            "design": lambda sec: _design(sec, objects["design"], fit, recs),
+            "simulate": lambda sec: _simulation(sec, objects["simulate"])}[step]
+    sec = Section(TITLES[step])
+    if objects.get(step) is None:
+        sec.para(skipped.get(step, f"the {step} step did not run"), "skipped")
+        return sec, {}
+    try:
+        draw(sec)
+    except Exception as exc:  # noqa: BLE001 - keep the rest of the report
+        why = f"this section could not be drawn ({type(exc).__name__}: {exc})"
+        sec.blocks = [b for b in sec.blocks if not hasattr(b, "figure")]
+        sec.para(why + "; please report it", "skipped")
+        return sec, {f"report {step}": why}
+    return sec, {}
 
 
 def _fit(sec, fit, recs) -> None:

@@ -56,6 +56,9 @@ class FigureBlock:
     caption: str = ""
     name: str = ""
     png: bytes | None = field(default=None, repr=False)
+    #: while a background process draws it (:func:`hid.reports.prerender.draw_in_background`):
+    #: called with no argument, waits for and returns the PNG
+    pending: Any = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -108,6 +111,10 @@ class Document:
         return [f for s in self.sections for f in s.figures]
 
     def close(self) -> None:
-        """Drop the figures' canvases (figures are not tracked by pyplot; this frees memory)."""
+        """Drop the figures' canvases (figures are not tracked by pyplot; this frees memory)
+        and stop any background drawing not waited for."""
         for f in self.figures:
+            if f.pending is not None:
+                f.pending.close()
+                f.pending = None
             f.figure.clear()

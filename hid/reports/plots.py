@@ -75,9 +75,11 @@ def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
 
 
 def block_png(block) -> bytes:
-    """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached."""
+    """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached (or
+    waited for, when a background process draws it)."""
     if block.png is None:
-        block.png = png_bytes(block.figure)
+        pending, block.pending = block.pending, None
+        block.png = pending() if pending is not None else png_bytes(block.figure)
     return block.png
 
 
