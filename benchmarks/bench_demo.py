@@ -16,7 +16,8 @@ The code measured is this checkout's (``PYTHONPATH``), or ``--tree DIR`` (an unp
 ``git archive`` of another commit, to measure before/after on the same machine state).
 Ratios are a case's best wall time over the best baseline's. Load averages are recorded
 with every run: the machine is shared. Run: python benchmarks/bench_demo.py
-[--tree DIR] [--repeats N] [--label NAME] -> benchmarks/results/demo.json, demo.md
+[--tree DIR] [--before DIR] [--repeats N] [--label NAME] -> benchmarks/results/demo.json,
+demo.md (``--before DIR``: that checkout's demo runs just before this one's in every round)
 """
 
 from __future__ import annotations
@@ -74,16 +75,20 @@ def _run(args: list[str], tree: Path, jobs: str | None = None
     return wall, proc.stdout, load, cpu
 
 
-def one_round(tree: Path, tmp: Path, k: int, cases: list[str]) -> dict[str, dict]:
+def one_round(tree: Path, tmp: Path, k: int, cases: list[str],
+              before: Path | None = None) -> dict[str, dict]:
     out: dict[str, dict] = {}
     wall, _, load, cpu = _run(["-c", BASELINE], tree)
     out["baseline"] = {"wall_s": wall, "load1": load[0], "cpu_s": cpu}
     demo_dir = tmp / f"demo{k}"
-    for name, jobs in (("demo", None), ("demo jobs=1", "1")):
-        if name not in cases and name != "demo":
-            continue
+    runs = [(name, jobs, tree) for name, jobs in (("demo", None), ("demo jobs=1", "1"))
+            if name in cases or name == "demo"]
+    if before is not None:      # the other code's demo right before this one's, alternately
+        runs = [r for name, jobs, t in runs for r in ((f"before {name}", jobs, before),
+                                                      (name, jobs, t))]
+    for name, jobs, code in runs:
         wall, stdout, load, cpu = _run(["-m", "hid", "demo", "-o", str(demo_dir), "--json",
-                                   "--quiet", "--force"], tree, jobs)
+                                   "--quiet", "--force"], code, jobs)
         summary = json.loads(stdout)
         out[name] = {"wall_s": wall, "load1": load[0], "cpu_s": cpu,
                      "steps_s": summary["timings_s"],
@@ -103,19 +108,25 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--tree", type=Path, default=ROOT, help="the hid checkout to measure")
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--label", default="", help="a name for this measurement (before/after)")
+    ap.add_argument("--before", type=Path, default=None,
+                    help="another checkout whose demo runs alternately with this one's "
+                         "(before/after in the same machine state)")
     ap.add_argument("--cases", default="demo,demo jobs=1,report html,report pdf",
                     help="which cases beside the baseline and the demo (comma-separated)")
     a = ap.parse_args(argv)
     load0, t0 = os.getloadavg(), time.perf_counter()
     cases = ["demo", *[c.strip() for c in a.cases.split(",") if c.strip()]]
     with tempfile.TemporaryDirectory(prefix="hid-bench-demo-") as tmp:
-        rounds = [one_round(a.tree.resolve(), Path(tmp), k, cases) for k in range(a.repeats)]
+        rounds = [one_round(a.tree.resolve(), Path(tmp), k, cases,
+                            a.before.resolve() if a.before else None)
+                  for k in range(a.repeats)]
     best = {c: min(r[c]["wall_s"] for r in rounds) for c in rounds[0]}
     ratio = {c: best[c] / best["baseline"] for c in best}
     cpu = {c: min(r[c].get("cpu_s", float("nan")) for r in rounds) for c in rounds[0]}
     cpu_ratio = {c: cpu[c] / cpu["baseline"] for c in cpu}
     result = {"benchmark": "hid demo and hid report vs a bare matplotlib figure loop",
               "label": a.label, "tree": str(a.tree), "target_s": TARGET_S,
+              "before_tree": str(a.before) if a.before else None,
               "best_wall_s": best, "ratio_to_baseline": ratio,
               "best_cpu_s": cpu, "cpu_ratio_to_baseline": cpu_ratio,
               "demo_meets_target": best["demo"] < TARGET_S, "rounds": rounds,
@@ -151,9 +162,14 @@ def _markdown(r: dict) -> str:
     for i, rd in enumerate(r["rounds"], 1):
         lines.append(f"| {i} | " + " | ".join(f"{rd[c]['wall_s']:.1f} @ {rd[c]['load1']:.1f}"
                                               for c in cases) + " |")
-    steps = r["rounds"][0]["demo"]["steps_s"]
-    lines += ["", "Demo steps of round 1 [s]: " + ", ".join(f"{k} {v:.1f}"
-                                                           for k, v in steps.items()), ""]
+    for case in [c for c in cases if c.endswith("demo")]:
+        steps = r["rounds"][0][case]["steps_s"]
+        lines += ["", f"{case.capitalize()} steps of round 1 [s]: " + ", ".join(
+            f"{k} {v:.1f}" for k, v in steps.items())]
+    if r.get("before_tree"):
+        lines += ["", f"'before' cases: the code in {r['before_tree']}, run just before this "
+                      "checkout's in every round."]
+    lines += [""]
     m = r["machine"]
     lines += [f"Machine: {m['cpus']} CPUs, shared ({m['note']}); load average "
               f"{', '.join(f'{v:.2f}' for v in m['loadavg_1_5_15_at_start'])} at start, "

@@ -95,7 +95,14 @@ class SimulationResult(Result):
         return [float(v) for v in np.max(np.abs(u), axis=0)] if len(u) else []
 
     def tracking(self) -> dict[str, float]:
-        return metrics.tracking(self.histories.r, self.histories.x_meas, self.h)
+        """RMS and peak tracking error and the delay (:func:`hid.simulation.metrics.tracking`);
+        computed once for the run's arrays (the run file, the summary and the report all ask)."""
+        H, h = self.histories, self.h
+        memo = self.__dict__.get("_tracking")
+        if memo is None or memo[0] is not H.r or memo[1] is not H.x_meas or memo[2] != h:
+            memo = (H.r, H.x_meas, h, metrics.tracking(H.r, H.x_meas, h))
+            self.__dict__["_tracking"] = memo
+        return dict(memo[3])
 
     def frf(self, dof: int = 0, numerical: bool = False):
         """FRF ground acceleration -> DOF ``dof`` displacement (multisine lines or Welch H1)."""
