@@ -32,7 +32,6 @@ from hid.result import Result
 from hid.simulation import compiled
 from hid.simulation.controller import ControllerSpec
 from hid.simulation.hybrid import run_lti, spectral_radius
-from hid.simulation.monte_carlo_batch import run_batch
 
 #: draws per task (a run is 10^4..10^5 steps: fewer draws per chunk than the design's)
 CHUNK = 25
@@ -127,6 +126,10 @@ def evaluate_chunk(context: tuple[SimCase, ParameterDistribution],
     bad = np.zeros(chunk.size, bool)
     loops = {int(i): draw_loop(case, with_values(case.params, dist.names, rows[i]))
              for i in np.flatnonzero(valid)}
+    # imported here: its numba kernel takes a second to import, which hid demo and every
+    # other command that only loads this module would pay for nothing
+    from hid.simulation.monte_carlo_batch import run_batch
+
     done = run_batch(case, loops, values, bad)    # the compiled general path: one call
     for i, loop in loops.items():
         if i not in done:
