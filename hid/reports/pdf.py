@@ -8,18 +8,15 @@ over pages with their header repeated; long cells wrap.
 
 from __future__ import annotations
 
-import io
 import os
 import textwrap
 from datetime import UTC, datetime
 
-import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
-from PIL import Image
 
 from hid.reports.document import Document, FigureBlock, Heading, Paragraph, Table
-from hid.reports.plots import block_png
+from hid.reports.plots import block_png, png_pixels
 
 PAGE_W, PAGE_H = 8.27, 11.69  # A4 in inches
 MARGIN = 0.6
@@ -188,15 +185,10 @@ def _row_lines(cells: list[str], widths: list[int], align: str) -> list[str]:
     return lines
 
 
-def _pixels(png: bytes) -> np.ndarray:
-    """The figure's PNG as opaque 8-bit RGB (figures are drawn on white): the PDF embeds
-    it without an alpha mask, and nothing is converted to floats and back."""
-    with Image.open(io.BytesIO(png)) as im:
-        return np.asarray(im.convert("RGB"))
-
-
 def _figure(pages: _Pages, block: FigureBlock, number: int) -> None:
-    img = _pixels(block_png(block))
+    png = block_png(block)
+    # decoded by the process that drew it, when one did (hid.reports.prerender)
+    img, block.pixels = (png_pixels(png) if block.pixels is None else block.pixels), None
     fw, fh = block.figure.get_size_inches()
     w = min(fw, TEXT_W)
     h = w * fh / fw

@@ -74,6 +74,15 @@ def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
     return buf.getvalue()
 
 
+def png_pixels(png: bytes) -> np.ndarray:
+    """A figure's PNG as opaque 8-bit RGB (figures are drawn on white): the PDF embeds it
+    without an alpha mask, and nothing is converted to floats and back."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(png)) as im:
+        return np.asarray(im.convert("RGB"))
+
+
 def block_png(block) -> bytes:
     """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached (or
     waited for, when a background process draws it)."""

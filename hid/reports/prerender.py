@@ -89,6 +89,15 @@ def _draw(index: int) -> tuple[int, bytes]:
     return index, png_bytes(_BLOCKS[index].figure)
 
 
+def _draw_with_pixels(index: int) -> tuple[int, bytes, object]:
+    """:func:`_draw`, and the PNG decoded for the PDF (the drawing process decodes it, not
+    the one that writes the PDF)."""
+    from hid.reports.plots import png_pixels
+
+    _, png = _draw(index)
+    return index, png, png_pixels(png)
+
+
 def _draw_forked(todo: list[FigureBlock], n: int, say: FigureProgress) -> None:
     global _BLOCKS
     _BLOCKS = todo
@@ -122,7 +131,7 @@ def draw_in_background(blocks: list[FigureBlock], jobs: int | None = None) -> in
         return 0
     drawing = _Background(todo)
     for i, block in enumerate(todo):
-        block.pending = _Pending(drawing, i)
+        block.pending = _Pending(drawing, i, block)
     return len(todo)
 
 
@@ -136,18 +145,19 @@ class _Background:
             self.pool = mp.get_context("fork").Pool(1, initializer=_worker_init)
         finally:
             _BLOCKS = []
-        self.results = self.pool.imap(_draw, range(len(todo)))
-        self.pngs: dict[int, bytes] = {}
+        self.results = self.pool.imap(_draw_with_pixels, range(len(todo)))
+        self.pngs: dict[int, tuple[bytes, object]] = {}
         self.left = len(todo)
 
-    def png(self, index: int) -> bytes:
+    def png(self, index: int) -> tuple[bytes, object]:
+        """Figure ``index``'s PNG and its decoded pixels (waiting for them)."""
         while index not in self.pngs:
             try:
-                i, png = next(self.results)
+                i, png, pixels = next(self.results)
             except BaseException:
                 self.close()
                 raise
-            self.pngs[i] = png
+            self.pngs[i] = png, pixels
         self.left -= 1
         if not self.left:
             self.pool.close()
@@ -162,13 +172,15 @@ class _Background:
 
 
 class _Pending:
-    """The PNG of figure ``index`` of a background drawing, waited for when called."""
+    """The PNG of figure ``index`` of a background drawing, waited for when called (its
+    decoded pixels go to the block's ``pixels``)."""
 
-    def __init__(self, drawing: _Background, index: int) -> None:
-        self.drawing, self.index = drawing, index
+    def __init__(self, drawing: _Background, index: int, block: FigureBlock) -> None:
+        self.drawing, self.index, self.block = drawing, index, block
 
     def __call__(self) -> bytes:
-        return self.drawing.png(self.index)
+        png, self.block.pixels = self.drawing.png(self.index)
+        return png
 
     def close(self) -> None:
         self.drawing.close()
