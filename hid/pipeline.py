@@ -150,8 +150,11 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     Refuses to overwrite any of its files unless ``force``. A step that fails with a
     :class:`HidError` is skipped with a visible note in the report and listed in
     ``DemoResult.skipped``; the steps after it that need its output are skipped too.
-    The report's figures are drawn once for its HTML and PDF, in as many processes as
-    the ``HID_JOBS`` environment variable says (default: the usable cores).
+    The report's figures are drawn once for its HTML and PDF: with more than one
+    process allowed (the ``HID_JOBS`` environment variable; default: the usable cores),
+    each step's figures are drawn in a background process as soon as the step ends,
+    while the next steps compute, and the PDF places them as they are finished. The
+    steps run with one BLAS thread (their matrices are small).
 
     Parameters
     ----------
