@@ -281,16 +281,24 @@ def _report(st: _State):
                                 built=st.built)
     r.skipped.update(failed)
     start = STEPS["report"][0]
+    at = [start]
 
-    def drawn(done: int, total: int) -> None:    # the figures take most of the report
-        st.say(min(PDF_AT, start + (PDF_AT - start) * done / max(total, 1)),
-               f"drawing the figures ({done}/{total})")
+    def say(done: int, total: int, text: str) -> None:   # the figures take most of it
+        at[0] = max(at[0], min(PDF_AT, start + (PDF_AT - start) * done / max(total, 1)))
+        st.say(at[0], f"{text} ({done}/{total})")
+
+    def drawn(done: int, total: int) -> None:
+        say(done, total, "drawing the figures")
+
+    def placed(done: int, total: int) -> None:
+        say(done, total, "placing the figures in the PDF report")
 
     try:
         # the PDF first: it places the figures in order as the background processes finish
         # them (those not handed over are drawn first, in as many processes as allowed)
         st.say(start, "drawing the figures and writing the PDF report")
-        write_document(doc, st.result.files["pdf"], force=st.force, progress=drawn)
+        write_document(doc, st.result.files["pdf"], force=st.force, progress=drawn,
+                       placed=placed)
         st.say(PDF_AT, "writing the HTML report")
         write_document(doc, st.result.files["html"], force=st.force)
     finally:

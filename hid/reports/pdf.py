@@ -73,12 +73,15 @@ class _Pages:
                        fontsize=size, fontweight=weight, color=color, family=family)
 
 
-def render_pdf(doc: Document, path: str | os.PathLike) -> list[dict]:
+def render_pdf(doc: Document, path: str | os.PathLike, placed=None) -> list[dict]:
     """Write the document to ``path`` (the caller makes that atomic).
 
-    Returns where each figure went: ``{"page": 1-based, "box": (x0, y0, w, h)}`` as
-    fractions of the page, y from the top (for checking the rendered pages).
+    ``placed(done, total)`` is called after each figure is placed (figures drawn in the
+    background are waited for there). Returns where each figure went: ``{"page":
+    1-based, "box": (x0, y0, w, h)}`` as fractions of the page, y from the top (for
+    checking the rendered pages).
     """
+    total = len(doc.figures)
     with PdfPages(path, metadata={"Title": doc.title, "Creator": "hid",
                                   "CreationDate": datetime.now(UTC)}) as pdf:
         pages = _Pages(pdf, doc.title)
@@ -105,6 +108,8 @@ def render_pdf(doc: Document, path: str | os.PathLike) -> list[dict]:
                 if isinstance(block, FigureBlock):
                     counter += 1
                     _figure(pages, block, counter)
+                    if placed is not None:
+                        placed(counter, total)
                 else:
                     _block(pages, block)
         pages.flush()

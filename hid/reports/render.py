@@ -31,11 +31,12 @@ def check_output(path: str | os.PathLike, force: bool = False) -> Path:
 
 
 def write_document(doc: Document, path: str | os.PathLike, force: bool = False,
-                   jobs: int | None = None, progress=None) -> Path:
+                   jobs: int | None = None, progress=None, placed=None) -> Path:
     """Render ``doc`` to ``path`` (HTML or PDF by suffix); nothing partial is ever left.
 
     Figures not yet drawn are drawn first, once, in up to ``jobs`` processes
-    (:func:`hid.reports.prerender.render_figures`; ``progress(done, total)`` per figure).
+    (:func:`hid.reports.prerender.render_figures`; ``progress(done, total)`` per figure);
+    a PDF calls ``placed(done, total)`` as it places each figure.
     """
     from hid.reports.html import render_html
     from hid.reports.pdf import render_pdf
@@ -46,5 +47,5 @@ def write_document(doc: Document, path: str | os.PathLike, force: bool = False,
     if output_format(path) == "html":
         return write_text_atomic(path, render_html(doc), force)
     with atomic_output(path, force) as tmp:
-        render_pdf(doc, tmp)
+        render_pdf(doc, tmp, placed)
     return Path(path)
