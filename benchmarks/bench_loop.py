@@ -41,6 +41,33 @@ OUT = ROOT / "benchmarks" / "results"
 OLD_COMMIT = "5da34cd"
 REPEATS = 5
 
+#: the compiled EM kernel on its own (bench_monte_carlo's Experiment 3 loop, El Centro
+#: repeated to 300 000 steps at 1 ms)
+EM_KERNEL = """
+from pathlib import Path
+import numpy as np
+import hid
+from hid.models.electromagnetic import EMActuator
+from hid.models.params import thesis_parameters
+from hid.simulation.common import Warnings, excitation, load_structure
+from hid.simulation.compiled import run_compiled
+from hid.simulation.controller import ControllerSpec
+from hid.simulation.integrators import integrator
+from hid.simulation.simulate import _sim_actuator, _specimen, build_loop
+ST = str(Path(hid.__file__).parent / "datasets/examples/structure.toml")
+def _loop(kind, u_max=None):
+    st = load_structure(ST)
+    spec = _specimen(kind, st, None)
+    act = _sim_actuator(EMActuator.from_params(thesis_parameters()), st, spec, [])
+    ctrl = ControllerSpec("ff_if", 1400.0, k_ff=4028.0, k_i=4028.0, u_max=u_max)
+    return build_loop(act, st, spec, ctrl, integrator("caa"), 1e-3)
+def _ag(n, scale=1.0):
+    return np.resize(excitation("elcentro", scale, 1e-3, None, Warnings(None))[1], n)
+def check(loop):
+    L = loop.lay
+    return np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")]
+"""
+
 CASE_CODE = {
     "em_linear": """
 from hid.models.params import thesis_parameters
@@ -101,6 +128,49 @@ def run():
     r = simulate_transfer(B / "transfer_servohydraulic.toml", V.SAMPLE_CONTROLLER,
                           B / "structure_case1.toml", duration=8.0)
     return len(r.t)
+""",
+    "em_kernel_stiffening": EM_KERNEL + """
+loop = _loop("stiffening")
+ag = _ag(300_000, 0.5)
+def run():
+    assert run_compiled(loop, ag, loop.inputs(ag), 10.0, check(loop), loop.lay.keep())[1] is None
+    return len(ag)
+""",
+    "em_kernel_spring_umax_kp": EM_KERNEL + """
+loop = _loop("spring", u_max=15.0)
+ag = _ag(300_000)
+kp = 1400.0 * (1 + 0.2 * np.sin(np.arange(len(ag)) * 1e-3))
+def run():
+    assert run_compiled(loop, ag, loop.inputs(ag), 10.0, check(loop), loop.lay.keep(),
+                        kp=kp)[1] is None
+    return len(ag)
+""",
+    "mc_batch_stiffening": """
+from dataclasses import replace
+import numpy as np
+from pathlib import Path
+import hid
+from hid import engine
+from hid.design.draws import distribution, with_values
+from hid.models.params import thesis_parameters
+from hid.simulation import monte_carlo as MC
+from hid.simulation.monte_carlo_batch import run_batch
+from hid.simulation.simulate import simulate
+ps = thesis_parameters()
+for name, rel in (("R", 0.03), ("Bl", 0.02), ("L", 0.05), ("m", 0.02)):
+    ps.parameters[name] = replace(ps.parameters[name], std=rel * ps[name])
+args = dict(structure=str(Path(hid.__file__).parent / "datasets/examples/structure.toml"),
+            specimen="stiffening", gains={"kp": 1400.0, "k_i": 4028.0, "scheme": "ff_if"},
+            run={"scale": 0.5, "duration": 30.0})
+dist = distribution(ps)
+case = MC._case(ps, dist, simulate(ps, **args), args)
+rows = dist.sample(32, engine.plan(32, 3, 32)[0].rng())
+loops = {i: MC.draw_loop(case, with_values(ps, dist.names, r)) for i, r in enumerate(rows)}
+def run():
+    values = np.full((len(loops), len(case.quantities())), np.nan)
+    run_batch(case, loops, values, np.zeros(len(loops), bool))
+    assert (values[:, 0] > 0).all()
+    return len(loops) * len(case.ag)
 """,
     "tracking": """
 from hid.models.params import thesis_parameters

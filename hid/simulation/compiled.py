@@ -3,7 +3,10 @@ I-modification, extrapolation and a time-varying Kp, at 10^6 steps/s and more.
 
 The step is :meth:`hid.simulation.hybrid.HybridLoop.step`, line for line, on the same flat
 state vector (:class:`~hid.simulation.hybrid.Layout`), so the recorded histories are the
-same columns. What is linear in the step is taken from the Python objects by probing them
+same columns; it is :mod:`hid.simulation.em_step`'s, which the single run
+(:mod:`hid.simulation.compiled_kernel`) and the Monte-Carlo batch
+(:mod:`hid.simulation.batch_kernel`) share: both take :func:`stack`'s arguments, a single
+run being the batch of one draw. What is linear in the step is taken from the Python objects by probing them
 with unit vectors (as :meth:`HybridLoop.lti` does): the integrator's predictor
 ``u~ = P s`` and corrector ``s' = C_s s + C_u u~ + c_F F_fb + c_g ag'`` (s = u, v, a, the
 restoring force and the ground acceleration), and the controller's feedforward gains
@@ -33,6 +36,9 @@ SPECIMEN_CODES = {LinearSpecimen: 0, StiffeningSpring: 1, Contact: 2, CoulombFri
 SCHEME_CODES = {"none": 0, "ff_r": 1, "ff_x": 2, "ff_if": 3}
 #: steps per kernel call when progress is reported
 PROGRESS_STEPS = 1 << 16
+#: arguments of :func:`arguments` that are the same for every draw of a batch (integers,
+#: flags and the layout); :func:`stack` stacks the others along a leading draw axis
+SHARED = {7: "p", 8: "ideal", 9: "linear", 18: "code", 20: "h", 21: "lay", 22: "n"}
 
 
 def supported(loop: HybridLoop) -> bool:
@@ -110,6 +116,19 @@ def arguments(loop: HybridLoop) -> tuple:
             loop.h, _layout(loop), loop.st.n)
 
 
+def stack(args: list[tuple]) -> list:
+    """The kernels' arguments for a batch of loops' :func:`arguments` (one loop: a single
+    run): the :data:`SHARED` ones from the first, the others stacked along a draw axis.
+    The loops must share the shared ones (:mod:`hid.simulation.monte_carlo_batch` groups
+    them so)."""
+    first = args[0]
+    out = [first[j] if j in SHARED else np.array([a[j] for a in args], float)
+           for j in range(len(first))]
+    out[21] = np.asarray(first[21], np.int64)
+    out[18] = int(first[18])
+    return out
+
+
 def per_step(loop: HybridLoop, ag, W, limit: float, check, keep, fast: bool | None,
              progress=None):
     """The per-step run of :func:`hid.simulation.simulate.simulate`: compiled unless
@@ -156,10 +175,10 @@ def run_compiled(loop: HybridLoop, ag: np.ndarray, W: np.ndarray, limit: float,
         from hid.errors import SimulationError
 
         raise SimulationError(f"kp: {kps.shape[0]} gains for {N} steps; give one per step")
-    args = arguments(loop)
+    args = stack([arguments(loop)])
     Z = np.empty((N, len(keep)))
-    z = loop.initial(ag[0])
-    Z[0] = z[keep]
+    z = loop.initial(ag[0])[None, :].copy()      # the batch of one draw
+    Z[0] = z[0, keep]
     W = np.ascontiguousarray(W, float)
     check = np.asarray(check, np.int64)
     step = N if progress is None else PROGRESS_STEPS

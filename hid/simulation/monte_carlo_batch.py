@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from hid.simulation import compiled
-from hid.simulation.batch_kernel import SHARED, batch_kernel
+from hid.simulation.batch_kernel import batch_kernel
 
 #: a linear loop whose spectral radius exceeds 1 by more than this is unstable (as
 #: hid.simulation.monte_carlo.RADIUS_TOL)
@@ -91,12 +91,7 @@ def _run_group(case, members: list, values: np.ndarray, unstable: np.ndarray) ->
     check = np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")].astype(np.int64)
     z = np.array([loop.initial(case.ag[0]) for _, loop, _ in members])
     kp = np.array([loop.ctrl.kp for _, loop, _ in members], float)
-    args0 = members[0][2]
-    stacked = [args0[j] if j in SHARED else np.array([m[2][j] for m in members], float)
-               for j in range(len(args0))]
-    stacked[21] = np.asarray(args0[21], np.int64)
-    stacked[18] = int(args0[18])
-    del stacked[8]                       # ideal: a batch has an actuator model
+    stacked = compiled.stack([args for _, _, args in members])
     D, n = len(members), L.n
     peaks, sse = np.zeros((D, n + 2)), np.zeros(D)
     stop = np.full(D, -1, np.int64)

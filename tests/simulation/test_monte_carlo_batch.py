@@ -87,3 +87,25 @@ def test_chunks_use_the_batch(monkeypatch):
     monkeypatch.setattr(MC, "run_draw", lambda *a: calls.append(a) or (None, False))
     out = MC.evaluate_chunk((case, distribution(case.params)), engine.plan(6, 0, 6)[0])
     assert calls == [] and np.isfinite(out.values[out.valid, :-1]).all()
+
+
+#: the batch and the single run step with the same functions (hid.simulation.em_step):
+#: every state is the same double, only the rms sums in another order (sequential, pairwise)
+RMS_RTOL = 1e-13
+
+
+@pytest.mark.parametrize("specimen,scale,extra", [("stiffening", 0.5, {}),
+                                                  ("friction", 1.0, {}),
+                                                  ("spring", 1.0, {"actuator": {"u_max": 40.0}})])
+def test_the_batch_is_the_single_run_bit_for_bit(specimen, scale, extra):
+    case, pss = _setup(specimen, scale, 6.0, **extra)
+    loops = {i: MC.draw_loop(case, p) for i, p in enumerate(pss)}
+    values = np.full((len(pss), len(case.quantities())), np.nan)
+    bad = np.zeros(len(pss), bool)
+    run_batch(case, loops, values, bad)
+    rms = loops[0].lay.n + 1                     # peaks of u_j, peak F, rms e, peak e
+    for i, loop in loops.items():
+        ref, ref_bad = MC.run_draw(case, pss[i], loop)
+        assert bad[i] == ref_bad, i
+        np.testing.assert_array_equal(np.delete(values[i], rms), np.delete(ref, rms))
+        np.testing.assert_allclose(values[i, rms], ref[rms], rtol=RMS_RTOL)
