@@ -239,6 +239,12 @@ def main(only: list[str], old_commit: str = OLD_COMMIT) -> None:
            "python": sys.version.split()[0], "machine": platform.machine()}
     OUT.mkdir(exist_ok=True)
     (OUT / "loop.json").write_text(json.dumps(out, indent=1) + "\n")
+    print(write_md(out))
+
+
+def write_md(out: dict) -> str:
+    """loop.md from the results ``out`` (loop.json's content)."""
+    results, (load0, load1) = out["cases"], out["load_average_before_after"]
     rows = "\n".join(f"| {c} | {r.get('old_commit', OLD_COMMIT)} | {r['samples']} | "
                      f"{r['old_steps_per_cpu_s']:.4g} | "
                      f"{r['new_steps_per_cpu_s']:.4g} | {r['new_over_old_speed_cpu']:.3f} | "
@@ -248,22 +254,31 @@ def main(only: list[str], old_commit: str = OLD_COMMIT) -> None:
 The one loop (issue 20) beside the code it replaced (the old commit of each row: {OLD_COMMIT}
 has the two separate loops; a62a99c the transfer loop's generated modal loop and numpy batch,
 before the compiled engine), each case in a fresh interpreter of each tree in turn, best of
-{REPEATS}, after a warm-up run.
+{out["repeats"]}, after a warm-up run.
 
 | case | old | samples | old steps/CPU s | new steps/CPU s | new/old (CPU) | new/old (wall) |
 | --- | --- | --- | --- | --- | --- | --- |
 {rows}
 
-Load average before/after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores shared with
+Load average before/after: {load0:.2f} / {load1:.2f} on {out["cores"]} cores shared with
 other jobs; BLAS pinned to one thread.
 
 Against a62a99c only the transfer loop's per-sample engine changed (the compiled engine of
 hid.simulation.transfer_engine for the generated modal loop and the numpy batch):
 vrths_case1, vrths_batch24 and transfer_sample run it; vrths_case1_no_converters runs the
 linear fast path, the same code in both trees, so its ratio is the machine's noise.
+
+Against ae9c4bc (the EM loop's single-run and Monte-Carlo batch kernels each with their own
+copy of the step; the transfer loop's own kernel) the EM loop's compiled step is one set of
+functions (hid.simulation.em_step) that the single run and the batch share:
+em_kernel_stiffening (RK4 with the stiffening specimen) and em_kernel_spring_umax_kp (the
+exact plant, a coil-voltage limit and a time-varying Kp) time run_compiled alone (300 000
+steps), mc_batch_stiffening one Monte-Carlo batch of 32 draws (run_batch, 30 s of El
+Centro each), em_stiffening the whole simulate. At a load of 8 to 11 on two cores the
+ratios scatter by several per cent from run to run.
 """
     (OUT / "loop.md").write_text(md)
-    print(md)
+    return md
 
 
 if __name__ == "__main__":

@@ -6,8 +6,9 @@ state vector (:class:`~hid.simulation.hybrid.Layout`), so the recorded histories
 same columns; it is :mod:`hid.simulation.em_step`'s, which the single run
 (:mod:`hid.simulation.compiled_kernel`) and the Monte-Carlo batch
 (:mod:`hid.simulation.batch_kernel`) share: both take :func:`stack`'s arguments, a single
-run being the batch of one draw. What is linear in the step is taken from the Python objects by probing them
-with unit vectors (as :meth:`HybridLoop.lti` does): the integrator's predictor
+run being the batch of one draw. What is linear in the step is taken from the Python
+objects by probing them with unit vectors (as :meth:`HybridLoop.lti` does): the
+integrator's predictor
 ``u~ = P s`` and corrector ``s' = C_s s + C_u u~ + c_F F_fb + c_g ag'`` (s = u, v, a, the
 restoring force and the ground acceleration), and the controller's feedforward gains
 (read off :func:`hid.models.control.coil_voltage`). The actuator's exact discretisation
