@@ -8,9 +8,9 @@ same columns; it is :mod:`hid.simulation.em_step`'s, which the single run
 (:mod:`hid.simulation.batch_kernel`) share: both take :func:`stack`'s arguments, a single
 run being the batch of one draw. What is linear in the step is taken from the Python
 objects by probing them with unit vectors (as :meth:`HybridLoop.lti` does): the
-integrator's predictor
-``u~ = P s`` and corrector ``s' = C_s s + C_u u~ + c_F F_fb + c_g ag'`` (s = u, v, a, the
-restoring force and the ground acceleration), and the controller's feedforward gains
+integrator's predictor ``u~ = P s`` and corrector ``s' = C_s s + C_u u~ + c_F F_fb + c_g
+ag'`` (s = u, v, a, the restoring force and the ground acceleration), and the
+controller's feedforward gains
 (read off :func:`hid.models.control.coil_voltage`). The actuator's exact discretisation
 (Phi, G0, G1 and the delay line) and its RK4 with a nonlinear specimen force are written
 out as in :class:`~hid.simulation.actuator.DiscreteActuator`. The specimen laws of
