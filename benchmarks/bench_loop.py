@@ -41,6 +41,33 @@ OUT = ROOT / "benchmarks" / "results"
 OLD_COMMIT = "5da34cd"
 REPEATS = 5
 
+#: the compiled EM kernel on its own (bench_monte_carlo's Experiment 3 loop, El Centro
+#: repeated to 300 000 steps at 1 ms)
+EM_KERNEL = """
+from pathlib import Path
+import numpy as np
+import hid
+from hid.models.electromagnetic import EMActuator
+from hid.models.params import thesis_parameters
+from hid.simulation.common import Warnings, excitation, load_structure
+from hid.simulation.compiled import run_compiled
+from hid.simulation.controller import ControllerSpec
+from hid.simulation.integrators import integrator
+from hid.simulation.simulate import _sim_actuator, _specimen, build_loop
+ST = str(Path(hid.__file__).parent / "datasets/examples/structure.toml")
+def _loop(kind, u_max=None):
+    st = load_structure(ST)
+    spec = _specimen(kind, st, None)
+    act = _sim_actuator(EMActuator.from_params(thesis_parameters()), st, spec, [])
+    ctrl = ControllerSpec("ff_if", 1400.0, k_ff=4028.0, k_i=4028.0, u_max=u_max)
+    return build_loop(act, st, spec, ctrl, integrator("caa"), 1e-3)
+def _ag(n, scale=1.0):
+    return np.resize(excitation("elcentro", scale, 1e-3, None, Warnings(None))[1], n)
+def check(loop):
+    L = loop.lay
+    return np.r_[np.arange(L.sl["u"].start, L.sl["u"].stop), L.idx("x")]
+"""
+
 CASE_CODE = {
     "em_linear": """
 from hid.models.params import thesis_parameters
@@ -101,6 +128,49 @@ def run():
     r = simulate_transfer(B / "transfer_servohydraulic.toml", V.SAMPLE_CONTROLLER,
                           B / "structure_case1.toml", duration=8.0)
     return len(r.t)
+""",
+    "em_kernel_stiffening": EM_KERNEL + """
+loop = _loop("stiffening")
+ag = _ag(300_000, 0.5)
+def run():
+    assert run_compiled(loop, ag, loop.inputs(ag), 10.0, check(loop), loop.lay.keep())[1] is None
+    return len(ag)
+""",
+    "em_kernel_spring_umax_kp": EM_KERNEL + """
+loop = _loop("spring", u_max=15.0)
+ag = _ag(300_000)
+kp = 1400.0 * (1 + 0.2 * np.sin(np.arange(len(ag)) * 1e-3))
+def run():
+    assert run_compiled(loop, ag, loop.inputs(ag), 10.0, check(loop), loop.lay.keep(),
+                        kp=kp)[1] is None
+    return len(ag)
+""",
+    "mc_batch_stiffening": """
+from dataclasses import replace
+import numpy as np
+from pathlib import Path
+import hid
+from hid import engine
+from hid.design.draws import distribution, with_values
+from hid.models.params import thesis_parameters
+from hid.simulation import monte_carlo as MC
+from hid.simulation.monte_carlo_batch import run_batch
+from hid.simulation.simulate import simulate
+ps = thesis_parameters()
+for name, rel in (("R", 0.03), ("Bl", 0.02), ("L", 0.05), ("m", 0.02)):
+    ps.parameters[name] = replace(ps.parameters[name], std=rel * ps[name])
+args = dict(structure=str(Path(hid.__file__).parent / "datasets/examples/structure.toml"),
+            specimen="stiffening", gains={"kp": 1400.0, "k_i": 4028.0, "scheme": "ff_if"},
+            run={"scale": 0.5, "duration": 30.0})
+dist = distribution(ps)
+case = MC._case(ps, dist, simulate(ps, **args), args)
+rows = dist.sample(32, engine.plan(32, 3, 32)[0].rng())
+loops = {i: MC.draw_loop(case, with_values(ps, dist.names, r)) for i, r in enumerate(rows)}
+def run():
+    values = np.full((len(loops), len(case.quantities())), np.nan)
+    run_batch(case, loops, values, np.zeros(len(loops), bool))
+    assert (values[:, 0] > 0).all()
+    return len(loops) * len(case.ag)
 """,
     "tracking": """
 from hid.models.params import thesis_parameters
@@ -169,6 +239,12 @@ def main(only: list[str], old_commit: str = OLD_COMMIT) -> None:
            "python": sys.version.split()[0], "machine": platform.machine()}
     OUT.mkdir(exist_ok=True)
     (OUT / "loop.json").write_text(json.dumps(out, indent=1) + "\n")
+    print(write_md(out))
+
+
+def write_md(out: dict) -> str:
+    """loop.md from the results ``out`` (loop.json's content)."""
+    results, (load0, load1) = out["cases"], out["load_average_before_after"]
     rows = "\n".join(f"| {c} | {r.get('old_commit', OLD_COMMIT)} | {r['samples']} | "
                      f"{r['old_steps_per_cpu_s']:.4g} | "
                      f"{r['new_steps_per_cpu_s']:.4g} | {r['new_over_old_speed_cpu']:.3f} | "
@@ -178,22 +254,31 @@ def main(only: list[str], old_commit: str = OLD_COMMIT) -> None:
 The one loop (issue 20) beside the code it replaced (the old commit of each row: {OLD_COMMIT}
 has the two separate loops; a62a99c the transfer loop's generated modal loop and numpy batch,
 before the compiled engine), each case in a fresh interpreter of each tree in turn, best of
-{REPEATS}, after a warm-up run.
+{out["repeats"]}, after a warm-up run.
 
 | case | old | samples | old steps/CPU s | new steps/CPU s | new/old (CPU) | new/old (wall) |
 | --- | --- | --- | --- | --- | --- | --- |
 {rows}
 
-Load average before/after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores shared with
+Load average before/after: {load0:.2f} / {load1:.2f} on {out["cores"]} cores shared with
 other jobs; BLAS pinned to one thread.
 
 Against a62a99c only the transfer loop's per-sample engine changed (the compiled engine of
 hid.simulation.transfer_engine for the generated modal loop and the numpy batch):
 vrths_case1, vrths_batch24 and transfer_sample run it; vrths_case1_no_converters runs the
 linear fast path, the same code in both trees, so its ratio is the machine's noise.
+
+Against ae9c4bc (the EM loop's single-run and Monte-Carlo batch kernels each with their own
+copy of the step; the transfer loop's own kernel) the EM loop's compiled step is one set of
+functions (hid.simulation.em_step) that the single run and the batch share:
+em_kernel_stiffening (RK4 with the stiffening specimen) and em_kernel_spring_umax_kp (the
+exact plant, a coil-voltage limit and a time-varying Kp) time run_compiled alone (300 000
+steps), mc_batch_stiffening one Monte-Carlo batch of 32 draws (run_batch, 30 s of El
+Centro each), em_stiffening the whole simulate. At a load of 8 to 11 on two cores the
+ratios scatter by several per cent from run to run.
 """
     (OUT / "loop.md").write_text(md)
-    print(md)
+    return md
 
 
 if __name__ == "__main__":
