@@ -18,6 +18,7 @@ from hid.cli.common import (
     progress_bar,
     warn,
 )
+from hid.cli.tracking_line import tracking_line as _tracking_line
 from hid.errors import COMMAND_FLAGS, HidError
 
 NAME = "simulate"
@@ -110,6 +111,10 @@ def command(
         out = the_plan.write(write_plan, force)
         err(f"wrote {out} (not run; run it with: hid simulate {out} -o run.mcap)")
         return
+    if the_plan["controller.amplifier"] == "current":
+        from hid.cli.simulate_current import run
+
+        return run(the_plan, output, csv, json_out)
     if output is None:
         raise HidError("give the run file to write: -o run.mcap (or --write-plan PLAN.toml "
                        "to save the plan without running it)")
@@ -187,20 +192,6 @@ def _run_lines(res, plan) -> list[str]:
             f"{tr['rms_error']:.3g} m, peak {tr['peak_error']:.3g} m, delay "
             f"{tr['delay'] * 1e3:.2f} ms; energy error {s['energy_error']:.3g} J"
             f"{'; LIMIT passed' if s['limits_exceeded'] else ''}")]
-
-
-def _tracking_line(s: dict) -> str:
-    """One line of a tracking run: verdict, step metrics, delay, error, LIMIT."""
-    tr, fmt = s["tracking"], (lambda v, k=1.0: "-" if v is None else f"{v * k:.4g}")
-    pe = s.get("prediction_error")
-    return (f"{'stable' if s['stable'] else 'UNSTABLE'} tracking; overshoot "
-            f"{fmt(tr['overshoot_pct'])} %, steady-state ratio {fmt(tr['steady_state_ratio'])}"
-            f", rise {fmt(tr['rise_time_s'], 1e3)} ms, settling {fmt(tr['settling_time_s'])} s, "
-            f"delay {fmt(tr['delay_s'], 1e3)} ms, NRMS error {fmt(tr['nrms_error_pct'])} %"
-            + (f"; vs measured: rms {fmt(pe['rms_m'], 1e3)} mm ({fmt(pe['nrms_pct'])} %)"
-               if pe else "")
-            + ("; LIMIT: " + ", ".join(e["quantity"] for e in s["limits_exceeded"])
-               if s["limits_exceeded"] else ""))
 
 
 def _mc_text(mc) -> str:

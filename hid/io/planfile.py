@@ -66,13 +66,15 @@ SCHEMA = "hid.plan/1"
 class Field(NamedTuple):
     """One key of a plan: its kind (``path``, ``source`` = a file or a name, ``str``,
     ``float``, ``int``, ``bool``), default (None: left out), the Python argument of
-    ``simulate`` it sets, its meaning, and for a number its range (lo, hi, lo open)."""
+    ``simulate`` it sets, its meaning, for a number its range (lo, hi, lo open), and
+    for a string the values it may take (None: any)."""
 
     kind: str
     default: Any
     argument: str
     doc: str
     bounds: tuple | None = None
+    choices: tuple | None = None
 
 
 #: the plan's keys, ``section.key`` (``seed`` at the top)
@@ -116,8 +118,13 @@ FIELDS: dict[str, Field] = {
                                "scheme and K_I designed)"),
     "controller.scheme": Field("str", None, "gains.scheme", "none, ff_r, ff_x or ff_if "
                                "(none: the design's, else ff_if)"),
-    "controller.kp": Field("float", None, "gains.kp", "proportional gain, coil V per m",
-                           (0, 1e12, True)),
+    "controller.kp": Field("float", None, "gains.kp", "proportional gain, coil V per m "
+                           "(current mode: Kp_c, stimulus units per m)", (0, 1e12, True)),
+    "controller.amplifier": Field("str", "voltage", "amplifier", "voltage or current: a "
+                                  "tracking test (excitation.reference) in current mode "
+                                  "runs inside the current amplifier's loop (f_ic, f_ia) "
+                                  "with controller.kp as Kp_c, stimulus units per m",
+                                  choices=("voltage", "current")),
     "controller.k_i": Field("float", None, "gains.k_i", "I-modification stiffness K_I, N/m",
                             (0, 1e12, False)),
     "controller.pid_ki": Field("float", 0.0, "gains.pid_ki", "PID integral gain, V/(m s)"),
@@ -228,6 +235,8 @@ def check_value(key: str, value: Any, where: str) -> Any:
         value = float(value)
         if not math.isfinite(value):
             raise SchemaError(f"{where} = {value}: must be a finite number ({f.doc})")
+    if f.choices and value not in f.choices:
+        raise SchemaError(f"{where} = {value!r}: must be {' or '.join(f.choices)} ({f.doc})")
     if f.bounds and f.kind in ("float", "int"):
         lo, hi, lo_open = f.bounds
         if (lo is not None and (value <= lo if lo_open else value < lo)) or \

@@ -386,15 +386,22 @@ def simulate_plan(plan: TestPlan | str | os.PathLike, *,
 
     Returns
     -------
-    SimulationResult or SimulationMonteCarlo
+    SimulationResult, SimulationMonteCarlo or CurrentTrackingResult
         The run (with ``monte_carlo.draws``: the Monte-Carlo result, whose ``nominal``
-        is the run); the run's ``plan`` attribute holds :meth:`TestPlan.record`.
+        is the run); the run's ``plan`` attribute holds :meth:`TestPlan.record`. With
+        ``controller.amplifier = "current"``: the current-mode tracking run of
+        :mod:`hid.simulation.current_mode_plan` (no run file: it has no ``write``).
     """
     from hid.limits import raised
 
     if not isinstance(plan, TestPlan):
         plan = TestPlan.read(plan)
     plan.check()
+    if plan.values["controller.amplifier"] == "current":
+        from hid.simulation.current_mode_plan import simulate_current_mode
+
+        return simulate_current_mode(plan.values, plan._tracking_files()["reference"],
+                                     plan.source, on_warning)
     args = plan.simulate_args()
     v = plan.values
     record = plan.record()
