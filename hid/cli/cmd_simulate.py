@@ -39,7 +39,9 @@ EPILOG = ("Example: hid simulate params.toml --design design.toml --set "
           "fields transfer.system and transfer.controller) instead of the parameter file: "
           "hid simulate hid/datasets/examples/vrths_case1.toml -o run.mcap (the vRTHS "
           "benchmark's case 1, at 4096 Hz with its lab: converters, sensor noise, "
-          "one-sample force delay; prints J1-J3). --write-plan PLAN.toml saves the plan a "
+          "one-sample force delay; prints J1-J3). --set controller.amplifier=current runs "
+          "a tracking test in current mode (--kp is then Kp_c, stimulus units per m; no -o). "
+          "--write-plan PLAN.toml saves the plan a "
           "command line implies and does not run it; hid simulate PLAN.toml -o run.mcap "
           "then runs it bit for bit. The run file records its plan: hid simulate run.mcap "
           "--replay -o again.mcap reruns it exactly.")
@@ -87,7 +89,8 @@ def command(
                                   "actuator alone: square:a=0.001,f=0.25,T=8, sine:..., "
                                   "chirp:a=...,f=1-50,T=20 (a in m) or a recording file."),
     scale: float = typer.Option(None, "--scale", help="Scale factor on the ground motion."),
-    kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V per m."),
+    kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V per m "
+                         "(current mode: Kp_c, stimulus units per m)."),
     seed: int = typer.Option(None, "--seed", min=0, help="Seed of the noise and the draws."),
     duration: float = typer.Option(None, "--duration", help="Simulate only this long (s)."),
     sets: list[str] = typer.Option(None, "--set", help="KEY=VALUE: set one plan field, e.g. "
