@@ -106,9 +106,10 @@ class DesignCase:
 def mismatched_loop(case: DesignCase, act: EMActuator) -> LoopPolys:
     """The drawn actuator's loop with the feedforward gains designed for the estimate.
 
-    The plant and its coil Z_e(s) are the drawn actuator's; the gains ``g_x``, ``g_F`` (volts per metre, per
-    newton) are those :func:`hid.models.loop.feedforward_gains` gives for the point
-    estimate, as the controller would apply them; the drawn Bl turns volts into force.
+    The plant and its coil Z_e(s) are the drawn actuator's; the gains ``g_x``, ``g_F``
+    (volts per metre, per newton) are those :func:`hid.models.loop.feedforward_gains`
+    gives for the point estimate, as the controller would apply them; the drawn Bl turns
+    volts into force.
     """
     est, _ = case.actuator(case.params)
     spec = case.specimen

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from hid.errors import DesignError
+from hid.errors import DesignError, SimulationError
 from hid.models.current_amp import describe
 from hid.models.electromagnetic import EMActuator
 from hid.models.params import ParameterSet
@@ -51,6 +51,13 @@ class CurrentTrackingResult:
     @property
     def stable(self) -> bool:
         return self.spectral_radius < 1.0
+
+    def write(self, path: Any, **_: Any) -> None:
+        """Refused: the run records x, i and s only, not a run file's histories."""
+        raise SimulationError(
+            f"{path}: a current-mode tracking run records the displacement, coil current "
+            "and stimulus only, not the histories a run file holds; use summary() (or "
+            "plot the arrays t, r, x, i, s), or write a run file from a voltage-mode run")
 
     def summary(self) -> dict[str, Any]:
         """JSON-safe dict of the run's numbers."""

@@ -174,3 +174,16 @@ def test_run_file_and_a_wrong_value_are_refused(files, tmp_path):
     assert r.exit_code == 2 and "must be voltage or current" in r.stderr
     r = cmode(p, d, KP_C, "--set", "limits.stroke=0.01")
     assert r.exit_code == 2 and "does not model limits.stroke" in r.stderr
+
+
+def test_the_library_result_refuses_a_run_file_in_one_clear_error(tmp_path):
+    from hid.errors import SimulationError
+    from hid.models.params import thesis_parameters
+    from hid.simulation.current_tracking import track_current_mode
+
+    ps = thesis_parameters()
+    ps.set("f_ic", 200.0)
+    res = track_current_mode(ps, 10.0, "square:a=0.001,f=0.25,T=4")
+    with pytest.raises(SimulationError, match="current-mode tracking run records"):
+        res.write(tmp_path / "run.mcap")
+    assert not (tmp_path / "run.mcap").exists()
