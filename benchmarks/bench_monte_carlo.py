@@ -191,7 +191,7 @@ def bench_scaling() -> dict:
                 run={"scale": SCALE_STIFF})
     dist = distribution(ps)
     case = _case(ps, dist, simulate(ps, **args), args)
-    n, chunk = 512, 16          # 32 chunks: long enough that start-up and scheduling do not dominate
+    n, chunk = 512, 16      # 32 chunks: long enough that start-up and scheduling are small
     out = {}
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,

@@ -9,14 +9,22 @@ or after it (while the command line is imported or parsed) is reported here, ali
 
 from __future__ import annotations
 
+import os
 import sys
 
 from hid import interrupt
+
+#: BLAS thread pools pinned to one thread unless the user set them: every matrix a command
+#: factorises is small (a 12-column Jacobian, loops of tens of states), and on a busy
+#: machine OpenBLAS's pool turned a 1500 x 12 SVD of the fit from 1 ms into 0.3 s
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def main() -> None:
     """Run the command line with hid's signal handling."""
     interrupt.install()
+    for name in BLAS_THREAD_VARIABLES:    # before numpy is imported, so that BLAS reads them
+        os.environ.setdefault(name, "1")
     try:
         from hid.cli.main import app
 

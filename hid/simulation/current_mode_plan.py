@@ -102,6 +102,9 @@ def simulate_current_mode(values: dict[str, Any], reference: Any, source: str = 
         act = replace(act, k=0.0)
     if ps.limits:
         warnings.append("the parameter file's [limits] are not checked in current mode")
+    if des.scheme not in (None, "none"):
+        warnings.append(f"the design's {des.scheme} feedforward (coil volts) is not applied "
+                        "in current mode: the loop is the plain P loop s = Kp_c (r - x)")
     dt = 1e-3 if values["structure.dt"] is None else values["structure.dt"]
     with np.errstate(all="ignore"):     # an unstable run's metrics overflow
         res = track_current_mode(act, values["controller.kp"], reference, dt, spec)

@@ -187,3 +187,15 @@ def test_the_library_result_refuses_a_run_file_in_one_clear_error(tmp_path):
     with pytest.raises(SimulationError, match="current-mode tracking run records"):
         res.write(tmp_path / "run.mcap")
     assert not (tmp_path / "run.mcap").exists()
+
+
+def test_a_design_with_feedforward_says_it_is_not_applied(files, tmp_path):
+    p, _ = files
+    d = tmp_path / "ff.toml"
+    r = runner.invoke(app, ["design", str(p), "--stiffness", str(K), "--scheme", "ff_if",
+                            "--kp", "1000", "-o", str(d)])
+    assert r.exit_code == 0, r.stderr
+    r = cmode(p, d)
+    assert r.exit_code == 0, r.stderr
+    assert "ff_if feedforward (coil volts) is not applied in current mode" in r.stderr
+    assert "not applied" not in cmode(p, files[1]).stderr       # scheme none: no warning
