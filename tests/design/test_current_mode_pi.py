@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from gain_oracle import largest_stable_gain, max_real
 
 from hid.design.current_mode import current_mode_limits
 from hid.models.electromagnetic import thesis_actuator
@@ -34,17 +35,11 @@ def closed_loop(f_ic, f_ia, K):
 def eig_limit(f_ic, f_ia, K):
     A, B, Cx = closed_loop(f_ic, f_ia, K)
 
-    def stable(kp):
-        return np.max(np.linalg.eigvals(A - kp * np.outer(B, Cx)).real) < 0
+    def max_re(kp):
+        return max_real(A - kp * np.outer(B, Cx))
 
-    assert stable(1e-9)                      # the loop is stable at zero gain
-    lo, hi = 0.0, 1.0
-    while stable(hi):
-        lo, hi = hi, 2 * hi
-    while hi - lo > 1e-10 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-    return 0.5 * (lo + hi)
+    assert max_re(1e-9) < 0                  # the loop is stable at zero gain
+    return largest_stable_gain(max_re)
 
 
 @pytest.mark.parametrize("f_ic, f_ia, K", [(200.0, 20.0, 0.0), (200.0, 20.0, 1e4),

@@ -5,6 +5,7 @@ eigenvalues."""
 
 import numpy as np
 import pytest
+from gain_oracle import largest_stable_gain, max_real
 from scipy import signal
 
 from hid.design.dynamic_ff import butterworth
@@ -63,10 +64,6 @@ def _dynamic_ff_loop(filt, kp=KP):
     return A
 
 
-def _max_re(A):
-    return float(np.max(np.linalg.eigvals(A).real))
-
-
 @pytest.mark.parametrize("order,fc", [(1, 20.0), (2, 40.0)])
 def test_dynamic_ff_loop_has_the_lossy_coil(order, fc):
     filt = butterworth(order, fc)
@@ -85,12 +82,9 @@ def test_monte_carlo_draw_limit_is_the_lossy_coils_eigenvalue_limit():
     ps = _params(True)
     case = DesignCase(ps, ("R",), "none", KP, Specimen(K))
     kp_max = draw_limits(case, ps)[1]
-    lo, hi = 1.0, 1e6
-    assert _max_re(_p_loop(lo)) < 0 < _max_re(_p_loop(hi))
-    while hi - lo > BISECT * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _max_re(_p_loop(mid)) < 0 else (lo, mid)
-    assert kp_max == pytest.approx(0.5 * (lo + hi), rel=1e-6)
+    assert max_real(_p_loop(1.0)) < 0 < max_real(_p_loop(1e6))
+    truth = largest_stable_gain(lambda kp: max_real(_p_loop(kp)), BISECT)
+    assert kp_max == pytest.approx(truth, rel=1e-6)
     plain = draw_limits(DesignCase(_params(False), ("R",), "none", KP, Specimen(K)),
                         _params(False))[1]
     assert abs(plain - kp_max) > 1e-3 * kp_max          # the coil matters here

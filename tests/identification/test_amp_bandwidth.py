@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from gain_oracle import largest_stable_gain, max_real
 
 from hid.data.recording import FRF
 from hid.design.current_mode import bandwidth_note, current_mode_limits
@@ -107,17 +108,7 @@ def test_resolved_bandwidth_is_written_to_the_parameter_set():
 def _eig_limit(f_ic, K):
     """Largest Kp with every closed-loop eigenvalue in the left half plane (bisection)."""
     A, B, Cx, _ = amplifier_ss(f_ic, K)
-
-    def stable(kp):
-        return np.max(np.linalg.eigvals(A - kp * np.outer(B, Cx)).real) < 0
-
-    lo, hi = 0.0, 1.0
-    while stable(hi):
-        lo, hi = hi, 2 * hi
-    while hi - lo > 1e-10 * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
-    return 0.5 * (lo + hi)
+    return largest_stable_gain(lambda kp: max_real(A - kp * np.outer(B, Cx)))
 
 
 @pytest.mark.parametrize("K", [0.0, 1e4])
