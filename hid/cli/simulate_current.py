@@ -29,7 +29,7 @@ def run(plan, output: Path | None, csv: Path | None, json_out: bool) -> None:
             raise HidError(NO_RUN_FILE.format(flag=flag))
     res = simulate_plan(plan)
     for w in res.warnings:
-        warn(w, "" if w.startswith("UNSTABLE") else "warning")
+        warn(w, "" if w.startswith(("UNSTABLE", "LIMIT")) else "warning")
     if json_out:
         print_json(res.summary())
         return
@@ -39,7 +39,7 @@ def run(plan, output: Path | None, csv: Path | None, json_out: bool) -> None:
 
 def lines(s: dict) -> list[str]:
     """The tracking metrics line (as the voltage mode's) and the amplifier model line."""
-    return [tracking_line({**s, "limits_exceeded": []}),
+    return [tracking_line(s),
             f"current mode: Kp_c = {s['kp_c']:.4g} per m, {s['amplifier']}; sampled loop "
             f"spectral radius {s['spectral_radius']:.6g}"
-            f"{'' if s['stable'] else ' (UNSTABLE: > 1)'}; limits not checked"]
+            f"{'' if s['stable'] else ' (UNSTABLE: > 1)'}"]

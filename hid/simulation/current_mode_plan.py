@@ -19,6 +19,7 @@ import numpy as np
 
 from hid.errors import Fix, SimulationError
 from hid.io.planfile import FIELDS
+from hid.models.hardware import HardwareLimits, exceedances
 from hid.simulation.current_tracking import CurrentTrackingResult, track_current_mode
 
 #: the plan fields a current-mode tracking run does not model: refused when set
@@ -100,8 +101,6 @@ def simulate_current_mode(values: dict[str, Any], reference: Any, source: str = 
     act = EMActuator.from_params(ps)
     if des.stiffness_from_structure and spec.K >= act.k:   # the spring holds the suspension
         act = replace(act, k=0.0)
-    if ps.limits:
-        warnings.append("the parameter file's [limits] are not checked in current mode")
     if des.scheme not in (None, "none"):
         warnings.append(f"the design's {des.scheme} feedforward (coil volts) is not applied "
                         "in current mode: the loop is the plain P loop s = Kp_c (r - x)")
@@ -111,10 +110,29 @@ def simulate_current_mode(values: dict[str, Any], reference: Any, source: str = 
     if not res.stable:   # no step response to speak of (as the voltage mode's diverged run)
         res.metrics = replace(res.metrics, overshoot_pct=None, steady_state_ratio=None,
                               rise_time_s=None, settling_time_s=None)
+    _check_limits(res, ps, params, warnings)
     res.warnings[:0] = warnings
     for w in res.warnings if on_warning is not None else ():
         on_warning(w)
     return res
 
 
+#: the limits a current-mode run records the history of: its coil current and stroke
+CHECKED = {"current": "i", "stroke": "x"}
+
+
+def _check_limits(res: CurrentTrackingResult, ps, params, warnings: list[str]) -> None:
+    """The parameter file's current and stroke limits against the run (a LIMIT line for
+    each passed); the limits of what the run does not record are said to be unchecked."""
+    lim = HardwareLimits.of(ps.limits or None, f"{params}: [limits]")
+    res.limits_exceeded = exceedances(lim, res.t, {q: getattr(res, a)
+                                                   for q, a in CHECKED.items()})
+    warnings += [e.message() for e in res.limits_exceeded]
+    rest = [q for q in ("voltage", "velocity", "force") if getattr(lim, q) is not None]
+    if rest:
+        warnings.append(f"the parameter file's {', '.join(rest)} limit(s) are not checked "
+                        "in current mode (the run records the coil current and stroke)")
+
+
 __all__ = ["check_current_mode", "is_current_mode", "simulate_current_mode", "UNMODELLED"]
+

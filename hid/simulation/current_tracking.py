@@ -26,6 +26,7 @@ import numpy as np
 from hid.errors import DesignError, SimulationError
 from hid.models.current_amp import describe
 from hid.models.electromagnetic import EMActuator
+from hid.models.hardware import LimitExceeded
 from hid.models.params import ParameterSet
 from hid.models.sampling import discretise
 from hid.models.specimens import Specimen
@@ -47,6 +48,8 @@ class CurrentTrackingResult:
     amplifier: str
     spectral_radius: float
     warnings: list[str] = field(default_factory=list)
+    #: the rig's limits this run passed (current, stroke), :func:`hid.models.hardware.exceedances`
+    limits_exceeded: list[LimitExceeded] = field(default_factory=list)
 
     @property
     def stable(self) -> bool:
@@ -65,6 +68,7 @@ class CurrentTrackingResult:
                 "stable": self.stable, "spectral_radius": self.spectral_radius,
                 "tracking": self.metrics.to_dict(),
                 "peak_current_a": float(np.max(np.abs(self.i))) if self.i.size else 0.0,
+                "limits_exceeded": [e.to_dict() for e in self.limits_exceeded],
                 "warnings": list(self.warnings)}
 
 

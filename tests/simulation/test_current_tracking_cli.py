@@ -199,3 +199,41 @@ def test_a_design_with_feedforward_says_it_is_not_applied(files, tmp_path):
     assert r.exit_code == 0, r.stderr
     assert "ff_if feedforward (coil volts) is not applied in current mode" in r.stderr
     assert "not applied" not in cmode(p, files[1]).stderr       # scheme none: no warning
+
+
+def _dlsim_peaks(ps, r):
+    """Peak |x| and |i| of the ZOH-sampled current-mode loop, by scipy.signal.dlsim."""
+    m, c, k, Bl, L, R, Gc = (ps[n] for n in ("m", "c_m", "k", "Bl", "L", "R", "G_c"))
+    Ka, wi, kk = 2 * np.pi * F_IC * L - R, 2 * np.pi * F_IA, k + K
+    A = np.array([[0, 1, 0, 0], [-kk / m, -c / m, Bl / m, 0],
+                  [0, -Bl / L, -(R + Ka) / L, Ka * wi / L], [0, 0, -1.0, 0]])
+    B = np.array([[0], [0], [Ka * Gc / L], [Gc]])
+    C, D = np.eye(4), np.zeros((4, 1))
+    phi, gam, *_ = signal.cont2discrete((A, B, C, D), DT, method="zoh")
+    _, y, _ = signal.dlsim((phi - KP_C * gam @ C[:1], KP_C * gam, C, D, DT), r)
+    return float(np.max(np.abs(y[:, 0]))), float(np.max(np.abs(y[:, 2])))
+
+
+@pytest.mark.parametrize("quantity", ["current", "stroke"])
+def test_a_run_past_the_rigs_current_or_stroke_says_limit(files, tmp_path, quantity):
+    p, _ = files
+    lib = track_current_mode(read_params(p), KP_C, SQUARE, DT, Specimen(K=K))
+    x_peak, i_peak = _dlsim_peaks(read_params(p), lib.r)
+    peak = {"current": i_peak, "stroke": x_peak}[quantity]
+    for factor, passed in ((0.9, True), (1.1, False)):
+        ps = read_params(p)
+        ps.limits = {quantity: factor * peak, "voltage": 60.0}
+        q = tmp_path / f"{quantity}_{factor}.toml"
+        write_params(ps, q)
+        dq = tmp_path / f"design_{quantity}_{factor}.toml"       # made for this file
+        r = runner.invoke(app, ["design", str(q), "--stiffness", str(K), "--scheme", "none",
+                                "--kp", "1000", "-o", str(dq)])
+        assert r.exit_code == 0, r.stderr
+        r = cmode(q, dq, KP_C, "--json")
+        assert r.exit_code == 0, r.stderr
+        ex = json.loads(r.stdout)["limits_exceeded"]
+        assert ("LIMIT" in r.stderr) == passed and bool(ex) == passed
+        assert "voltage limit(s) are not checked in current mode" in r.stderr
+        if passed:
+            assert ex[0]["quantity"] == quantity
+            assert ex[0]["peak"] == pytest.approx(peak, rel=1e-9)   # against dlsim's
