@@ -226,6 +226,28 @@ def _probe(address: str) -> None:
     socket.create_connection((url.hostname, url.port), timeout=CONNECT_TIMEOUT_S).close()
 
 
+class _InterruptedSyncFilter(logging.Filter):
+    """Drops the one traceback distributed prints when Ctrl-C or SIGTERM lands at the start
+    of a blocking client call: ``distributed.utils.sync``'s ``cancel`` callback reads its
+    ``future`` before it is assigned, and tornado logs the NameError (harmless: the call
+    is being abandoned). Every other record passes."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        if not isinstance(exc, NameError) or exc.__traceback__ is None:
+            return True
+        tb = exc.__traceback__
+        while tb.tb_next is not None:
+            tb = tb.tb_next
+        code = tb.tb_frame.f_code
+        return not (code.co_name == "cancel"
+                    and code.co_filename.replace(os.sep, "/").endswith("distributed/utils.py"))
+
+
+#: the filter, on tornado's callback logger from the first client on (it drops nothing else)
+INTERRUPTED_SYNC = _InterruptedSyncFilter()
+
+
 class _client:
     """A distributed.Client on the scheduler (an embedded LocalCluster for None/'local'),
     closed (and the local cluster shut down) on exit."""
@@ -236,6 +258,8 @@ class _client:
 
     def __enter__(self):
         from distributed import Client, LocalCluster
+
+        logging.getLogger("tornado.application").addFilter(INTERRUPTED_SYNC)
 
         if self.scheduler in (None, "local", "synchronous"):
             n = max(1, os.cpu_count() or 1)

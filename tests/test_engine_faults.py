@@ -131,3 +131,31 @@ def test_a_signal_during_a_local_cluster_run_stops_the_workers(tmp_path, signum)
     while _marked(mark) and time.monotonic() < deadline:   # workers wind down
         time.sleep(0.2)
     assert _marked(mark) == []
+
+
+def test_distributeds_interrupted_sync_traceback_is_dropped_and_nothing_else():
+    """A signal at the start of a blocking client call makes distributed.utils.sync's
+    cancel callback raise NameError (its future not yet assigned), which tornado logs as a
+    traceback; hid's filter drops exactly that record (a signal test under load saw it)."""
+    import logging
+
+    import distributed.utils
+
+    from hid.engine import INTERRUPTED_SYNC
+
+    def record(fn):
+        try:
+            fn()
+        except NameError:
+            return logging.LogRecord("tornado.application", logging.ERROR, __file__, 1,
+                                     "Exception in callback", None, sys.exc_info())
+        raise AssertionError("no NameError")
+
+    ns: dict = {}
+    exec(compile("def cancel():\n    future\n", distributed.utils.__file__, "exec"), ns)
+    assert not INTERRUPTED_SYNC.filter(record(ns["cancel"]))   # distributed's: dropped
+    other: dict = {}
+    exec(compile("def cancel():\n    future\n", __file__, "exec"), other)
+    assert INTERRUPTED_SYNC.filter(record(other["cancel"]))    # the same error elsewhere
+    assert INTERRUPTED_SYNC.filter(logging.LogRecord("tornado.application", logging.ERROR,
+                                                     __file__, 1, "other", None, None))
