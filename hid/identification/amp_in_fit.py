@@ -50,6 +50,17 @@ def carried_amplifier(params_in: ParameterSet | None, kn: dict[str, float],
     return {n: float(params_in[n]) for n in NAMES if n in params_in}
 
 
+def keep_carried(ps: ParameterSet, params_in: ParameterSet | None,
+                 held: dict[str, float]) -> None:
+    """Give each amplifier parameter that :func:`carried_amplifier` held the input file's
+    own entry (its status and std: an earlier fit's estimate stays "estimated", not
+    "known"), with a note that this fit held it."""
+    for n in held:
+        p = params_in.parameters[n]
+        ps.parameters[n] = replace(p, note="held at the input parameter file's value "
+                                   "(no current monitor recorded)")
+
+
 def _monitor(frfs: list[FRF]) -> FRF | None:
     mon = [f for f in frfs if f.path == PATH]
     return mon[0] if mon else None
@@ -145,4 +156,4 @@ def _resolve(prob: Problem, max_nfev: int) -> Solution:
     return sol
 
 
-__all__ = ["amplifier_in_fit", "amplifier_start", "carried_amplifier"]
+__all__ = ["amplifier_in_fit", "amplifier_start", "carried_amplifier", "keep_carried"]

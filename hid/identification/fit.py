@@ -25,6 +25,7 @@ from hid.identification.amp_in_fit import (
     amplifier_in_fit,
     amplifier_start,
     carried_amplifier,
+    keep_carried,
 )
 from hid.identification.coil_models import wants_selection
 from hid.identification.fit_args import check_fit_args
@@ -186,7 +187,8 @@ def _fit(data, known, params_in: ParameterSet | None, sd: float | None, a: dict[
         return decay_only(g, kn, params_in, actuator, problems, band, FitResult,
                           a["mapping"])
     say(0.3, "initial guess and identifiability")
-    kn.update(carried_amplifier(params_in, kn, g.frfs))     # held without a monitor
+    held = carried_amplifier(params_in, kn, g.frfs)           # held without a monitor
+    kn.update(held)
     start = initial_guess(actuator, items, decays, base_values(actuator, params_in), kn)
     amplifier_start(start, kn, g.frfs, actuator)             # its loop from the first fit on
     try:
@@ -198,6 +200,7 @@ def _fit(data, known, params_in: ParameterSet | None, sd: float | None, a: dict[
     sol, names = amplifier_in_fit(prob, sol, names, kn, g.frfs, a["max_nfev"])  # is_c
     say(0.85, "uncertainty and validation")
     result, post, cov, honest = _result(prob, sol, names, kn, params_in, g, problems, sd, a)
+    keep_carried(result.params, params_in, held)
     result.models = models
     result.params.diagnostics["models"] = [m.to_dict() for m in models]
     _transducer(result, prob, close, kn, sd, a["max_nfev"], post, cov, honest)

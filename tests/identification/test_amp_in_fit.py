@@ -121,3 +121,6 @@ def test_a_parameter_files_amplifier_is_held_without_a_monitor():
     assert ps.diagnostics["amplifier_in_fit"].startswith("PI current loop")
     assert ps["c_m"] == pytest.approx(ACT.c_m, rel=C_M_REL)
     assert amplifier_line(ps).endswith("(held)")
+    held = ps.parameters["f_ic"]          # the earlier fit's estimate, not a "known" value
+    assert (held.status, held.std, held.value) == ("estimated", 0.1, F_IC)
+    assert "held" in held.note and ps.parameters["f_ia"].std == 0.01
