@@ -29,7 +29,7 @@ UNMODELLED = ("structure.file", "transfer.system", "transfer.controller",
               "actuator.u_max", "actuator.extrapolation", "excitation.measured",
               "excitation.duration", "realism.noise_x", "realism.noise_f",
               "monte_carlo.draws", "specimen.kind",
-              *(f"limits.{q}" for q in ("current", "voltage", "stroke", "velocity", "force")))
+              *(f"limits.{q}" for q in ("voltage", "velocity", "force")))
 
 
 def is_current_mode(values: dict[str, Any]) -> bool:
@@ -110,7 +110,7 @@ def simulate_current_mode(values: dict[str, Any], reference: Any, source: str = 
     if not res.stable:   # no step response to speak of (as the voltage mode's diverged run)
         res.metrics = replace(res.metrics, overshoot_pct=None, steady_state_ratio=None,
                               rise_time_s=None, settling_time_s=None)
-    _check_limits(res, ps, params, warnings)
+    _check_limits(res, ps, params, values, warnings)
     res.warnings[:0] = warnings
     for w in res.warnings if on_warning is not None else ():
         on_warning(w)
@@ -121,10 +121,13 @@ def simulate_current_mode(values: dict[str, Any], reference: Any, source: str = 
 CHECKED = {"current": "i", "stroke": "x"}
 
 
-def _check_limits(res: CurrentTrackingResult, ps, params, warnings: list[str]) -> None:
-    """The parameter file's current and stroke limits against the run (a LIMIT line for
-    each passed); the limits of what the run does not record are said to be unchecked."""
-    lim = HardwareLimits.of(ps.limits or None, f"{params}: [limits]")
+def _check_limits(res: CurrentTrackingResult, ps, params, values: dict[str, Any],
+                  warnings: list[str]) -> None:
+    """The current and stroke limits (the plan's ``limits.current``/``limits.stroke``
+    over the parameter file's) against the run (a LIMIT line for each passed); the
+    parameter file's limits of what the run does not record are said to be unchecked."""
+    plan = HardwareLimits(**{q: values[f"limits.{q}"] for q in CHECKED})
+    lim = HardwareLimits.of(ps.limits or None, f"{params}: [limits]").merged(plan)
     res.limits_exceeded = exceedances(lim, res.t, {q: getattr(res, a)
                                                    for q, a in CHECKED.items()})
     warnings += [e.message() for e in res.limits_exceeded]

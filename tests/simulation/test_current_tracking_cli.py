@@ -172,8 +172,8 @@ def test_run_file_and_a_wrong_value_are_refused(files, tmp_path):
     r = runner.invoke(app, ["simulate", str(p), "--reference", SQUARE, "--set",
                             "controller.amplifier=amps"])
     assert r.exit_code == 2 and "must be voltage or current" in r.stderr
-    r = cmode(p, d, KP_C, "--set", "limits.stroke=0.01")
-    assert r.exit_code == 2 and "does not model limits.stroke" in r.stderr
+    r = cmode(p, d, KP_C, "--set", "limits.voltage=10")
+    assert r.exit_code == 2 and "does not model limits.voltage" in r.stderr
 
 
 def test_the_library_result_refuses_a_run_file_in_one_clear_error(tmp_path):
@@ -237,3 +237,29 @@ def test_a_run_past_the_rigs_current_or_stroke_says_limit(files, tmp_path, quant
         if passed:
             assert ex[0]["quantity"] == quantity
             assert ex[0]["peak"] == pytest.approx(peak, rel=1e-9)   # against dlsim's
+
+
+def test_the_plans_current_limit_is_checked_over_the_parameter_files(files, tmp_path):
+    """limits.current of the plan (--set) is checked against the run's coil current, and
+    takes the place of the parameter file's: LIMIT with it 10 % under the dlsim peak,
+    none 10 % over, even when the file's own limit is under the peak."""
+    p, d = files
+    lib = track_current_mode(read_params(p), KP_C, SQUARE, DT, Specimen(K=K))
+    _, i_peak = _dlsim_peaks(read_params(p), lib.r)
+    ps = read_params(p)
+    ps.limits = {"current": 0.5 * i_peak}
+    q = tmp_path / "tight.toml"
+    write_params(ps, q)
+    dq = tmp_path / "design_tight.toml"                          # made for this file
+    r = runner.invoke(app, ["design", str(q), "--stiffness", str(K), "--scheme", "none",
+                            "--kp", "1000", "-o", str(dq)])
+    assert r.exit_code == 0, r.stderr
+    for file, des, factor, passed in ((p, d, 0.9, True), (p, d, 1.1, False),
+                                      (q, dq, 1.1, False)):
+        r = cmode(file, des, KP_C, "--json", "--set", f"limits.current={factor * i_peak!r}")
+        assert r.exit_code == 0, r.stderr
+        ex = json.loads(r.stdout)["limits_exceeded"]
+        assert ("LIMIT" in r.stderr) == passed and bool(ex) == passed
+        if passed:
+            assert ex[0]["quantity"] == "current"
+            assert ex[0]["peak"] == pytest.approx(i_peak, rel=1e-9)
