@@ -1,10 +1,10 @@
 """A batch of Monte-Carlo draws of the general (nonlinear) hybrid loop as ONE compiled call.
 
 The per-draw path (:func:`hid.simulation.compiled.run_compiled`) runs one draw's loop
-with :func:`hid.simulation.compiled_kernel.kernel`, records its histories and reduces them
-in numpy. Here the draws of a chunk step in lockstep, each with the same step functions
-(:mod:`hid.simulation.em_step`) on the same stacked arguments
-(:func:`hid.simulation.compiled.stack`); the actuator's RK4 (the costly part with a
+with the flat-state step of :func:`hid.simulation.loop_kernel.kernel`, records its
+histories and reduces them in numpy. Here the draws of a chunk step in lockstep, each
+with the same step functions (:mod:`hid.simulation.em_step`) on the same stacked
+arguments (:func:`hid.simulation.compiled.stack`); the actuator's RK4 (the costly part with a
 nonlinear specimen) runs its substep :func:`~hid.simulation.em_step._rk4_sub` with the
 draws innermost, so the processor overlaps independent draws instead of waiting on one
 draw's chain of dependent operations. Nothing is recorded: the peaks, the rms and peak

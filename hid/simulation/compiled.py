@@ -3,8 +3,8 @@ I-modification, extrapolation and a time-varying Kp, at 10^6 steps/s and more.
 
 The step is :meth:`hid.simulation.hybrid.HybridLoop.step`, line for line, on the same flat
 state vector (:class:`~hid.simulation.hybrid.Layout`), so the recorded histories are the
-same columns; it is :mod:`hid.simulation.em_step`'s, which the single run
-(:mod:`hid.simulation.compiled_kernel`) and the Monte-Carlo batch
+same columns; it is :mod:`hid.simulation.em_step`'s, which the single run (the flat-state
+step of the one engine, :mod:`hid.simulation.loop_kernel`) and the Monte-Carlo batch
 (:mod:`hid.simulation.batch_kernel`) share: both take :func:`stack`'s arguments, a single
 run being the batch of one draw. What is linear in the step is taken from the Python
 objects by probing them with unit vectors (as :meth:`HybridLoop.lti` does): the
@@ -167,7 +167,7 @@ def run_compiled(loop: HybridLoop, ag: np.ndarray, W: np.ndarray, limit: float,
     tuple
         (recorded states, step index of divergence or None).
     """
-    from hid.simulation.compiled_kernel import kernel
+    from hid.simulation.loop_kernel import kernel, no_modal
 
     N = len(ag)
     keep = np.arange(loop.lay.size) if keep is None else np.asarray(keep, np.int64)
@@ -185,7 +185,8 @@ def run_compiled(loop: HybridLoop, ag: np.ndarray, W: np.ndarray, limit: float,
     step = N if progress is None else PROGRESS_STEPS
     for n0 in range(1, N, step):
         n1 = min(N, n0 + step)
-        k = kernel(z, W, kps, n0, n1, float(limit), check, keep, Z, *args)
+        k = kernel(False, n0, n1, float(limit), 1, check, keep, Z, (z, W, kps, *args),
+                   no_modal())
         if k >= 0:
             return Z[:k + 1], int(k)
         if progress is not None:

@@ -1,6 +1,6 @@
-"""The one compiled step of the electromagnetic hybrid loop (numba), in the pieces that the
-single run (:func:`hid.simulation.compiled_kernel.kernel`) and the Monte-Carlo batch
-(:func:`hid.simulation.batch_kernel.batch_kernel`) both step with.
+"""The flat-state step of the electromagnetic hybrid loop (numba), in the pieces that the
+single run (the flat-state step of :func:`hid.simulation.loop_kernel.kernel`) and the
+Monte-Carlo batch (:func:`hid.simulation.batch_kernel.batch_kernel`) both step with.
 
 The step is :meth:`hid.simulation.hybrid.HybridLoop.step`, line for line, on the flat state
 of :class:`~hid.simulation.hybrid.Layout`::

@@ -17,11 +17,17 @@ stepping form, and the loop's one stability analysis.
 The linear fast path is one for all of them: the blocked LTI kernel
 :func:`hid.simulation.hybrid.run_lti` runs the electromagnetic loop with a linear specimen
 and, through :func:`hid.simulation.rths_linear.run_transfer`, the transfer-system loop
-without converters. The per-step kernels are two, both compiled by numba: the flat-state
-step of :class:`~hid.simulation.hybrid.HybridLoop` (:mod:`hid.simulation.compiled`) for the
-Newmark-family loop with the electromagnetic actuator, and the modal step of
-:mod:`hid.simulation.transfer_engine` for the RK4 loop with a state-space transfer system,
-converters and quantisation (single runs and batches alike).
+without converters. The per-step engine is one, compiled by numba:
+:func:`hid.simulation.loop_kernel.kernel`, whose step the loop selects: the flat-state step
+of :class:`~hid.simulation.hybrid.HybridLoop` (:mod:`hid.simulation.em_step`, driven by
+:mod:`hid.simulation.compiled`) for the Newmark-family loop with the electromagnetic
+actuator, or the modal step (:mod:`hid.simulation.modal_step`, driven by
+:mod:`hid.simulation.transfer_engine`) for the RK4 loop with a state-space transfer system,
+converters and quantisation. The Monte-Carlo batch of the electromagnetic loop
+(:mod:`hid.simulation.batch_kernel`) steps its draws in lockstep with the same step
+functions; a batch of transfer-system runs is the engine once per run. Each step keeps
+the arithmetic of the kernel it replaced, in the same order (the designed vRTHS
+controller's loop turns any other order into 5e-6 of its peak).
 
 Stability is one analysis for all of them: the loop without noise, converters and
 saturation is a linear map ``z' = A z + B w`` of its flat state, read off the loop's own

@@ -14,7 +14,8 @@ imaginary part, its weight doubled). One sample k::
     r = PRE(d);  u = FB(r - xm~) + FF(r);  u~ = D/A(u)   (displacement units)
     plant    <- u~;  numerical substructure <- fe_in = fe~ delayed by m + alpha samples
 
-:mod:`hid.simulation.transfer_kernel` runs it; the sums run in the order of the modal
+The modal step of the one engine (:mod:`hid.simulation.loop_kernel`,
+:mod:`hid.simulation.modal_step`) runs it; the sums run in the order of the modal
 loop this engine replaced, so its results are the old ones bit for bit (the golden tests).
 A batch (perturbed plants, Monte-Carlo draws) is the kernel once per setup: the runs need
 not share their mode counts, delay or converters, and each stops on its own divergence
@@ -38,7 +39,7 @@ from hid.simulation.rths_loop import (
     modal,
 )
 
-#: the blocks of the modal state, in order (their ids in hid.simulation.transfer_kernel)
+#: the blocks of the modal state, in order (their ids in hid.simulation.modal_step)
 BLOCKS = ("plant", "numerical", "pre", "feedback", "feedforward")
 
 
@@ -114,7 +115,7 @@ def _inputs(n: int, a: np.ndarray | None, name: str) -> np.ndarray:
 def run_loop(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,
              noise_f: np.ndarray | None = None) -> LoopResult:
     """Run the loop over ``len(xag1)`` samples (xag1: the target's ground-motion share)."""
-    from hid.simulation.transfer_kernel import kernel
+    from hid.simulation.loop_kernel import kernel, no_flat
 
     if not s.delay_samples >= 0.0:
         raise SimulationError(f"delay_samples = {s.delay_samples}: the force can only be fed "
@@ -122,17 +123,23 @@ def run_loop(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,
     f = ModalLoop.of(s)
     xag1 = np.ascontiguousarray(xag1, float).ravel()
     n = len(xag1)
-    out = [np.empty(n) for _ in range(5)]         # xm~, fe~, fe_in, d, u~
+    Z = np.empty((5, n))                          # xm~, fe~, fe_in, d, u~
     S = len(f.lr)
     zr, zi, hist = np.zeros(S), np.zeros(S), np.zeros(f.m + 2)
     nx, nf = _inputs(n, noise_x, "noise_x"), _inputs(n, noise_f, "noise_f")
+    tr = (zr, zi, hist, f.lr, f.li, f.cx, f.W, f.offs, f.dgain, f.ff, xag1, nx, nf, f.m,
+          f.fpar, f.conv, f.cpar)
     with np.errstate(all="ignore"):
-        stop = int(kernel(zr, zi, hist, f.lr, f.li, f.cx, f.W, f.offs, f.dgain, f.ff, xag1,
-                          nx, nf, f.m, f.fpar, f.conv, f.cpar, DIVERGED, CHECK_EVERY, *out))
-    if stop < n:
-        for a in out:
-            a[stop:] = np.nan
-    return LoopResult(*out, stop)
+        stop = int(kernel(True, 0, n, DIVERGED, CHECK_EVERY, _NO_INDEX, _NO_INDEX, Z,
+                          no_flat(), tr))
+    stop = n if stop < 0 else stop
+    Z[:, stop:] = np.nan
+    return LoopResult(*Z, stop)
+
+
+#: the flat step's state indices (checked, recorded): none in a modal run
+_NO_INDEX = np.zeros(0, np.int64)
+
 
 
 def run_loop_batch(setups: list[LoopSetup], xag1: np.ndarray,

@@ -1,0 +1,134 @@
+"""The one compiled stepping engine of the hybrid loop (numba; compiled once, cached on
+disk): every single run, the electromagnetic loop's and the transfer-system loop's, is a
+call of :func:`kernel`.
+
+The loop description (:func:`hid.simulation.loop.assemble`) selects the blocks of a step:
+
+* the flat-state step (``modal`` False): a substructure with a Newmark-family integrator
+  (predictor, corrector with the force of the same step), extrapolation, the coil-voltage
+  controller, the electromagnetic actuator (exact, RK4 with a nonlinear specimen, or
+  ideal) with its delay line, the specimen law, measurement noise and force feedback:
+  :mod:`hid.simulation.em_step`, on the arguments of :func:`hid.simulation.compiled.stack`
+  (the Monte-Carlo batch, :mod:`hid.simulation.batch_kernel`, steps its draws in lockstep
+  with the same functions);
+* the modal step (``modal`` True): a substructure integrated by RK4, the pre-compensator,
+  a designed controller (feedback, feedforward), a state-space transfer system with the
+  specimen inside, converters (saturation, quantisation), noise and the force fed back
+  ``m + alpha`` samples late: :mod:`hid.simulation.modal_step`, on the arrays of
+  :class:`hid.simulation.transfer_engine.ModalLoop`.
+
+The step's arithmetic is the one of the kernels it replaced, term by term and in the same
+order, so the results are theirs bit for bit (tests/simulation/test_loop_golden.py): the
+order is part of the result (:mod:`hid.simulation.modal_step`). What the engine shares is
+the loop over the steps, the recorded histories ``Z`` and the divergence check.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from hid.simulation.em_step import (
+    _Q,
+    _command,
+    _correct,
+    _diverged,
+    _exact,
+    _force,
+    _ideal,
+    _predict,
+    _rk4,
+    _store_plant,
+)
+from hid.simulation.modal_step import _modal_sample
+
+
+@njit(cache=True)
+def _run_flat(n0, n1, limit, check, keep, Z, em):
+    """The flat-state steps n0..n1-1 (into t_m) of draw 0 (z[0] updated in place)."""
+    (z, W, kps, P, Cs, Cu, cF, cg, b, wts, p, ideal, linear, ctrl, Phi, G0, G1, A, Bs, BF,
+     dpar, code, sp, h, lay, n) = em
+    dl, f, substeps = int(dpar[0, 0]), dpar[0, 1], int(dpar[0, 3])
+    s, ut = np.empty((1, 3 * n + 2)), np.empty((1, n))
+    z1, full, q = np.zeros_like(z), np.empty((1, dl + 2)), np.empty((1, 3))
+    q0 = lay[_Q]
+    for m in range(n0, n1):
+        w = W[m - 1]
+        z1[0, :] = 0.0
+        r1, r_s = _predict(z, 0, P, b, wts, p, lay, n, s, ut)
+        u_c = e_int = e = 0.0
+        if ideal:
+            x1, v1, i1, F1 = _ideal(z, z1, 0, r_s, h, code, sp, lay)
+        else:
+            u_c, e_int, e = _command(z, 0, r_s, kps[m], ctrl, dpar, h, lay, full)
+            if linear:
+                F1 = _exact(z, 0, Phi, G0, G1, A, BF, dl, code, sp, lay, full, q)
+            else:
+                q[0, 0], q[0, 1], q[0, 2] = _rk4(0, A, Bs, BF, z[0, q0], z[0, q0 + 1],
+                                                 z[0, q0 + 2], f, h, substeps,
+                                                 full[0, dl + 1], full[0, dl], code, sp)
+                F1 = _force(code, sp[0], q[0, 0], q[0, 1], 0.0)
+            x1, v1, i1 = q[0, 0], q[0, 1], q[0, 2]
+            _store_plant(z1, 0, q, full, dl, lay)
+        _correct(z, z1, 0, w, r1, r_s, x1, v1, i1, F1, u_c, e_int, e, Cs, Cu, cF, cg, ctrl,
+                 p, lay, n, s, ut)
+        for j in range(keep.shape[0]):
+            Z[m, j] = z[0, keep[j]]
+        if _diverged(z, 0, check, limit):
+            return m
+    return -1
+
+
+@njit(cache=True)
+def _run_modal(n0, n1, limit, every, Z, tr):
+    zr, zi, hist, lr, li, cx, Wm, offs, dgain, ff, xag, nx, nf, m, fpar, conv, cpar = tr
+    for k in range(n0, n1):
+        xm = _modal_sample(k, zr, zi, hist, lr, li, cx, Wm, offs, dgain, ff, xag, nx, nf, m,
+                           fpar, conv, cpar, Z)
+        if (k + 1) % every == 0 or k == n1 - 1:
+            if not (-limit < xm < limit):
+                return k
+    return -1
+
+
+@njit(cache=True)
+def kernel(modal, n0, n1, limit, every, check, keep, Z, em, tr):
+    """Steps n0..n1-1 of the loop; the recorded values of step k go to ``Z``. Returns
+    the first step at which the loop diverged, -1 when none.
+
+    ``modal`` selects the step (module doc): the flat state's (``em``: the state z of
+    shape (1, size), the step inputs W, Kp per step, then the stacked arguments; Z[k]
+    gets z[0, keep]; diverged when a ``check`` state passes ``limit`` or is not finite,
+    every step) or the modal one (``tr``: the modal state, force history and
+    :class:`~hid.simulation.transfer_engine.ModalLoop`'s arrays with the inputs; Z[:, k]
+    gets xm~, fe~, fe_in, d, u~; diverged when |xm| reaches ``limit`` or is not finite,
+    checked every ``every`` samples and at the last). The other tuple is a placeholder
+    of the same types (:func:`no_modal`, :func:`no_flat`).
+    """
+    if modal:
+        return _run_modal(n0, n1, limit, every, Z, tr)
+    return _run_flat(n0, n1, limit, check, keep, Z, em)
+
+
+def no_flat() -> tuple:
+    """The flat-state arguments of :func:`kernel` when it runs the modal step: empty
+    arrays of the types of :func:`hid.simulation.compiled.stack`'s (one compilation)."""
+    if not _PLACEHOLDERS.get("flat"):
+        e1, e2, e3 = np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0, 0))
+        _PLACEHOLDERS["flat"] = (e2, e2, e1, e3, e3, e3, e2, e2, e2, e2, 0, False, False,
+                                 e2, e3, e2, e2, e3, e2, e2, e2, 0, e2, 0.0,
+                                 np.zeros(0, np.int64), 0)
+    return _PLACEHOLDERS["flat"]
+
+
+def no_modal() -> tuple:
+    """The modal arguments of :func:`kernel` when it runs the flat-state step: empty arrays
+    of the types of :class:`~hid.simulation.transfer_engine.ModalLoop`'s."""
+    if not _PLACEHOLDERS.get("modal"):
+        e = np.zeros(0)
+        _PLACEHOLDERS["modal"] = (e, e, e, e, e, np.zeros(0, bool), np.zeros((0, 2, 2)),
+                                  np.zeros(1, np.int64), e, False, e, e, e, 0, e, False, e)
+    return _PLACEHOLDERS["modal"]
+
+
+_PLACEHOLDERS: dict = {}
