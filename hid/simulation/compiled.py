@@ -185,8 +185,8 @@ def run_compiled(loop: HybridLoop, ag: np.ndarray, W: np.ndarray, limit: float,
     step = N if progress is None else PROGRESS_STEPS
     for n0 in range(1, N, step):
         n1 = min(N, n0 + step)
-        k = kernel(False, n0, n1, float(limit), 1, check, keep, Z, (z, W, kps, *args),
-                   no_modal())
+        k = kernel(no_modal(), (z, W, kps, *args), False, n0, n1, float(limit), 1, check,
+                   keep, Z)
         if k >= 0:
             return Z[:k + 1], int(k)
         if progress is not None:

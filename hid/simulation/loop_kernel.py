@@ -1,8 +1,8 @@
-"""The one compiled stepping engine of the hybrid loop (numba; compiled once, cached on
-disk): every single run, the electromagnetic loop's and the transfer-system loop's, is a
-call of :func:`kernel`.
+"""The one stepping engine of the hybrid loop: every single run, the electromagnetic loop's
+and the transfer-system loop's, is a call of :func:`kernel`, which runs one of two compiled
+steps (numba; compiled once, cached on disk).
 
-The loop description (:func:`hid.simulation.loop.assemble`) selects the blocks of a step:
+The loop description (:func:`hid.simulation.loop.assemble`) selects the step:
 
 * the flat-state step (``modal`` False): a substructure with a Newmark-family integrator
   (predictor, corrector with the force of the same step), extrapolation, the coil-voltage
@@ -18,9 +18,13 @@ The loop description (:func:`hid.simulation.loop.assemble`) selects the blocks o
   :class:`hid.simulation.transfer_engine.ModalLoop`.
 
 The step's arithmetic is the one of the kernels it replaced, term by term and in the same
-order, so the results are theirs bit for bit (tests/simulation/test_loop_golden.py): the
-order is part of the result (:mod:`hid.simulation.modal_step`). What the engine shares is
-the loop over the steps, the recorded histories ``Z`` and the divergence check.
+order, so the results are theirs bit for bit (tests/simulation/test_loop_golden.py,
+benchmarks/compare_loop_outputs.py): the order is part of the result
+(:mod:`hid.simulation.modal_step`). What the two steps share is the engine's entry and its
+contract (steps from a state updated in place, the recorded histories ``Z``, the step of
+divergence returned); each keeps its own compiled loop over the samples. The blocks are
+not yet composable across the two steps (an electromagnetic actuator with a modal
+designed controller, converters in the flat-state step): each step's blocks are fixed.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ from hid.simulation.em_step import (
     _rk4,
     _store_plant,
 )
-from hid.simulation.modal_step import _modal_sample
+from hid.simulation.modal_step import run_modal
 
 
 @njit(cache=True)
@@ -79,22 +83,11 @@ def _run_flat(n0, n1, limit, check, keep, Z, em):
     return -1
 
 
-@njit(cache=True)
-def _run_modal(n0, n1, limit, every, Z, tr):
-    zr, zi, hist, lr, li, cx, Wm, offs, dgain, ff, xag, nx, nf, m, fpar, conv, cpar = tr
-    for k in range(n0, n1):
-        xm = _modal_sample(k, zr, zi, hist, lr, li, cx, Wm, offs, dgain, ff, xag, nx, nf, m,
-                           fpar, conv, cpar, Z)
-        if (k + 1) % every == 0 or k == n1 - 1:
-            if not (-limit < xm < limit):
-                return k
-    return -1
-
-
-@njit(cache=True)
-def kernel(modal, n0, n1, limit, every, check, keep, Z, em, tr):
-    """Steps n0..n1-1 of the loop; the recorded values of step k go to ``Z``. Returns
-    the first step at which the loop diverged, -1 when none.
+def kernel(tr: tuple, em: tuple, modal: bool, n0: int, n1: int, limit: float, every: int,
+           check: np.ndarray, keep: np.ndarray, Z: np.ndarray) -> int:
+    """Steps n0..n1-1 of the loop (the modal step: the whole record of its inputs); the
+    recorded values of step k go to ``Z``. Returns the first step at which the loop
+    diverged, -1 when none.
 
     ``modal`` selects the step (module doc): the flat state's (``em``: the state z of
     shape (1, size), the step inputs W, Kp per step, then the stacked arguments; Z[k]
@@ -104,9 +97,13 @@ def kernel(modal, n0, n1, limit, every, check, keep, Z, em, tr):
     gets xm~, fe~, fe_in, d, u~; diverged when |xm| reaches ``limit`` or is not finite,
     checked every ``every`` samples and at the last). The other tuple is a placeholder
     of the same types (:func:`no_modal`, :func:`no_flat`).
+
+    The selection is made here, before the compiled loops: the same selection inside one
+    compiled function ran the modal loop 2.4x slower once loaded from numba's disk cache
+    (measured on the vRTHS case 1 loop; freshly compiled it was as fast).
     """
     if modal:
-        return _run_modal(n0, n1, limit, every, Z, tr)
+        return run_modal(tr, limit, every, Z)
     return _run_flat(n0, n1, limit, check, keep, Z, em)
 
 

@@ -1,5 +1,5 @@
-"""One sample of the transfer-system loop on its modal state (numba), the modal step of
-the one compiled engine :mod:`hid.simulation.loop_kernel`.
+"""The modal step of the one compiled engine :mod:`hid.simulation.loop_kernel`: samples of
+the transfer-system loop on its modal state (numba).
 
 The arithmetic is that of the generated modal loop it replaced (issue 20), term by term
 and in the same order. The order is part of the result: a designed controller's
@@ -55,42 +55,51 @@ def _advance(lo, hi, u, zr, zi, lr, li, cx):
             zr[s] = lr[s] * zr[s] + u
 
 
-@njit(cache=True, inline="always")
-def _modal_sample(k, zr, zi, hist, lr, li, cx, W, offs, dgain, ff, xag, nx, nf, m, fpar,
-                  conv, cpar, Z):
-    """Sample k from the modal state (zr, zi) and the force history ``hist`` (fe~ of the
-    last m + 1 samples, newest first), all updated in place; Z[:, k] gets (xm~, fe~,
-    fe_in, d, u~). Returns the plant's unconverted xm (the divergence check's)."""
+@njit(cache=True)
+def run_modal(tr, limit, every, Z):
+    """The whole record's samples from the modal state (zr, zi) and the force history
+    ``hist`` (fe~ of the last m + 1 samples, newest first), all updated in place; ``Z[:,
+    k]`` gets (xm~, fe~, fe_in, d, u~). Returns the sample at whose end of an ``every``
+    window (or at the last) |xm| reached ``limit`` or was not finite, else -1. (``tr``
+    comes first: with it after ``Z`` the compiled loop ran 2.1x slower, measured on the
+    vRTHS case 1 loop.)"""
+    zr, zi, hist, lr, li, cx, W, offs, dgain, ff, xag, nx, nf, m, fpar, conv, cpar = tr
+    XMM, FEM, FIN, DT, UC = Z[0], Z[1], Z[2], Z[3], Z[4]
     nh = hist.shape[0]
     isx, sx, isf, sf = cpar[0], cpar[1], cpar[2], cpar[3]
     hi, qi, q = cpar[4], cpar[5], cpar[6]
     sat, qua = cpar[7] != 0.0, cpar[8] != 0.0
     a0, a1, late = fpar[0], fpar[1], fpar[2] != 0.0
-    xm = _out(0.0, offs[_PLANT], offs[_PLANT + 1], 0, zr, zi, cx, W)
-    xmm = xm + nx[k]
-    fem = _out(0.0, offs[_PLANT], offs[_PLANT + 1], 1, zr, zi, cx, W) + nf[k]
-    if conv:
-        xmm = _convert(xmm, isx, sx, hi, qi, q, sat, qua)
-        fem = _convert(fem, isf, sf, hi, qi, q, sat, qua)
-    d = _out(xag[k], offs[_NUM], offs[_NUM + 1], 0, zr, zi, cx, W)
-    r = _out(dgain[0] * d, offs[_PRE], offs[_PRE + 1], 0, zr, zi, cx, W)
-    e = r - xmm
-    u = _out(dgain[1] * e, offs[_FB], offs[_FB + 1], 0, zr, zi, cx, W)
-    if ff:
-        u = _out(u + dgain[2] * r, offs[_FF], offs[_FF + 1], 0, zr, zi, cx, W)
-    if conv:
-        u = _convert(u, isx, sx, hi, qi, q, sat, qua)
-    _advance(offs[_PRE], offs[_PRE + 1], d, zr, zi, lr, li, cx)
-    _advance(offs[_FB], offs[_FB + 1], e, zr, zi, lr, li, cx)
-    _advance(offs[_FF], offs[_FF + 1], r, zr, zi, lr, li, cx)
-    _advance(offs[_PLANT], offs[_PLANT + 1], u, zr, zi, lr, li, cx)
-    for j in range(nh - 1, 0, -1):
-        hist[j] = hist[j - 1]
-    hist[0] = fem                              # fe~_k, fe~_(k-1), ...
-    fin = a0 * hist[m]
-    if late:
-        fin = fin + a1 * hist[m + 1]
-    _advance(offs[_NUM], offs[_NUM + 1], fin, zr, zi, lr, li, cx)
-    Z[0, k], Z[1, k], Z[2, k], Z[3, k] = xmm, fem, a0 * hist[m] + a1 * hist[m + 1], d
-    Z[4, k] = u
-    return xm
+    n = xag.shape[0]
+    for k in range(n):
+        xm = _out(0.0, offs[_PLANT], offs[_PLANT + 1], 0, zr, zi, cx, W)
+        xmm = xm + nx[k]
+        fem = _out(0.0, offs[_PLANT], offs[_PLANT + 1], 1, zr, zi, cx, W) + nf[k]
+        if conv:
+            xmm = _convert(xmm, isx, sx, hi, qi, q, sat, qua)
+            fem = _convert(fem, isf, sf, hi, qi, q, sat, qua)
+        d = _out(xag[k], offs[_NUM], offs[_NUM + 1], 0, zr, zi, cx, W)
+        r = _out(dgain[0] * d, offs[_PRE], offs[_PRE + 1], 0, zr, zi, cx, W)
+        e = r - xmm
+        u = _out(dgain[1] * e, offs[_FB], offs[_FB + 1], 0, zr, zi, cx, W)
+        if ff:
+            u = _out(u + dgain[2] * r, offs[_FF], offs[_FF + 1], 0, zr, zi, cx, W)
+        if conv:
+            u = _convert(u, isx, sx, hi, qi, q, sat, qua)
+        _advance(offs[_PRE], offs[_PRE + 1], d, zr, zi, lr, li, cx)
+        _advance(offs[_FB], offs[_FB + 1], e, zr, zi, lr, li, cx)
+        _advance(offs[_FF], offs[_FF + 1], r, zr, zi, lr, li, cx)
+        _advance(offs[_PLANT], offs[_PLANT + 1], u, zr, zi, lr, li, cx)
+        for j in range(nh - 1, 0, -1):
+            hist[j] = hist[j - 1]
+        hist[0] = fem                              # fe~_k, fe~_(k-1), ...
+        fin = a0 * hist[m]
+        if late:
+            fin = fin + a1 * hist[m + 1]
+        _advance(offs[_NUM], offs[_NUM + 1], fin, zr, zi, lr, li, cx)
+        XMM[k], FEM[k], DT[k], UC[k] = xmm, fem, d, u
+        FIN[k] = a0 * hist[m] + a1 * hist[m + 1]
+        if (k + 1) % every == 0 or k == n - 1:
+            if not (-limit < xm < limit):
+                return k
+    return -1

@@ -130,8 +130,8 @@ def run_loop(s: LoopSetup, xag1: np.ndarray, noise_x: np.ndarray | None = None,
     tr = (zr, zi, hist, f.lr, f.li, f.cx, f.W, f.offs, f.dgain, f.ff, xag1, nx, nf, f.m,
           f.fpar, f.conv, f.cpar)
     with np.errstate(all="ignore"):
-        stop = int(kernel(True, 0, n, DIVERGED, CHECK_EVERY, _NO_INDEX, _NO_INDEX, Z,
-                          no_flat(), tr))
+        stop = int(kernel(tr, no_flat(), True, 0, n, DIVERGED, CHECK_EVERY, _NO_INDEX,
+                          _NO_INDEX, Z))
     stop = n if stop < 0 else stop
     Z[:, stop:] = np.nan
     return LoopResult(*Z, stop)
