@@ -274,8 +274,10 @@ functions (hid.simulation.em_step) that the single run and the batch share:
 em_kernel_stiffening (RK4 with the stiffening specimen) and em_kernel_spring_umax_kp (the
 exact plant, a coil-voltage limit and a time-varying Kp) time run_compiled alone (300 000
 steps), mc_batch_stiffening one Monte-Carlo batch of 32 draws (run_batch, 30 s of El
-Centro each), em_stiffening the whole simulate. At a load of 8 to 11 on two cores the
-ratios scatter by several per cent from run to run.
+Centro each), em_stiffening the whole simulate. On branch issue-kernel-wip the two
+compiled steps also run under one entry (hid.simulation.loop_kernel; compiled_kernel.py
+and transfer_kernel.py deleted): vrths_case1, vrths_batch24 and transfer_sample run its
+modal step. The ratios scatter by a few per cent from run to run on the shared cores.
 """
     (OUT / "loop.md").write_text(md)
     return md
