@@ -9,14 +9,16 @@ memory), each speed as a ratio against a baseline run in the same script.
 2. Draws/s of ``design --monte-carlo`` and ``simulate --monte-carlo`` (El Centro, spring
    and stiffening specimen), in process; the time 10^4 stiffening rehearsals take.
 3. Scaling from 1 to 2 local Dask workers (LocalCluster, processes) on the stiffening
-   rehearsals, cluster start-up excluded.
+   rehearsals, cluster start-up excluded (``--scaling``: this section only, merged).
 4. Peak memory (max RSS) of a ``design --monte-carlo`` process at N = 10^3 and 10^5.
 5. Batches of draws as one compiled call (hid.simulation.batch_kernel) against the
    per-draw path on the same draws, and one real run of 10^4 stiffening rehearsals
    (``--batch``: this section only, merged into the last results; ``--no-1e4`` keeps the
    last real run).
-6. The Monte-Carlo linear fast path (hid.simulation.lti_peaks) against the bare numba
-   loop (``--lti``: this section only, merged; ``--steps``: sections 1 and 6, merged).
+6. The Monte-Carlo linear fast path (hid.simulation.lti_peaks) on a chunk of draws
+   (SIMD across draws, hid.simulation.lti_lanes; the per-draw kernel on the same draws)
+   and on one draw, against the bare numba loop (``--lti``: this section only, merged;
+   ``--steps``: sections 1 and 6, merged).
 
 Writes benchmarks/results/monte_carlo.json and monte_carlo.md. BLAS pinned to one
 thread. Runtime: several minutes (the N = 10^5 memory run dominates).
@@ -38,6 +40,7 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from monte_carlo_tables import markdown as _markdown  # noqa: E402
 from numba import njit  # noqa: E402
 
 from hid.models.electromagnetic import EMActuator  # noqa: E402
@@ -188,7 +191,7 @@ def bench_scaling() -> dict:
                 run={"scale": SCALE_STIFF})
     dist = distribution(ps)
     case = _case(ps, dist, simulate(ps, **args), args)
-    n, chunk = 64, 4
+    n, chunk = 512, 16      # 32 chunks: long enough that start-up and scheduling are small
     out = {}
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -287,39 +290,103 @@ def bench_batch(full: bool = True) -> dict:
     return out
 
 
-def bench_lti_peaks(steps: int = 1_000_000, repeat: int = 3) -> dict:
+def _linear_chunk(steps: int):
+    """One chunk (MC.CHUNK draws) of the linear Experiment 3 loop as ``simulate
+    --monte-carlo`` draws it, over ``steps`` of El Centro (repeated)."""
+    from hid.design.draws import distribution, with_values
+    from hid.simulation import monte_carlo as MC
+    from hid.simulation.simulate import simulate
+
+    ps, args = _uncertain(), dict(structure=STRUCTURE, specimen="spring", gains=GAINS, run={})
+    dist = distribution(ps)
+    case = MC._case(ps, dist, simulate(ps, **args), args)
+    rows = dist.sample(MC.CHUNK, np.random.default_rng(7))
+    loops = [MC.draw_loop(case, with_values(ps, dist.names, r))
+             for r in rows[dist.valid(rows, ps.actuator)]]
+    ag = _ag(steps)
+    return [(A, B, z0 * ag[0]) for A, B, z0 in (lp.lti() for lp in loops)], loops[0], ag
+
+
+def _times(fn) -> np.ndarray:
+    """(wall-clock, CPU) seconds of one call (the machine is shared: both)."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return np.array([time.perf_counter() - t0, time.process_time() - c0])
+
+
+def bench_lti_peaks(steps: int = 1_000_000, batch_steps: int = 200_000,
+                    repeat: int = 5) -> dict:
     """The Monte-Carlo linear fast path (hid.simulation.lti_peaks: the core states only,
-    the reported peaks read as rows, no histories) against the bare numba loop of the
-    full state size, best of ``repeat`` each, interleaved; run_lti (records every
-    history) once beside them."""
+    the reported peaks read as rows, no histories) on one chunk of draws (SIMD across
+    the draws, and the per-draw kernel on the same draws) and on one draw, against the
+    bare numba loop of the full state size: best of ``repeat`` each (wall and CPU time),
+    interleaved; run_lti (one draw, records every history) once beside them. Steps of
+    a batch are draw-steps."""
     from hid.simulation.lti_peaks import run_peaks
 
-    loop = _loop()
-    A, B, z0 = loop.lti()
-    L, n = loop.lay, A.shape[0]
-    ag = _ag(steps)
-    W = loop.inputs(ag)
+    systems, loop, ag = _linear_chunk(batch_steps)
+    L, n, D = loop.lay, systems[0][0].shape[0], len(systems)
     check, keep = _check(loop)
     u = np.arange(L.sl["u"].start, L.sl["u"].stop)
     args = (10.0, u, L.idx("F"), L.idx("r"), L.idx("x"))
-    out = {"load_before": os.getloadavg()[0], "state_size": n, "steps": steps}
-    run_peaks([(A, B, z0 * ag[0])], W[:10], *args)
-    b0 = B[:, 0].copy()
-    w0 = W[:, 0].copy()
-    bare_loop(A, b0, w0[:10], np.zeros(n))
-    t_bare = t_peaks = np.inf
-    for _ in range(repeat):
-        t_bare = min(t_bare, _rate(lambda: bare_loop(A, b0, w0, np.zeros(n)), steps)[0])
-        t_peaks = min(t_peaks, _rate(lambda: run_peaks([(A, B, z0 * ag[0])], W, *args),
-                                     steps)[0])
-    t_lti = _rate(lambda: run_lti(A, B, z0 * ag[0], W, 10.0, check, keep), steps)[0]
-    r_bare = steps / t_bare
-    for name, t in (("bare numba loop", t_bare), ("lti_peaks (Monte-Carlo linear path)",
-                                                  t_peaks), ("run_lti (records histories)",
-                                                             t_lti)):
-        out[name] = {"time_s": t, "steps_per_s": steps / t, "ratio_to_bare": steps / t / r_bare}
+    W1, Wb = loop.inputs(_ag(steps)), loop.inputs(ag)
+    stop = run_peaks(systems, Wb, *args)[2]
+    A, B, z0 = systems[int(np.argmax(stop < 0))]       # a draw that runs to the end
+    b0, w0 = B[:, 0].copy(), W1[:, 0].copy()
+    out = {"load_before": os.getloadavg()[0], "state_size": n, "steps": steps,
+           "draws": D, "batch_steps": batch_steps, "draws_diverged": int((stop >= 0).sum())}
+    cases = {"bare numba loop (one draw)": (lambda: bare_loop(A, b0, w0, np.zeros(n)), steps),
+             f"lti_peaks, {D} draws, SIMD across draws": (
+                 lambda: run_peaks(systems, Wb, *args, lanes=True), D * batch_steps),
+             f"lti_peaks, the same {D} draws one after another": (
+                 lambda: run_peaks(systems, Wb, *args, lanes=False), D * batch_steps),
+             "lti_peaks, one draw": (lambda: run_peaks([(A, B, z0)], W1, *args), steps),
+             "run_lti, one draw (records histories)": (
+                 lambda: run_lti(A, B, z0, W1, 10.0, check, keep), steps)}
+    _ = bare_loop(A, b0, w0[:10], np.zeros(n)), run_peaks(systems[:1], Wb[:9], *args)  # compile
+    best = {name: np.full(2, np.inf) for name in cases}
+    for i in range(repeat):                  # interleaved: the load varies
+        for name, (fn, _) in cases.items():
+            if i == 0 or not name.startswith("run_lti"):
+                best[name] = np.minimum(best[name], _times(fn))
+    bare = steps / best["bare numba loop (one draw)"]
+    for name, (_, k) in cases.items():
+        rate = k / best[name]
+        out[name] = {"steps": k, "time_s": best[name][0], "cpu_s": best[name][1],
+                     "steps_per_s": rate[0], "steps_per_cpu_s": rate[1],
+                     "ratio_to_bare": rate[0] / bare[0], "ratio_to_bare_cpu": rate[1] / bare[1]}
+    one, many = (run_peaks(systems, Wb, *args, lanes=x) for x in (False, True))
+    out["max_rel_difference_simd_vs_per_draw"] = float(max(
+        np.max(np.abs(a - b) / np.abs(a)) for a, b in zip(one[:2], many[:2], strict=True)))
+    out["same_divergence_steps"] = bool(np.array_equal(one[2], many[2]))
     out["load_after"] = os.getloadavg()[0]
     return out
+
+
+def _batch_section() -> dict:
+    old = json.loads((OUT / "monte_carlo.json").read_text()).get("batch", {})
+    new = bench_batch("--no-1e4" not in sys.argv)
+    key = "simulate --monte-carlo 10000 (default scheduler)"
+    if key in old and key not in new:                  # the last real 1e4 run, kept
+        new[key] = old[key] | {"load_during": [old["load_before"], old["load_after"]]}
+    return new
+
+
+def _scaling_section() -> dict:
+    load0 = os.getloadavg()[0]
+    return bench_scaling() | {"load_average": [load0, os.getloadavg()[0]]}
+
+
+#: one section rerun on its own and merged into the last results
+SECTIONS = {"--lti": ("lti_peaks", bench_lti_peaks), "--batch": ("batch", _batch_section),
+            "--scaling": ("scaling", _scaling_section)}
+
+
+def _write(res: dict) -> None:
+    OUT.mkdir(exist_ok=True)
+    (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
+    (OUT / "monte_carlo.md").write_text(_markdown(res))
+    print(_markdown(res))
 
 
 def main() -> None:
@@ -328,121 +395,19 @@ def main() -> None:
         load0 = os.getloadavg()[0]
         res["steps"], res["lti_peaks"] = bench_steps(), bench_lti_peaks()
         res["steps"]["load_average"] = [load0, os.getloadavg()[0]]
-        (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
-        (OUT / "monte_carlo.md").write_text(_markdown(res))
-        print(_markdown(res))
-        return
-    if "--lti" in sys.argv:       # only the linear fast-path section, merged
-        res = json.loads((OUT / "monte_carlo.json").read_text())
-        res["lti_peaks"] = bench_lti_peaks()
-        (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
-        (OUT / "monte_carlo.md").write_text(_markdown(res))
-        print(_markdown(res))
-        return
-    if "--batch" in sys.argv:     # only the batch section, merged into the last results
-        res = json.loads((OUT / "monte_carlo.json").read_text())
-        old = res.get("batch", {})
-        res["batch"] = bench_batch("--no-1e4" not in sys.argv)
-        key = "simulate --monte-carlo 10000 (default scheduler)"
-        if key in old and key not in res["batch"]:      # the last real 1e4 run, kept
-            res["batch"][key] = old[key] | {"load_during": [old["load_before"],
-                                                            old["load_after"]]}
-        (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
-        (OUT / "monte_carlo.md").write_text(_markdown(res))
-        print(_markdown(res))
-        return
+        return _write(res)
+    for flag, (key, run) in SECTIONS.items():
+        if flag in sys.argv:
+            res = json.loads((OUT / "monte_carlo.json").read_text())
+            res[key] = run()
+            return _write(res)
     load0 = os.getloadavg()[0]
     res = {"python": sys.version.split()[0], "machine": platform.machine(),
            "cores": os.cpu_count(), "steps": bench_steps(), "draws": bench_draws(),
            "scaling": bench_scaling(), "memory": bench_memory(), "batch": bench_batch(),
            "lti_peaks": bench_lti_peaks()}
     res["load_average"] = [load0, os.getloadavg()[0]]
-    OUT.mkdir(exist_ok=True)
-    (OUT / "monte_carlo.json").write_text(json.dumps(res, indent=2) + "\n")
-    (OUT / "monte_carlo.md").write_text(_markdown(res))
-    print(_markdown(res))
-
-
-def _markdown(res: dict) -> str:
-    s = res["steps"]
-    lines = ["# bench_monte_carlo", "",
-             f"Experiment 3 loop (3-DOF chain + actuator, 2 ms delay, FF_if, K_I = 4028 N/m, "
-             f"CAA, h = 1 ms), state size {s['state_size']}. Baseline: a bare numba loop "
-             "z' = A z + B w of the same state size, run in the same script.", "",
-             "| path | steps | steps/s | ratio to bare numba loop |", "| --- | --- | --- | --- |"]
-    for name, v in s.items():
-        if isinstance(v, dict):
-            lines.append(f"| {name} | {v['steps']} | {v['steps_per_s']:.3g} | "
-                         f"{v.get('ratio_to_bare', 1.0):.3g} |")
-    if "load_average" in s:
-        lines += ["", f"The steps/s table was measured on its own (``--steps``) at load "
-                  f"{s['load_average'][0]:.2f} / {s['load_average'][1]:.2f} (before/after) on "
-                  f"{res.get('cores', 2)} cores."]
-    lines += ["", "| Monte-Carlo (in process, one core) | n | draws/s | 1e4 draws (min) |",
-              "| --- | --- | --- | --- |"]
-    for name, v in res["draws"].items():
-        lines.append(f"| {name} | {v['n']} | {v['draws_per_s']:.3g} | "
-                     f"{v.get('minutes_for_1e4_one_core', 1e4 / v['draws_per_s'] / 60):.3g} |")
-    sc = res["scaling"]
-    lines += ["", f"Dask LocalCluster, stiffening rehearsals: 1 worker "
-              f"{sc['1 worker(s)']['draws_per_s']:.3g} draws/s, 2 workers "
-              f"{sc['2 worker(s)']['draws_per_s']:.3g} draws/s: efficiency "
-              f"{sc['efficiency_1_to_2']:.2f}.", "",
-              "| memory (design --monte-carlo, in process) | max RSS (MB) | time (s) |",
-              "| --- | --- | --- |"]
-    for name, v in res["memory"].items():
-        lines.append(f"| {name} | {v['max_rss_mb']:.0f} | {v['time_s']:.3g} |")
-    lines += _batch_lines(res.get("batch")) + _lti_lines(res.get("lti_peaks"))
-    la = res["load_average"]
-    lines += ["", f"Load average before/after the full run (the sections without their "
-              f"own): {la[0]:.2f} / {la[1]:.2f} on {res['cores']} "
-              "cores, shared with up to 8 other agents' jobs: absolute speeds are low and "
-              "noisy, and the 1 -> 2 worker efficiency is bounded by the cores the other "
-              "jobs leave; the ratios to the baseline run alongside are the figures to "
-              "compare. BLAS pinned to one thread.", ""]
-    return "\n".join(lines)
-
-
-def _lti_lines(b: dict | None) -> list[str]:
-    if not b:
-        return []
-    lines = ["", f"Linear fast path of the Monte-Carlo draws ({b['state_size']}-state "
-             f"Experiment 3 loop, {b['steps']} steps, best of 3; load average "
-             f"{b['load_before']:.2f} before, {b['load_after']:.2f} after):", "",
-             "| path | steps/s | ratio to bare numba loop |", "| --- | --- | --- |"]
-    for name, v in b.items():
-        if isinstance(v, dict):
-            lines.append(f"| {name} | {v['steps_per_s']:.3g} | {v['ratio_to_bare']:.3g} |")
-    return lines
-
-
-def _load_during(full: dict, b: dict) -> list[float]:
-    """The load average around the real 1e4 run: its own, else its section's."""
-    return full.get("load_during", [b["load_before"], b["load_after"]])
-
-
-def _batch_lines(b: dict | None) -> list[str]:
-    if not b:
-        return []
-    lines = ["", f"Batches of draws as one compiled call (stiffening specimen, El Centro x "
-             f"{SCALE_STIFF}, {b['steps_per_run']} steps per run; the same chunk of draws "
-             "both ways, interleaved, best of 3; in process, one core; "
-             f"load average {b['load_before']:.2f} before, {b['load_after']:.2f} after):", "",
-             "| path | n | draws/s | 1e4 draws (min, one core) | ratio to per-draw |",
-             "| --- | --- | --- | --- | --- |"]
-    for name in ("per-draw path", "batch (one compiled call per chunk)"):
-        v = b[name]
-        lines.append(f"| {name} | {v['n']} | {v['draws_per_s']:.3g} | "
-                     f"{v['minutes_for_1e4_one_core']:.3g} | {v.get('ratio_to_per_draw', 1):.3g} |")
-    full = b.get("simulate --monte-carlo 10000 (default scheduler)")
-    if full:
-        lines += ["", f"One real run of simulate --monte-carlo 10000 (stiffening, default "
-                  f"scheduler: {full['where']}): {full['minutes']:.3g} min "
-                  f"({full['draws_per_s']:.3g} draws/s), P(unstable) = "
-                  f"{full['p_unstable']:.4g}; load average "
-                  f"{'/'.join(f'{x:.1f}' for x in _load_during(full, b))}"
-                  " (before/after its benchmark section)."]
-    return lines
+    _write(res)
 
 
 if __name__ == "__main__":

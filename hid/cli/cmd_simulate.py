@@ -18,6 +18,7 @@ from hid.cli.common import (
     progress_bar,
     warn,
 )
+from hid.cli.tracking_line import tracking_line as _tracking_line
 from hid.errors import COMMAND_FLAGS, HidError
 
 NAME = "simulate"
@@ -38,7 +39,9 @@ EPILOG = ("Example: hid simulate params.toml --design design.toml --set "
           "fields transfer.system and transfer.controller) instead of the parameter file: "
           "hid simulate hid/datasets/examples/vrths_case1.toml -o run.mcap (the vRTHS "
           "benchmark's case 1, at 4096 Hz with its lab: converters, sensor noise, "
-          "one-sample force delay; prints J1-J3). --write-plan PLAN.toml saves the plan a "
+          "one-sample force delay; prints J1-J3). --set controller.amplifier=current runs "
+          "a tracking test in current mode (--kp is then Kp_c, stimulus units per m; no -o). "
+          "--write-plan PLAN.toml saves the plan a "
           "command line implies and does not run it; hid simulate PLAN.toml -o run.mcap "
           "then runs it bit for bit. The run file records its plan: hid simulate run.mcap "
           "--replay -o again.mcap reruns it exactly.")
@@ -86,7 +89,8 @@ def command(
                                   "actuator alone: square:a=0.001,f=0.25,T=8, sine:..., "
                                   "chirp:a=...,f=1-50,T=20 (a in m) or a recording file."),
     scale: float = typer.Option(None, "--scale", help="Scale factor on the ground motion."),
-    kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V per m."),
+    kp: float = typer.Option(None, "--kp", help="Proportional gain, coil V per m "
+                         "(current mode: Kp_c, stimulus units per m)."),
     seed: int = typer.Option(None, "--seed", min=0, help="Seed of the noise and the draws."),
     duration: float = typer.Option(None, "--duration", help="Simulate only this long (s)."),
     sets: list[str] = typer.Option(None, "--set", help="KEY=VALUE: set one plan field, e.g. "
@@ -110,6 +114,10 @@ def command(
         out = the_plan.write(write_plan, force)
         err(f"wrote {out} (not run; run it with: hid simulate {out} -o run.mcap)")
         return
+    if the_plan["controller.amplifier"] == "current":
+        from hid.cli.simulate_current import run
+
+        return run(the_plan, output, csv, json_out)
     if output is None:
         raise HidError("give the run file to write: -o run.mcap (or --write-plan PLAN.toml "
                        "to save the plan without running it)")
@@ -187,20 +195,6 @@ def _run_lines(res, plan) -> list[str]:
             f"{tr['rms_error']:.3g} m, peak {tr['peak_error']:.3g} m, delay "
             f"{tr['delay'] * 1e3:.2f} ms; energy error {s['energy_error']:.3g} J"
             f"{'; LIMIT passed' if s['limits_exceeded'] else ''}")]
-
-
-def _tracking_line(s: dict) -> str:
-    """One line of a tracking run: verdict, step metrics, delay, error, LIMIT."""
-    tr, fmt = s["tracking"], (lambda v, k=1.0: "-" if v is None else f"{v * k:.4g}")
-    pe = s.get("prediction_error")
-    return (f"{'stable' if s['stable'] else 'UNSTABLE'} tracking; overshoot "
-            f"{fmt(tr['overshoot_pct'])} %, steady-state ratio {fmt(tr['steady_state_ratio'])}"
-            f", rise {fmt(tr['rise_time_s'], 1e3)} ms, settling {fmt(tr['settling_time_s'])} s, "
-            f"delay {fmt(tr['delay_s'], 1e3)} ms, NRMS error {fmt(tr['nrms_error_pct'])} %"
-            + (f"; vs measured: rms {fmt(pe['rms_m'], 1e3)} mm ({fmt(pe['nrms_pct'])} %)"
-               if pe else "")
-            + ("; LIMIT: " + ", ".join(e["quantity"] for e in s["limits_exceeded"])
-               if s["limits_exceeded"] else ""))
 
 
 def _mc_text(mc) -> str:

@@ -66,7 +66,7 @@ def render_figures(doc: Document, jobs: int | None = None,
     of processes used."""
     from hid.reports.plots import block_png
 
-    todo = [b for b in doc.figures if b.png is None]
+    todo = [b for b in doc.figures if b.png is None and b.pending is None]
     say = progress or (lambda done, total: None)
     n = min(_check_jobs(jobs), len(todo))
     if n <= 1 or "fork" not in mp.get_all_start_methods():
@@ -89,6 +89,15 @@ def _draw(index: int) -> tuple[int, bytes]:
     return index, png_bytes(_BLOCKS[index].figure)
 
 
+def _draw_with_pixels(index: int) -> tuple[int, bytes, object]:
+    """:func:`_draw`, and the PNG decoded for the PDF (the drawing process decodes it, not
+    the one that writes the PDF)."""
+    from hid.reports.plots import png_pixels
+
+    _, png = _draw(index)
+    return index, png, png_pixels(png)
+
+
 def _draw_forked(todo: list[FigureBlock], n: int, say: FigureProgress) -> None:
     global _BLOCKS
     _BLOCKS = todo
@@ -105,3 +114,73 @@ def _draw_forked(todo: list[FigureBlock], n: int, say: FigureProgress) -> None:
     finally:
         pool.join()
         _BLOCKS = []
+
+
+def draw_in_background(blocks: list[FigureBlock], jobs: int | None = None) -> int:
+    """Start drawing ``blocks`` in one forked process while this one computes on.
+
+    Each block's PNG is waited for where it is first needed
+    (:func:`hid.reports.plots.block_png`: the same bytes as drawn here); a block already
+    drawn is left alone. With one job (``jobs`` or :data:`JOBS_ENV`) or without ``fork``
+    nothing starts, and the figures are drawn where needed. Returns the number of figures
+    handed over. :meth:`Document.close <hid.reports.document.Document.close>` stops a
+    drawing not waited for.
+    """
+    todo = [b for b in blocks if b.png is None and b.pending is None]
+    if not todo or _check_jobs(jobs) <= 1 or "fork" not in mp.get_all_start_methods():
+        return 0
+    drawing = _Background(todo)
+    for i, block in enumerate(todo):
+        block.pending = _Pending(drawing, i, block)
+    return len(todo)
+
+
+class _Background:
+    """One forked worker drawing a list of figures in order."""
+
+    def __init__(self, todo: list[FigureBlock]) -> None:
+        global _BLOCKS
+        _BLOCKS = todo                 # the worker forks here, with the figures as they are
+        try:
+            self.pool = mp.get_context("fork").Pool(1, initializer=_worker_init)
+        finally:
+            _BLOCKS = []
+        self.results = self.pool.imap(_draw_with_pixels, range(len(todo)))
+        self.pngs: dict[int, tuple[bytes, object]] = {}
+        self.left = len(todo)
+
+    def png(self, index: int) -> tuple[bytes, object]:
+        """Figure ``index``'s PNG and its decoded pixels (waiting for them)."""
+        while index not in self.pngs:
+            try:
+                i, png, pixels = next(self.results)
+            except BaseException:
+                self.close()
+                raise
+            self.pngs[i] = png, pixels
+        self.left -= 1
+        if not self.left:
+            self.pool.close()
+            self.pool.join()
+        return self.pngs.pop(index)
+
+    def close(self) -> None:
+        if self.left:
+            self.left = 0
+            self.pool.terminate()
+            self.pool.join()
+
+
+class _Pending:
+    """The PNG of figure ``index`` of a background drawing, waited for when called (its
+    decoded pixels go to the block's ``pixels``)."""
+
+    def __init__(self, drawing: _Background, index: int, block: FigureBlock) -> None:
+        self.drawing, self.index, self.block = drawing, index, block
+
+    def __call__(self) -> bytes:
+        png, self.block.pixels = self.drawing.png(self.index)
+        return png
+
+    def close(self) -> None:
+        self.drawing.close()
