@@ -1,8 +1,9 @@
 """The one stepping engine of the hybrid loop: every single run, the electromagnetic loop's
-and the transfer-system loop's, is a call of :func:`kernel`, which runs one of two compiled
-steps (numba; compiled once, cached on disk).
+and the transfer-system loop's, is a call of :func:`kernel`, one compiled function (numba;
+compiled once, cached on disk) with one loop over the samples.
 
-The loop description (:func:`hid.simulation.loop.assemble`) selects the step:
+The loop description (:func:`hid.simulation.loop.assemble`) selects the step that the loop
+takes at every sample:
 
 * the flat-state step (``modal`` False): a substructure with a Newmark-family integrator
   (predictor, corrector with the force of the same step), extrapolation, the coil-voltage
@@ -14,17 +15,28 @@ The loop description (:func:`hid.simulation.loop.assemble`) selects the step:
 * the modal step (``modal`` True): a substructure integrated by RK4, the pre-compensator,
   a designed controller (feedback, feedforward), a state-space transfer system with the
   specimen inside, converters (saturation, quantisation), noise and the force fed back
-  ``m + alpha`` samples late: :mod:`hid.simulation.modal_step`, on the arrays of
+  ``m + alpha`` samples late: :func:`hid.simulation.modal_step.sample`, on the arrays of
   :class:`hid.simulation.transfer_engine.ModalLoop`.
 
-The step's arithmetic is the one of the kernels it replaced, term by term and in the same
-order, so the results are theirs bit for bit (tests/simulation/test_loop_golden.py,
+The loop over the samples, the recorded histories ``Z`` and the divergence check (at the
+end of every ``every`` samples and at the last; the step's own test of its state) are
+shared. The step's arithmetic is the one of the kernels it replaced, term by term and in
+the same order, so the results are theirs bit for bit (tests/simulation/test_loop_golden.py,
 benchmarks/compare_loop_outputs.py): the order is part of the result
-(:mod:`hid.simulation.modal_step`). What the two steps share is the engine's entry and its
-contract (steps from a state updated in place, the recorded histories ``Z``, the step of
-divergence returned); each keeps its own compiled loop over the samples. The blocks are
-not yet composable across the two steps (an electromagnetic actuator with a modal
-designed controller, converters in the flat-state step): each step's blocks are fixed.
+(:mod:`hid.simulation.modal_step`). The blocks are not yet composable across the two steps
+(an electromagnetic actuator with a modal designed controller, converters in the
+flat-state step): each step's blocks are fixed.
+
+Speed. The modal step's block sums are inlined by numba (``inline="always"``) and its loop
+constants read once, before the loop: an earlier single kernel (04083b0) called the block
+sums per sample and read the constants from their arrays in every sample, with numba's
+reference counts of the step's arrays (NRT_incref/NRT_decref) inside the loop, and ran
+the vRTHS case 1 loop (168 674 samples, best of 7 warm calls, CPU) in 48.4 ms freshly
+compiled and 43.1 ms loaded from the disk cache, against 18.7 / 18.9 ms for the two
+separate loops: 2.3-2.6x slower in both, not a cache effect (one signature, the same
+whether compiled or loaded; no NUMBA_* setting anywhere). This kernel: 19.2 ms against
+19.4 ms for the two loops, and the electromagnetic kernel cases 203.5 / 203.8 ms and
+67.4 / 67.7 ms, alternated processes (benchmarks/results/loop.md for the whole runs).
 """
 
 from __future__ import annotations
@@ -44,67 +56,68 @@ from hid.simulation.em_step import (
     _rk4,
     _store_plant,
 )
-from hid.simulation.modal_step import run_modal
+from hid.simulation.modal_step import constants, sample
 
 
 @njit(cache=True)
-def _run_flat(n0, n1, limit, check, keep, Z, em):
-    """The flat-state steps n0..n1-1 (into t_m) of draw 0 (z[0] updated in place)."""
+def kernel(tr, em, modal, n0, n1, limit, every, check, keep, Z):
+    """Steps n0..n1-1 of the loop; the recorded values of step k go to ``Z``. Returns the
+    first step at which the loop diverged, -1 when none.
+
+    ``modal`` selects the step (module doc): the flat state's (``em``: the state z of
+    shape (1, size), the step inputs W, Kp per step, then the stacked arguments; Z[k]
+    gets z[0, keep]; diverged when a ``check`` state passes ``limit`` or is not finite)
+    or the modal one (``tr``: the modal state, force history and
+    :class:`~hid.simulation.transfer_engine.ModalLoop`'s arrays with the inputs; Z[:, k]
+    gets xm~, fe~, fe_in, d, u~; diverged when |xm| reaches ``limit`` or is not finite).
+    Divergence is checked at the end of every ``every`` steps and at the last. The other
+    tuple is a placeholder of the same types (:func:`no_modal`, :func:`no_flat`).
+    """
     (z, W, kps, P, Cs, Cu, cF, cg, b, wts, p, ideal, linear, ctrl, Phi, G0, G1, A, Bs, BF,
      dpar, code, sp, h, lay, n) = em
-    dl, f, substeps = int(dpar[0, 0]), dpar[0, 1], int(dpar[0, 3])
+    zr, zi, hist, lr, li, cx, Wm, offs, dgain, ff, xag, nx, nf, mm, fpar, conv, cpar = tr
+    o, cv = constants(offs, fpar, cpar) if modal else _NO_CONSTANTS
+    dl, f, substeps, q0 = 0, 0.0, 0, 0
+    if not modal:
+        dl, f, substeps, q0 = int(dpar[0, 0]), dpar[0, 1], int(dpar[0, 3]), lay[_Q]
     s, ut = np.empty((1, 3 * n + 2)), np.empty((1, n))
     z1, full, q = np.zeros_like(z), np.empty((1, dl + 2)), np.empty((1, 3))
-    q0 = lay[_Q]
     for m in range(n0, n1):
-        w = W[m - 1]
-        z1[0, :] = 0.0
-        r1, r_s = _predict(z, 0, P, b, wts, p, lay, n, s, ut)
-        u_c = e_int = e = 0.0
-        if ideal:
-            x1, v1, i1, F1 = _ideal(z, z1, 0, r_s, h, code, sp, lay)
+        if modal:
+            xm = sample(m, zr, zi, hist, lr, li, cx, Wm, o, dgain, ff, xag, nx, nf, mm, cv,
+                        conv, Z)
+            past = not (-limit < xm < limit)
         else:
-            u_c, e_int, e = _command(z, 0, r_s, kps[m], ctrl, dpar, h, lay, full)
-            if linear:
-                F1 = _exact(z, 0, Phi, G0, G1, A, BF, dl, code, sp, lay, full, q)
+            w = W[m - 1]
+            z1[0, :] = 0.0
+            r1, r_s = _predict(z, 0, P, b, wts, p, lay, n, s, ut)
+            u_c = e_int = e = 0.0
+            if ideal:
+                x1, v1, i1, F1 = _ideal(z, z1, 0, r_s, h, code, sp, lay)
             else:
-                q[0, 0], q[0, 1], q[0, 2] = _rk4(0, A, Bs, BF, z[0, q0], z[0, q0 + 1],
-                                                 z[0, q0 + 2], f, h, substeps,
-                                                 full[0, dl + 1], full[0, dl], code, sp)
-                F1 = _force(code, sp[0], q[0, 0], q[0, 1], 0.0)
-            x1, v1, i1 = q[0, 0], q[0, 1], q[0, 2]
-            _store_plant(z1, 0, q, full, dl, lay)
-        _correct(z, z1, 0, w, r1, r_s, x1, v1, i1, F1, u_c, e_int, e, Cs, Cu, cF, cg, ctrl,
-                 p, lay, n, s, ut)
-        for j in range(keep.shape[0]):
-            Z[m, j] = z[0, keep[j]]
-        if _diverged(z, 0, check, limit):
+                u_c, e_int, e = _command(z, 0, r_s, kps[m], ctrl, dpar, h, lay, full)
+                if linear:
+                    F1 = _exact(z, 0, Phi, G0, G1, A, BF, dl, code, sp, lay, full, q)
+                else:
+                    q[0, 0], q[0, 1], q[0, 2] = _rk4(0, A, Bs, BF, z[0, q0], z[0, q0 + 1],
+                                                     z[0, q0 + 2], f, h, substeps,
+                                                     full[0, dl + 1], full[0, dl], code, sp)
+                    F1 = _force(code, sp[0], q[0, 0], q[0, 1], 0.0)
+                x1, v1, i1 = q[0, 0], q[0, 1], q[0, 2]
+                _store_plant(z1, 0, q, full, dl, lay)
+            _correct(z, z1, 0, w, r1, r_s, x1, v1, i1, F1, u_c, e_int, e, Cs, Cu, cF, cg,
+                     ctrl, p, lay, n, s, ut)
+            for j in range(keep.shape[0]):
+                Z[m, j] = z[0, keep[j]]
+            past = _diverged(z, 0, check, limit)
+        if past and ((m + 1) % every == 0 or m == n1 - 1):
             return m
     return -1
 
 
-def kernel(tr: tuple, em: tuple, modal: bool, n0: int, n1: int, limit: float, every: int,
-           check: np.ndarray, keep: np.ndarray, Z: np.ndarray) -> int:
-    """Steps n0..n1-1 of the loop (the modal step: the whole record of its inputs); the
-    recorded values of step k go to ``Z``. Returns the first step at which the loop
-    diverged, -1 when none.
-
-    ``modal`` selects the step (module doc): the flat state's (``em``: the state z of
-    shape (1, size), the step inputs W, Kp per step, then the stacked arguments; Z[k]
-    gets z[0, keep]; diverged when a ``check`` state passes ``limit`` or is not finite,
-    every step) or the modal one (``tr``: the modal state, force history and
-    :class:`~hid.simulation.transfer_engine.ModalLoop`'s arrays with the inputs; Z[:, k]
-    gets xm~, fe~, fe_in, d, u~; diverged when |xm| reaches ``limit`` or is not finite,
-    checked every ``every`` samples and at the last). The other tuple is a placeholder
-    of the same types (:func:`no_modal`, :func:`no_flat`).
-
-    The selection is made here, before the compiled loops: the same selection inside one
-    compiled function ran the modal loop 2.4x slower once loaded from numba's disk cache
-    (measured on the vRTHS case 1 loop; freshly compiled it was as fast).
-    """
-    if modal:
-        return run_modal(tr, limit, every, Z)
-    return _run_flat(n0, n1, limit, check, keep, Z, em)
+#: :func:`~hid.simulation.modal_step.constants` of the flat-state step (unused)
+_NO_CONSTANTS = ((0, 0, 0, 0, 0, 0),
+                 (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, False, 0.0, 0.0, False))
 
 
 def no_flat() -> tuple:
