@@ -37,8 +37,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results"
-#: the last commit with the two separate loops
-OLD_COMMIT = "5da34cd"
+#: the last commit with the two separate compiled loops (main before the one engine)
+OLD_COMMIT = "8c41053"
 REPEATS = 5
 
 #: the compiled EM kernel on its own (bench_monte_carlo's Experiment 3 loop, El Centro
@@ -274,11 +274,22 @@ functions (hid.simulation.em_step) that the single run and the batch share:
 em_kernel_stiffening (RK4 with the stiffening specimen) and em_kernel_spring_umax_kp (the
 exact plant, a coil-voltage limit and a time-varying Kp) time run_compiled alone (300 000
 steps), mc_batch_stiffening one Monte-Carlo batch of 32 draws (run_batch, 30 s of El
-Centro each), em_stiffening the whole simulate. On branch issue-kernel-wip the two
-compiled steps also run under one entry (hid.simulation.loop_kernel; compiled_kernel.py
-and transfer_kernel.py deleted): vrths_case1, vrths_batch24 and transfer_sample run its
-modal step. The ratios scatter by a few per cent from run to run on the shared cores.
+Centro each), em_stiffening the whole simulate.
+
+Against 8c41053 (main: the EM loop's compiled kernel, hid.simulation.compiled_kernel, and
+the transfer loop's, hid.simulation.transfer_kernel, two compiled loops in two modules) the
+engine is ONE compiled function, hid.simulation.loop_kernel.kernel, with one loop over the
+samples whose step the loop selects: em_stiffening, em_kernel_*, vrths_case1,
+vrths_batch24 and transfer_sample run it. em_linear and vrths_case1_no_converters (the
+linear fast paths), mc_batch_stiffening (the Monte-Carlo batch kernel, the same step
+functions) and tracking (the tracking loop's own per-step Python loop,
+hid.simulation.tracking.run_tracking) are the same code in both trees, so their ratios are
+the machine's noise. Of each tree's {out["repeats"]} processes all but the old tree's first
+load the compiled functions from numba's disk cache, which is how users run it (freshly
+compiled and cache-loaded, the engine runs equally fast: hid.simulation.loop_kernel's
+docstring). The ratios scatter by a few per cent from run to run on the shared cores.
 """
+    md += "".join(f"\n{note}\n" for note in out.get("notes", []))
     (OUT / "loop.md").write_text(md)
     return md
 
