@@ -1,6 +1,10 @@
-"""The one stepping engine of the hybrid loop: every single run, the electromagnetic loop's
-and the transfer-system loop's, is a call of :func:`kernel`, one compiled function (numba;
-compiled once, cached on disk) with one loop over the samples.
+"""The one stepping engine of the hybrid loop: every per-step single run of the
+electromagnetic loop and every run of the transfer-system loop (its batches too) is a call
+of :func:`kernel`, one compiled function (numba; compiled once, cached on disk) with one
+loop over the samples. The linear fast paths (:mod:`hid.simulation.loop`), the Monte-Carlo
+batch of the electromagnetic loop (:mod:`hid.simulation.batch_kernel`, its own compiled
+loop with the draws in lockstep, on the same step functions) and the tracking test's
+per-step loop (:func:`hid.simulation.tracking.run_tracking`, Python) do not run it.
 
 The loop description (:func:`hid.simulation.loop.assemble`) selects the step that the loop
 takes at every sample:
@@ -36,7 +40,8 @@ compiled and 43.1 ms loaded from the disk cache, against 18.7 / 18.9 ms for the 
 separate loops: 2.3-2.6x slower in both, not a cache effect (one signature, the same
 whether compiled or loaded; no NUMBA_* setting anywhere). This kernel: 19.2 ms against
 19.4 ms for the two loops, and the electromagnetic kernel cases 203.5 / 203.8 ms and
-67.4 / 67.7 ms, alternated processes (benchmarks/results/loop.md for the whole runs).
+67.4 / 67.7 ms, alternated processes; freshly compiled 19.0 ms, loaded from the cache 18.8
+and 18.9 ms, one signature for both steps (benchmarks/results/loop.md for the whole runs).
 """
 
 from __future__ import annotations
