@@ -40,11 +40,11 @@ compiled and 43.1 ms loaded from the disk cache, against 18.7 / 18.9 ms for the 
 separate loops: 2.3-2.6x slower in both, not a cache effect (one signature, the same
 whether compiled or loaded; no NUMBA_* setting anywhere). This kernel: 19.2 ms against
 19.4 ms for the two loops, and the electromagnetic kernel cases 203.5 / 203.8 ms and
-67.4 / 67.7 ms, alternated processes; freshly compiled 19.0 ms, loaded from the cache 18.8
-and 18.9 ms, one signature for both steps (benchmarks/results/loop.md for the whole runs). The order of
-the arguments no longer matters (the tuples after ``Z``: 18.5-18.7 ms against 18.8-19.0
-ms); it did with the per-sample calls (04083b0's loop: 49 ms with the tuple last, 27 ms
-with it first).
+67.4 / 67.7 ms, alternated processes; freshly compiled 19.0 ms, loaded from the cache
+18.8 and 18.9 ms, one signature for both steps (benchmarks/results/loop.md for the whole
+runs). The order of the arguments no longer matters (the tuples after ``Z``: 18.5-18.7 ms
+against 18.8-19.0 ms); it did with the per-sample calls (04083b0's loop: 49 ms with the
+tuple last, 27 ms with it first).
 """
 
 from __future__ import annotations
