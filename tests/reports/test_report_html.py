@@ -4,6 +4,8 @@ import base64
 import html
 import io
 import re
+import shutil
+import subprocess
 from html.parser import HTMLParser
 
 import numpy as np
@@ -159,6 +161,12 @@ def test_pdf_has_the_same_text(fit_files, tmp_path):
     names = [r[0] for b in doc.sections[0].blocks if hasattr(b, "rows") for r in b.rows]
     assert "tau_xi_v" in names and len(doc.figures) == 6
     doc.close()
+    if shutil.which("pdftotext") is None:
+        pytest.skip("pdftotext is not installed: apt-get install poppler-utils")
+    text = subprocess.run(["pdftotext", str(out), "-"], check=True, capture_output=True,
+                          text=True).stdout
+    missing = [n for n in names if n not in text]
+    assert not missing, f"parameter names not in the PDF's text: {missing}"
 
 
 def test_dollar_in_a_channel_name_is_not_mathtext(tmp_path):
