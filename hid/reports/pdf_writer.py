@@ -8,8 +8,9 @@ cross-reference table. Coordinates are points from the top-left corner of the pa
 A PNG is placed without decoding when it can be: the compressed scanlines of an 8-bit,
 non-interlaced RGB or grey PNG are exactly what a PDF image with ``/FlateDecode`` and
 ``/Predictor 15`` holds, so its IDAT chunks are copied as they are. Other PNGs (with an
-alpha channel, a palette, 16 bits, interlaced) are decoded by Pillow and written as 8-bit
-RGB, with their alpha as a soft mask unless every pixel is opaque.
+alpha channel, a palette, 16 bits, interlaced) are decoded by Pillow (or their samples are
+given) and written as 8-bit RGB scanlines, with their alpha as a soft mask unless every
+pixel is opaque.
 """
 
 from __future__ import annotations
@@ -21,10 +22,13 @@ import struct
 import zlib
 from datetime import UTC, datetime
 
+import numpy as np
+
 from hid.reports.pdf_fonts import FONTS, SYMBOL, runs, to_unicode
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-#: compression of the PNGs that must be re-encoded (1: fastest; the figures are plots)
+#: zlib level of the images that must be re-encoded (on the demo's 28 plots level 1 is 3
+#: times faster than 6, for 14 % more bytes)
 REENCODE_LEVEL = 1
 
 
@@ -75,26 +79,31 @@ def _direct(png: bytes) -> tuple[int, int, int, bytes] | None:
     return None
 
 
-def _reencoded(png: bytes) -> tuple[bytes, bytes | None]:
-    """An 8-bit RGB PNG of ``png``'s colours and an 8-bit grey PNG of its alpha (None when
-    every pixel is opaque), by Pillow."""
+def _decoded(png: bytes) -> tuple[np.ndarray, np.ndarray | None]:
+    """``png``'s colours as 8-bit RGB and its alpha (None when every pixel is opaque), by
+    Pillow."""
     from PIL import Image
 
     with Image.open(io.BytesIO(png)) as im:
         im.load()
-        has_alpha = im.mode in ("RGBA", "LA", "PA") or "transparency" in im.info
-        rgba = im.convert("RGBA") if has_alpha else None
-        rgb = (rgba or im).convert("RGB")
-    alpha = rgba.getchannel("A") if rgba is not None else None
-    if alpha is not None and alpha.getextrema() == (255, 255):
-        alpha = None
+        if im.mode in ("RGBA", "LA", "PA") or "transparency" in im.info:
+            rgba = np.asarray(im.convert("RGBA"))
+            alpha = rgba[..., 3]
+            return rgba[..., :3], (None if alpha.min() == 255 else alpha)
+        return np.asarray(im.convert("RGB")), None
 
-    def encode(img) -> bytes:
-        buf = io.BytesIO()
-        img.save(buf, format="PNG", compress_level=REENCODE_LEVEL)
-        return buf.getvalue()
 
-    return encode(rgb), (encode(alpha) if alpha is not None else None)
+def _scanlines(px: np.ndarray) -> tuple[int, int, int, bytes]:
+    """(width, height, colours, data) of 8-bit samples of shape (rows, columns[, colours]):
+    PNG 'Up'-filtered scanlines (one numpy subtraction), compressed."""
+    h, w = px.shape[:2]
+    colours = px.shape[2] if px.ndim == 3 else 1
+    d = np.ascontiguousarray(px, dtype=np.uint8).reshape(h, w * colours)
+    rows = np.empty((h, w * colours + 1), dtype=np.uint8)
+    rows[:, 0] = 2
+    rows[0, 1:] = d[0]
+    np.subtract(d[1:], d[:-1], out=rows[1:, 1:])
+    return w, h, colours, zlib.compress(rows.tobytes(), REENCODE_LEVEL)
 
 
 class PdfFile:
@@ -140,15 +149,21 @@ class PdfFile:
         data = zlib.compress(text.encode("ascii"))
         return self.stream(b"/Filter /FlateDecode", data)
 
-    def image(self, png: bytes) -> tuple[str, int, int]:
-        """Add a PNG image; (its resource name, width and height in pixels)."""
+    def image(self, png: bytes, pixels: np.ndarray | None = None) -> tuple[str, int, int]:
+        """Add a PNG image; (its resource name, width and height in pixels).
+
+        ``pixels``, if given, are the PNG's opaque 8-bit RGB samples (decoded already, by
+        the process that drew it): they spare decoding a PNG that cannot be copied."""
         direct, smask = _direct(png), None
         if direct is None:
-            rgb, alpha = _reencoded(png)
-            direct = _direct(rgb)
+            (w, h, *_), _ = _png_chunks(png)
+            if pixels is not None and pixels.shape == (h, w, 3):
+                rgb, alpha = pixels, None
+            else:
+                rgb, alpha = _decoded(png)
+            direct = _scanlines(rgb)
             if alpha is not None:
-                smask = self._image_object(*_direct(alpha), None)
-        assert direct is not None
+                smask = self._image_object(*_scanlines(alpha), None)
         name = f"Im{len(self.images) + 1}"
         self.images[name] = self._image_object(*direct, smask)
         return name, direct[0], direct[1]

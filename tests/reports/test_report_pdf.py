@@ -1,8 +1,9 @@
 """The PDF read back by poppler (pdftotext, pdfinfo, pdfimages, pdftoppm): the text is
 text and spelled as written (Greek, signs, accents), every heading, cell and figure is
 there, long tables repeat their header on every page, nothing runs off a page, and each
-PNG shows its own colours where the layout put it (RGB copied as is, grey, palette and
-alpha re-encoded, translucent pixels over the white page)."""
+PNG shows its own colours where the layout put it (RGB and grey copied as is, palette and
+alpha re-encoded or placed from their decoded pixels, translucent pixels over the white
+page)."""
 
 import io
 import re
@@ -31,25 +32,29 @@ COLOUR_TOL = 0.04
 MARGIN_TOL = 1.0
 
 
-def _png(mode: str, colour, size=(120, 60)) -> bytes:
+def _png(mode: str, left, right, size=(120, 60)) -> bytes:
+    """A PNG of two halves (the copied or re-encoded scanlines must keep their order)."""
     from PIL import Image
 
     buf = io.BytesIO()
-    im = Image.new("RGBA" if mode == "P" else mode, size, colour)
-    if mode == "RGB":           # two halves: the copied scanlines must keep their order
-        im.paste((30, 30, 200), (size[0] // 2, 0, size[0], size[1]))
+    im = Image.new("RGBA" if mode == "P" else mode, size, left)
+    im.paste(right, (size[0] // 2, 0, size[0], size[1]))
     if mode == "P":
         im = im.convert("RGB").convert("P")
     im.save(buf, format="PNG")
     return buf.getvalue()
 
 
-#: (PIL mode, fill, the colour expected on the page at the figure's left and right)
-IMAGES = {"rgb": ("RGB", (200, 30, 30), (200, 30, 30), (30, 30, 200)),
-          "grey": ("L", 90, (90, 90, 90), (90, 90, 90)),
-          "opaque-rgba": ("RGBA", (20, 160, 40, 255), (20, 160, 40), (20, 160, 40)),
-          "translucent": ("RGBA", (0, 0, 255, 128), (127, 127, 255), (127, 127, 255)),
-          "palette": ("P", (250, 200, 0), (250, 200, 0), (250, 200, 0))}
+#: (PIL mode, left and right fill, the colours expected on the page at left and right)
+IMAGES = {"rgb": ("RGB", (200, 30, 30), (30, 30, 200), (200, 30, 30), (30, 30, 200)),
+          "grey": ("L", 90, 200, (90, 90, 90), (200, 200, 200)),
+          "opaque-rgba": ("RGBA", (20, 160, 40, 255), (160, 20, 40, 255), (20, 160, 40),
+                          (160, 20, 40)),
+          "decoded-rgba": ("RGBA", (90, 10, 140, 255), (10, 90, 140, 255), (90, 10, 140),
+                           (10, 90, 140)),
+          "translucent": ("RGBA", (0, 0, 255, 128), (255, 0, 0, 64), (127, 127, 255),
+                          (255, 191, 191)),
+          "palette": ("P", (250, 200, 0), (0, 120, 120), (250, 200, 0), (0, 120, 120))}
 
 
 def _document(rows: int = 6) -> Document:
@@ -67,10 +72,15 @@ def _document(rows: int = 6) -> Document:
               + [["long", "1", "m", "a long cell " * 30 + "END"]],
               caption="Parameters (µm², −3 dB)", align="lrll")
     fig_sec = doc.section("Figures")
-    for name, (mode, fill, _, _) in IMAGES.items():
+    for name, (mode, left, right, _, _) in IMAGES.items():
         fig_sec.heading(f"image {name}")
         fig_sec.figure(Figure(figsize=(4, 2)), f"caption of {name}", name)
-        fig_sec.blocks[-1].png = _png(mode, fill)
+        block = fig_sec.blocks[-1]
+        block.png = _png(mode, left, right)
+        if name == "decoded-rgba":     # as a background drawing hands it over
+            from hid.reports.plots import png_pixels
+
+            block.pixels = png_pixels(block.png)
     return doc
 
 
@@ -92,7 +102,7 @@ def test_every_heading_cell_and_figure_reads_back(tmp_path):
              "Note: paragraph of kind note", "Warning: paragraph of kind warning",
              "paragraph of kind ok", "Not shown: paragraph of kind skipped",
              "inputs: a.toml, b.mcap", UNICODE, "Parameters (µm², −3 dB)", "p000", "ζ ≤ 0.1",
-             "7.50", "N/m", "END", "Figure 5. caption of palette"]
+             "7.50", "N/m", "END", "Figure 6. caption of palette"]
     words += [f"image {name}" for name in IMAGES]
     for w in words:
         assert _flat(w) in text, f"{w!r} is not in the PDF's text"
@@ -152,7 +162,7 @@ def test_each_png_shows_its_colours_where_the_layout_put_it(tmp_path):
         rows, cols = px.shape[:2]
         x0, y0, w, h = f["box"]
         assert w * PAGE_W == pytest.approx(4 * 72) and h * PAGE_H == pytest.approx(2 * 72)
-        _, _, left, right = IMAGES[f["name"]]
+        *_, left, right = IMAGES[f["name"]]
         for fx, want in ((0.25, left), (0.75, right)):
             y, x = int((y0 + h / 2) * rows), int((x0 + fx * w) * cols)
             got = px[y - 3:y + 4, x - 3:x + 4].reshape(-1, 3).mean(axis=0)
