@@ -189,3 +189,17 @@ def test_a_broken_figure_leaves_no_file(tmp_path):
     with pytest.raises((ValueError, HidError)):
         write_document(doc, tmp_path / "r.pdf")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_rgb_png_is_placed_as_the_same_bytes(tmp_path):
+    """The compressed scanlines of an 8-bit RGB PNG (what the HTML embeds) are copied into
+    the PDF unchanged, and the re-encoded RGBA one is not (it gets its own stream)."""
+    from hid.reports.pdf_writer import _png_chunks
+
+    doc = _document()
+    out = write_document(doc, tmp_path / "r.pdf")
+    raw = out.read_bytes()
+    pngs = {f.name: f.png for f in doc.figures}
+    for name in ("rgb", "grey"):
+        assert _png_chunks(pngs[name])[1] in raw, name
+    assert _png_chunks(pngs["opaque-rgba"])[1] not in raw
