@@ -64,14 +64,14 @@ def legend(ax, **kw) -> None:
 
 
 def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
-    """The figure as PNG bytes (Agg renderer; no display needed); log axes' minor ticks
-    drawn as two artists each (:func:`hid.reports.log_minor.lighten`)."""
+    """The figure as an RGB PNG on white, drawn once (Agg renderer; no display needed:
+    :func:`hid.reports.raster.png_rgb`); log axes' minor ticks drawn as two artists each
+    (:func:`hid.reports.log_minor.lighten`)."""
     from hid.reports.log_minor import lighten
+    from hid.reports.raster import png_rgb
 
     lighten(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, facecolor="white")
-    return buf.getvalue()
+    return png_rgb(fig, dpi)
 
 
 def png_pixels(png: bytes) -> np.ndarray:

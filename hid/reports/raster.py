@@ -1,0 +1,86 @@
+"""A report figure drawn once to an opaque 8-bit RGB PNG.
+
+``Figure.savefig`` draws a figure that has a layout engine twice: once with drawing
+disabled, so that the engine can measure the texts, then for real. The first pass builds,
+styles and measures every tick, label and line as the second does: the demo's 28
+figures took 25.6 s under cProfile drawn so, 14.3 s drawn once. The report's layout
+(:class:`hid.reports.layout.MeasuredLayout`, or constrained layout) needs only a
+renderer to measure texts with, not a drawn figure, so :func:`render_rgb` runs the
+layout engine itself with the Agg renderer at the output resolution and then draws
+once, with the same pixels as ``savefig`` (tests/reports/test_raster.py).
+
+The figures are drawn on white, so the PNG is RGB (no alpha channel: a quarter less to
+compress, and a PDF can embed an RGB PNG as it is), written with zlib level
+:data:`COMPRESS_LEVEL`: the demo's 28 figures encode in half the CPU time of
+matplotlib's RGBA at PIL's default level 6 (0.53 s against 1.04 s) and are 3 % smaller
+(2.85 MB against 2.94 MB).
+
+Mathtext (a log axis' tick labels such as ``10^{2}``) is parsed by pyparsing, about 20 ms
+a string. Matplotlib caches the parses per renderer, and every figure has its own, so
+each figure parsed its labels again; here every figure a process draws shares one parser
+(:data:`MATH`, with a larger cache). Parsing them in the parent before the drawing
+processes fork would not be safe: a parse holds open fonts, see :data:`MATH`.
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import os
+
+import numpy as np
+from matplotlib import cbook
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.mathtext import MathTextParser
+
+#: zlib level of the PNGs (1 fastest .. 9 smallest; PIL's default is 6)
+COMPRESS_LEVEL = 3
+
+
+class _SharedMath(MathTextParser):
+    """Matplotlib's parser with a cache of 1024 parses instead of 50."""
+
+    _parse_cached = functools.lru_cache(1024)(MathTextParser._parse_cached.__wrapped__)
+
+
+#: the one mathtext parser of every Agg renderer :func:`render_rgb` makes (as Agg's own)
+MATH = _SharedMath("path")
+# a parse holds the FT2Font objects of its glyphs, which read the font file through a file
+# descriptor a forked process shares with its parent: as matplotlib does for its font
+# cache, a fork starts with none (reading a font from both sides of a fork garbles glyphs)
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=MATH._parse_cached.cache_clear)
+
+
+def render_rgb(fig, dpi: float) -> np.ndarray:
+    """``fig`` drawn once at ``dpi`` on white: (rows, columns, 3) uint8 pixels.
+
+    The same pixels as ``fig.savefig(..., dpi=dpi, facecolor="white")`` less its alpha
+    channel (opaque: everything is drawn onto the white face)."""
+    old_canvas = fig.canvas
+    canvas = FigureCanvasAgg(fig)          # attaches itself to fig until restored below
+    try:
+        with cbook._setattr_cm(fig, dpi=dpi), fig._cm_set(facecolor="white"):
+            canvas.get_renderer().mathtext_parser = MATH   # the renderer draw() uses
+            engine = fig.get_layout_engine()
+            if engine is not None and fig.axes:   # measured with that renderer
+                try:
+                    engine.execute(fig)
+                except ValueError:         # as Figure.draw: a figure with no room left
+                    pass
+            with fig._cm_set(layout_engine="none"):   # laid out: draw once
+                canvas.draw()
+            rgb = np.ascontiguousarray(np.asarray(canvas.buffer_rgba())[..., :3])
+    finally:
+        fig.set_canvas(old_canvas)
+    return rgb
+
+
+def png_rgb(fig, dpi: float, compress_level: int = COMPRESS_LEVEL) -> bytes:
+    """``fig`` as an RGB PNG drawn once (:func:`render_rgb`)."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(render_rgb(fig, dpi), "RGB").save(buf, format="png",
+                                                       compress_level=compress_level)
+    return buf.getvalue()
