@@ -108,3 +108,21 @@ def test_figures_share_parsed_log_labels_and_a_fork_starts_without_them():
 
 def _cache_size() -> int:
     return MATH._parse_cached.cache_info().currsize
+
+
+def test_figures_share_measured_text_sizes(monkeypatch):
+    from matplotlib.backends.backend_agg import RendererAgg
+
+    png_bytes(_figure())
+    calls = []
+    real = RendererAgg.get_text_width_height_descent
+
+    def measure(self, s, prop, ismath):
+        calls.append(s)
+        return real(self, s, prop, ismath)
+    monkeypatch.setattr(RendererAgg, "get_text_width_height_descent", measure)
+    first = png_bytes(_figure())
+    assert calls == []              # every text of an identical figure measured already
+    png_bytes(_figure(), dpi=PNG_DPI + 1)
+    assert calls                    # another resolution: measured again
+    assert _pixels(first)[1].shape == _savefig_pixels(_figure()).shape
