@@ -30,13 +30,15 @@ DEMO_DT = 1e-3
 FILES = {"session": "session.mcap", "params": "params.toml", "design": "design.toml",
          "run": "run.mcap", "html": "report.html", "pdf": "report.pdf"}
 #: (fraction of the run when the step starts, what it does)
-#: (measured shares of a 25 s run on a loaded 2-core machine: the figures dominate)
+#: (measured on a 2-core machine at load 3.5, figures drawn in the background while the
+#: steps compute: design starts at 0.22-0.25 of the run, simulate 0.45-0.62, the report
+#: 0.53-0.70, the HTML at 0.998: it embeds the figures the PDF waited for)
 STEPS = {"ingest": (0.0, "ingesting the bundled example session"),
          "fit": (0.02, "fitting the actuator parameters"),
-         "design": (0.22, "designing the controller for the bundled specimen"),
-         "simulate": (0.3, "simulating the hybrid test under El Centro 1940"),
-         "report": (0.34, "assembling the report")}
-PDF_AT = 0.88
+         "design": (0.23, "designing the controller for the bundled specimen"),
+         "simulate": (0.5, "simulating the hybrid test under El Centro 1940"),
+         "report": (0.6, "assembling the report")}
+PDF_AT = 0.97
 #: the command each step is equivalent to (shown in the report's overview)
 COMMANDS = {"ingest": "hid ingest {example} -o {session}",
             "fit": "hid fit {session} -o {params}",
