@@ -16,6 +16,7 @@ call :func:`hid.interrupt.check` between figures).
 
 from __future__ import annotations
 
+import gc
 import multiprocessing as mp
 import os
 import signal
@@ -98,10 +99,21 @@ def _draw_with_pixels(index: int) -> tuple[int, bytes, object]:
     return index, png, png_pixels(png)
 
 
+def _fork_pool(n: int):
+    """A pool of ``n`` forked drawing workers that leave the parent's objects alone: with
+    them frozen across the fork (:func:`gc.freeze`), a worker's garbage collections skip
+    every object it inherited (and so copy none of their memory pages)."""
+    gc.freeze()
+    try:
+        return mp.get_context("fork").Pool(n, initializer=_worker_init)
+    finally:
+        gc.unfreeze()       # this process collects them as before
+
+
 def _draw_forked(todo: list[FigureBlock], n: int, say: FigureProgress) -> None:
     global _BLOCKS
     _BLOCKS = todo
-    pool = mp.get_context("fork").Pool(n, initializer=_worker_init)
+    pool = _fork_pool(n)
     try:
         # the slowest figures first would balance better; document order is as good here
         for done, (i, png) in enumerate(pool.imap_unordered(_draw, range(len(todo))), 1):
@@ -142,7 +154,7 @@ class _Background:
         global _BLOCKS
         _BLOCKS = todo                 # the worker forks here, with the figures as they are
         try:
-            self.pool = mp.get_context("fork").Pool(1, initializer=_worker_init)
+            self.pool = _fork_pool(1)
         finally:
             _BLOCKS = []
         self.results = self.pool.imap(_draw_with_pixels, range(len(todo)))
