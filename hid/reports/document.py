@@ -59,8 +59,6 @@ class FigureBlock:
     #: while a background process draws it (:func:`hid.reports.prerender.draw_in_background`):
     #: called with no argument, waits for and returns the PNG
     pending: Any = field(default=None, repr=False, compare=False)
-    #: the PNG decoded to 8-bit RGB by the process that drew it (the PDF places it), or None
-    pixels: Any = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -122,7 +120,6 @@ class Document:
             if f.pending is not None:
                 f.pending.close()
                 f.pending = None
-            f.pixels = None
             for ax in list(f.figure.axes):
                 f.figure.delaxes(ax)
             f.figure.clear()

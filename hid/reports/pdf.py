@@ -229,10 +229,7 @@ def _row_lines(cells: list[str], widths: list[int]) -> list[list[str]]:
 
 
 def _figure(pages: _Pages, block: FigureBlock, number: int) -> None:
-    png = block_png(block)
-    # decoded by the process that drew it, when one did (hid.reports.prerender)
-    pixels, block.pixels = block.pixels, None
-    name, _, _ = pages.pdf.image(png, pixels)
+    name, _, _ = pages.pdf.image(block_png(block))
     fw, fh = (v * PT for v in block.figure.get_size_inches())
     w = min(fw, TEXT_W)
     h = w * fh / fw

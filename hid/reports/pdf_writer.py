@@ -149,18 +149,12 @@ class PdfFile:
         data = zlib.compress(text.encode("ascii"))
         return self.stream(b"/Filter /FlateDecode", data)
 
-    def image(self, png: bytes, pixels: np.ndarray | None = None) -> tuple[str, int, int]:
-        """Add a PNG image; (its resource name, width and height in pixels).
-
-        ``pixels``, if given, are the PNG's opaque 8-bit RGB samples (decoded already, by
-        the process that drew it): they spare decoding a PNG that cannot be copied."""
+    def image(self, png: bytes) -> tuple[str, int, int]:
+        """Add a PNG image; (its resource name, width and height in pixels). An 8-bit RGB
+        or grey PNG (the report's figures) is copied; any other is decoded here."""
         direct, smask = _direct(png), None
         if direct is None:
-            (w, h, *_), _ = _png_chunks(png)
-            if pixels is not None and pixels.shape == (h, w, 3):
-                rgb, alpha = pixels, None
-            else:
-                rgb, alpha = _decoded(png)
+            rgb, alpha = _decoded(png)
             direct = _scanlines(rgb)
             if alpha is not None:
                 smask = self._image_object(*_scanlines(alpha), None)

@@ -8,7 +8,6 @@ siblings in :mod:`hid.reports` are the only places hid imports matplotlib.
 from __future__ import annotations
 
 import base64
-import io
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -72,15 +71,6 @@ def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
 
     lighten(fig)
     return png_rgb(fig, dpi)
-
-
-def png_pixels(png: bytes) -> np.ndarray:
-    """A figure's PNG as opaque 8-bit RGB (figures are drawn on white): the PDF embeds it
-    without an alpha mask, and nothing is converted to floats and back."""
-    from PIL import Image
-
-    with Image.open(io.BytesIO(png)) as im:
-        return np.asarray(im.convert("RGB"))
 
 
 def block_png(block) -> bytes:

@@ -90,15 +90,6 @@ def _draw(index: int) -> tuple[int, bytes]:
     return index, png_bytes(_BLOCKS[index].figure)
 
 
-def _draw_with_pixels(index: int) -> tuple[int, bytes, object]:
-    """:func:`_draw`, and the PNG decoded for the PDF (the drawing process decodes it, not
-    the one that writes the PDF)."""
-    from hid.reports.plots import png_pixels
-
-    _, png = _draw(index)
-    return index, png, png_pixels(png)
-
-
 def _fork_pool(n: int):
     """A pool of ``n`` forked drawing workers that leave the parent's objects alone: with
     them frozen across the fork (:func:`gc.freeze`), a worker's garbage collections skip
@@ -157,19 +148,19 @@ class _Background:
             self.pool = _fork_pool(1)
         finally:
             _BLOCKS = []
-        self.results = self.pool.imap(_draw_with_pixels, range(len(todo)))
-        self.pngs: dict[int, tuple[bytes, object]] = {}
+        self.results = self.pool.imap(_draw, range(len(todo)))
+        self.pngs: dict[int, bytes] = {}
         self.left = len(todo)
 
-    def png(self, index: int) -> tuple[bytes, object]:
-        """Figure ``index``'s PNG and its decoded pixels (waiting for them)."""
+    def png(self, index: int) -> bytes:
+        """Figure ``index``'s PNG (waiting for it)."""
         while index not in self.pngs:
             try:
-                i, png, pixels = next(self.results)
+                i, png = next(self.results)
             except BaseException:
                 self.close()
                 raise
-            self.pngs[i] = png, pixels
+            self.pngs[i] = png
         self.left -= 1
         if not self.left:
             self.pool.close()
@@ -184,15 +175,13 @@ class _Background:
 
 
 class _Pending:
-    """The PNG of figure ``index`` of a background drawing, waited for when called (its
-    decoded pixels go to the block's ``pixels``)."""
+    """The PNG of figure ``index`` of a background drawing, waited for when called."""
 
     def __init__(self, drawing: _Background, index: int, block: FigureBlock) -> None:
         self.drawing, self.index, self.block = drawing, index, block
 
     def __call__(self) -> bytes:
-        png, self.block.pixels = self.drawing.png(self.index)
-        return png
+        return self.drawing.png(self.index)
 
     def close(self) -> None:
         self.drawing.close()

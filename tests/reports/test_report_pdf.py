@@ -2,8 +2,7 @@
 text and spelled as written (Greek, signs, accents), every heading, cell and figure is
 there, long tables repeat their header on every page, nothing runs off a page, and each
 PNG shows its own colours where the layout put it (RGB and grey copied as is, palette and
-alpha re-encoded or placed from their decoded pixels, translucent pixels over the white
-page)."""
+alpha re-encoded, translucent pixels over the white page)."""
 
 import io
 import re
@@ -50,8 +49,6 @@ IMAGES = {"rgb": ("RGB", (200, 30, 30), (30, 30, 200), (200, 30, 30), (30, 30, 2
           "grey": ("L", 90, 200, (90, 90, 90), (200, 200, 200)),
           "opaque-rgba": ("RGBA", (20, 160, 40, 255), (160, 20, 40, 255), (20, 160, 40),
                           (160, 20, 40)),
-          "decoded-rgba": ("RGBA", (90, 10, 140, 255), (10, 90, 140, 255), (90, 10, 140),
-                           (10, 90, 140)),
           "translucent": ("RGBA", (0, 0, 255, 128), (255, 0, 0, 64), (127, 127, 255),
                           (255, 191, 191)),
           "palette": ("P", (250, 200, 0), (0, 120, 120), (250, 200, 0), (0, 120, 120))}
@@ -77,10 +74,6 @@ def _document(rows: int = 6) -> Document:
         fig_sec.figure(Figure(figsize=(4, 2)), f"caption of {name}", name)
         block = fig_sec.blocks[-1]
         block.png = _png(mode, left, right)
-        if name == "decoded-rgba":     # as a background drawing hands it over
-            from hid.reports.plots import png_pixels
-
-            block.pixels = png_pixels(block.png)
     return doc
 
 
@@ -102,7 +95,7 @@ def test_every_heading_cell_and_figure_reads_back(tmp_path):
              "Note: paragraph of kind note", "Warning: paragraph of kind warning",
              "paragraph of kind ok", "Not shown: paragraph of kind skipped",
              "inputs: a.toml, b.mcap", UNICODE, "Parameters (µm², −3 dB)", "p000", "ζ ≤ 0.1",
-             "7.50", "N/m", "END", "Figure 6. caption of palette"]
+             "7.50", "N/m", "END", f"Figure {len(IMAGES)}. caption of palette"]
     words += [f"image {name}" for name in IMAGES]
     for w in words:
         assert _flat(w) in text, f"{w!r} is not in the PDF's text"

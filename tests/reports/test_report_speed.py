@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from hid.cli.main import app
 from hid.errors import HidError
 from hid.reports.document import Document
-from hid.reports.plots import block_png, decimate, new_figure, png_pixels
+from hid.reports.plots import block_png, decimate, new_figure
 from hid.reports.prerender import JOBS_ENV, default_jobs, draw_in_background, render_figures
 
 #: figures of the hand-made document (more than the workers, so each draws several)
@@ -58,8 +58,6 @@ def test_figures_drawn_in_the_background_are_the_bytes_one_process_draws():
     assert render_figures(two, jobs=2, progress=lambda d, t: pytest.fail("drawn twice"))
     for a, b in zip(one.figures, two.figures, strict=True):
         assert block_png(b) == a.png and b.pending is None
-        if forks:   # decoded for the PDF by the process that drew it
-            assert np.array_equal(b.pixels, png_pixels(a.png)) and b.pixels.dtype == np.uint8
     assert mp.active_children() == []      # the worker ends with its last figure
     assert draw_in_background(one.figures, jobs=2) == 0     # drawn already: left alone
     assert draw_in_background(_doc().figures, jobs=1) == 0  # one job: drawn where needed
