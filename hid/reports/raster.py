@@ -88,7 +88,27 @@ def render_rgb(fig, dpi: float) -> np.ndarray:
     """``fig`` drawn once at ``dpi`` on white: (rows, columns, 3) uint8 pixels.
 
     The same pixels as ``fig.savefig(..., dpi=dpi, facecolor="white")`` less its alpha
-    channel (opaque: everything is drawn onto the white face)."""
+    channel (opaque: everything is drawn onto the white face). Drawing once uses
+    matplotlib's private helpers (3.11); where they are gone, ``savefig`` draws it."""
+    try:
+        return _drawn_once(fig, dpi)
+    except AttributeError:            # a matplotlib without them: drawn twice, same pixels
+        return _saved(fig, dpi)
+
+
+def _saved(fig, dpi: float) -> np.ndarray:
+    """``fig`` through ``savefig`` (public API only): the pixels of its Agg canvas."""
+    old_canvas = fig.canvas
+    canvas = FigureCanvasAgg(fig)
+    try:
+        fig.savefig(io.BytesIO(), format="png", dpi=dpi, facecolor="white")
+        rgb = np.ascontiguousarray(np.asarray(canvas.buffer_rgba())[..., :3])
+    finally:
+        fig.set_canvas(old_canvas)
+    return rgb
+
+
+def _drawn_once(fig, dpi: float) -> np.ndarray:
     old_canvas = fig.canvas
     canvas = FigureCanvasAgg(fig)          # attaches itself to fig until restored below
     try:

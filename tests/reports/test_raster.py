@@ -126,3 +126,16 @@ def test_figures_share_measured_text_sizes(monkeypatch):
     png_bytes(_figure(), dpi=PNG_DPI + 1)
     assert calls                    # another resolution: measured again
     assert _pixels(first)[1].shape == _savefig_pixels(_figure()).shape
+
+
+def test_without_matplotlibs_private_helpers_savefig_draws_the_same_pixels(monkeypatch):
+    """A matplotlib whose private helpers moved (AttributeError) still gets the figure,
+    through savefig, pixel for pixel."""
+    import hid.reports.raster as raster
+
+    def moved(fig, dpi):
+        raise AttributeError("'Figure' object has no attribute '_cm_set'")
+
+    monkeypatch.setattr(raster, "_drawn_once", moved)
+    mode, px = _pixels(png_bytes(_figure("constrained")))
+    assert mode == "RGB" and np.array_equal(px, _savefig_pixels(_figure("constrained")))
