@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> dict:
               "wall_s": time.perf_counter() - t0,
               "machine": {"cpus": os.cpu_count(), "loadavg_1_5_15_at_start": list(load0),
                           "loadavg_1_5_15_at_end": list(os.getloadavg()),
-                          "note": "2 cores shared with 8 agents' tests and benchmarks"}}
+                          "note": "a shared machine: the load averages say what else ran"}}
     OUT.mkdir(parents=True, exist_ok=True)
     stem = "demo" + (f"_{a.label}" if a.label else "")
     (OUT / f"{stem}.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
