@@ -46,7 +46,7 @@ def new_figure(height: float = 4.0, width: float = WIDTH) -> Figure:
 def style_axes(ax, xlabel: str = "", ylabel: str = "", title: str = "") -> None:
     """Grid, labels and a modest font on one axes."""
     ax.grid(True, which="both", color="#dddddd", linewidth=0.6)
-    ax.tick_params(labelsize=8)
+    ax.tick_params(which="both", labelsize=8)     # minor labels too (a short log axis)
     if xlabel:
         ax.set_xlabel(xlabel, fontsize=9)
     if ylabel:
