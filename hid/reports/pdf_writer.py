@@ -8,9 +8,8 @@ cross-reference table. Coordinates are points from the top-left corner of the pa
 A PNG is placed without decoding when it can be: the compressed scanlines of an 8-bit,
 non-interlaced RGB or grey PNG are exactly what a PDF image with ``/FlateDecode`` and
 ``/Predictor 15`` holds, so its IDAT chunks are copied as they are. Other PNGs (with an
-alpha channel, a palette, 16 bits, interlaced) are decoded by Pillow (or their samples are
-given) and written as 8-bit RGB scanlines, with their alpha as a soft mask unless every
-pixel is opaque.
+alpha channel, a palette, 16 bits, interlaced) are decoded by Pillow and written as 8-bit
+RGB scanlines, with their alpha as a soft mask unless every pixel is opaque.
 """
 
 from __future__ import annotations
