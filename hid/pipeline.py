@@ -37,7 +37,7 @@ STEPS = {"ingest": (0.0, "ingesting the bundled example session"),
          "fit": (0.02, "fitting the actuator parameters"),
          "design": (0.23, "designing the controller for the bundled specimen"),
          "simulate": (0.5, "simulating the hybrid test under El Centro 1940"),
-         "report": (0.6, "assembling the report")}
+         "report": (0.6, "assembling the report (the figures are being drawn)")}
 PDF_AT = 0.97
 #: the command each step is equivalent to (shown in the report's overview)
 COMMANDS = {"ingest": "hid ingest {example} -o {session}",
@@ -123,26 +123,44 @@ class _State:
         return value
 
     def section(self, step: str) -> None:
-        """Build the report section of a step that ran, as soon as it ends, and hand its
-        figures to a background process: they are drawn while the next steps compute
-        (on one core, they are drawn with the rest of the report)."""
+        """Build the report section of a step that ran, as soon as it ends: in a forked
+        process that also draws its figures while the next steps compute
+        (:mod:`hid.reports.section_worker`); with one process, here, its figures drawn
+        with the rest of the report."""
         if self.objects.get(step) is None:
             return
-        from hid.reports.demo_report import step_section
-        from hid.reports.prerender import draw_in_background
-
         t0 = time.perf_counter()
-        self.built[step] = step_section(step, self.objects, self.result.skipped)
-        draw_in_background(self.built[step][0].figures)
+        if _forks():        # built and drawn by a forked process (hid.reports.section_worker)
+            from hid.reports.section_worker import SectionInBackground
+
+            self.built[step] = SectionInBackground(step, dict(self.objects),
+                                                   self.result.skipped)
+        else:
+            from hid.reports.demo_report import step_section
+
+            self.built[step] = step_section(step, self.objects, self.result.skipped)
         self.early += time.perf_counter() - t0
+
+    def sections(self) -> dict[str, Any]:
+        """The sections built so far, each waited for if a forked process builds it."""
+        return {k: v.result() if hasattr(v, "result") else v for k, v in self.built.items()}
 
     def stop_drawing(self) -> None:
         """Stop the background drawing of figures nobody waited for (an interrupt, an
         error)."""
-        for sec, _ in self.built.values():
-            for block in sec.figures:
-                if block.pending is not None:
-                    block.pending.close()
+        for built in self.built.values():
+            if hasattr(built, "close"):
+                built.close()
+
+
+def _forks() -> bool:
+    """Whether report sections are built in forked processes: more than one drawing
+    process allowed (``HID_JOBS``, default the usable cores) and ``fork`` available."""
+    import multiprocessing as mp
+
+    from hid.reports.prerender import _check_jobs
+
+    return _check_jobs(None) > 1 and "fork" in mp.get_all_start_methods()
 
 
 def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
@@ -154,8 +172,8 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     ``DemoResult.skipped``; the steps after it that need its output are skipped too.
     The report's figures are drawn once for its HTML and PDF: with more than one
     process allowed (the ``HID_JOBS`` environment variable; default: the usable cores),
-    each step's figures are drawn in a background process as soon as the step ends,
-    while the next steps compute, and the PDF places them as they are finished. The
+    each step's report section is built and its figures drawn in a forked process as
+    soon as the step ends, while the next steps compute. The
     steps run with one BLAS thread (their matrices are small).
 
     Parameters
@@ -280,7 +298,7 @@ def _report(st: _State):
     doc, failed = demo_document(st.objects, out_dir=r.out_dir, files=r.files,
                                 commands=r.commands, timings=r.timings,
                                 summaries=r.summaries, skipped=dict(r.skipped),
-                                built=st.built)
+                                built=st.sections())
     r.skipped.update(failed)
     start = STEPS["report"][0]
     at = [start]
@@ -296,8 +314,8 @@ def _report(st: _State):
         say(done, total, "placing the figures in the PDF report")
 
     try:
-        # the PDF first: it places the figures in order as the background processes finish
-        # them (those not handed over are drawn first, in as many processes as allowed)
+        # the PDF first: the sections built in forked processes come with their figures
+        # drawn; any others are drawn first, in as many processes as allowed
         st.say(start, "drawing the figures and writing the PDF report")
         write_document(doc, st.result.files["pdf"], force=st.force, progress=drawn,
                        placed=placed)

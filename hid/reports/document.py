@@ -56,9 +56,6 @@ class FigureBlock:
     caption: str = ""
     name: str = ""
     png: bytes | None = field(default=None, repr=False)
-    #: while a background process draws it (:func:`hid.reports.prerender.draw_in_background`):
-    #: called with no argument, waits for and returns the PNG
-    pending: Any = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -111,15 +108,11 @@ class Document:
         return [f for s in self.sections for f in s.figures]
 
     def close(self) -> None:
-        """Drop the figures' contents (figures are not tracked by pyplot; this frees memory)
-        and stop any background drawing not waited for.
+        """Drop the figures' contents (figures are not tracked by pyplot; this frees memory).
 
         Each axes is taken off its figure before the figure is cleared: clearing an axes
         first rebuilds its ticks and spines, 30 ms for a 2 x 2 figure, for nothing."""
         for f in self.figures:
-            if f.pending is not None:
-                f.pending.close()
-                f.pending = None
             for ax in list(f.figure.axes):
                 f.figure.delaxes(ax)
             f.figure.clear()

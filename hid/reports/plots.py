@@ -74,11 +74,10 @@ def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
 
 
 def block_png(block) -> bytes:
-    """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached (or
-    waited for, when a background process draws it)."""
+    """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached (a
+    block drawn by a forked process, :mod:`hid.reports.section_worker`, has it already)."""
     if block.png is None:
-        pending, block.pending = block.pending, None
-        block.png = pending() if pending is not None else png_bytes(block.figure)
+        block.png = png_bytes(block.figure)
     return block.png
 
 

@@ -67,7 +67,7 @@ def render_figures(doc: Document, jobs: int | None = None,
     of processes used."""
     from hid.reports.plots import block_png
 
-    todo = [b for b in doc.figures if b.png is None and b.pending is None]
+    todo = [b for b in doc.figures if b.png is None]
     say = progress or (lambda done, total: None)
     n = min(_check_jobs(jobs), len(todo))
     if n <= 1 or "fork" not in mp.get_all_start_methods():
@@ -117,71 +117,3 @@ def _draw_forked(todo: list[FigureBlock], n: int, say: FigureProgress) -> None:
     finally:
         pool.join()
         _BLOCKS = []
-
-
-def draw_in_background(blocks: list[FigureBlock], jobs: int | None = None) -> int:
-    """Start drawing ``blocks`` in one forked process while this one computes on.
-
-    Each block's PNG is waited for where it is first needed
-    (:func:`hid.reports.plots.block_png`: the same bytes as drawn here); a block already
-    drawn is left alone. With one job (``jobs`` or :data:`JOBS_ENV`) or without ``fork``
-    nothing starts, and the figures are drawn where needed. Returns the number of figures
-    handed over. :meth:`Document.close <hid.reports.document.Document.close>` stops a
-    drawing not waited for.
-    """
-    todo = [b for b in blocks if b.png is None and b.pending is None]
-    if not todo or _check_jobs(jobs) <= 1 or "fork" not in mp.get_all_start_methods():
-        return 0
-    drawing = _Background(todo)
-    for i, block in enumerate(todo):
-        block.pending = _Pending(drawing, i, block)
-    return len(todo)
-
-
-class _Background:
-    """One forked worker drawing a list of figures in order."""
-
-    def __init__(self, todo: list[FigureBlock]) -> None:
-        global _BLOCKS
-        _BLOCKS = todo                 # the worker forks here, with the figures as they are
-        try:
-            self.pool = _fork_pool(1)
-        finally:
-            _BLOCKS = []
-        self.results = self.pool.imap(_draw, range(len(todo)))
-        self.pngs: dict[int, bytes] = {}
-        self.left = len(todo)
-
-    def png(self, index: int) -> bytes:
-        """Figure ``index``'s PNG (waiting for it)."""
-        while index not in self.pngs:
-            try:
-                i, png = next(self.results)
-            except BaseException:
-                self.close()
-                raise
-            self.pngs[i] = png
-        self.left -= 1
-        if not self.left:
-            self.pool.close()
-            self.pool.join()
-        return self.pngs.pop(index)
-
-    def close(self) -> None:
-        if self.left:
-            self.left = 0
-            self.pool.terminate()
-            self.pool.join()
-
-
-class _Pending:
-    """The PNG of figure ``index`` of a background drawing, waited for when called."""
-
-    def __init__(self, drawing: _Background, index: int, block: FigureBlock) -> None:
-        self.drawing, self.index, self.block = drawing, index, block
-
-    def __call__(self) -> bytes:
-        return self.drawing.png(self.index)
-
-    def close(self) -> None:
-        self.drawing.close()

@@ -15,8 +15,8 @@ from typer.testing import CliRunner
 from hid.cli.main import app
 from hid.errors import HidError
 from hid.reports.document import Document
-from hid.reports.plots import block_png, decimate, new_figure
-from hid.reports.prerender import JOBS_ENV, default_jobs, draw_in_background, render_figures
+from hid.reports.plots import decimate, new_figure
+from hid.reports.prerender import JOBS_ENV, default_jobs, render_figures
 
 #: figures of the hand-made document (more than the workers, so each draws several)
 N_FIGURES = 5
@@ -47,28 +47,6 @@ def test_forked_workers_draw_the_same_bytes_as_one_process():
     calls = []
     render_figures(two, jobs=2, progress=lambda d, t: calls.append(d))
     assert calls == []          # drawn once: nothing is drawn again
-
-
-def test_figures_drawn_in_the_background_are_the_bytes_one_process_draws():
-    one, two = _doc(), _doc()
-    render_figures(one, jobs=1)
-    forks = "fork" in mp.get_all_start_methods()
-    assert draw_in_background(two.figures, jobs=2) == (N_FIGURES if forks else 0)
-    assert all((b.pending is not None) == forks for b in two.figures)
-    assert render_figures(two, jobs=2, progress=lambda d, t: pytest.fail("drawn twice"))
-    for a, b in zip(one.figures, two.figures, strict=True):
-        assert block_png(b) == a.png and b.pending is None
-    assert mp.active_children() == []      # the worker ends with its last figure
-    assert draw_in_background(one.figures, jobs=2) == 0     # drawn already: left alone
-    assert draw_in_background(_doc().figures, jobs=1) == 0  # one job: drawn where needed
-
-
-def test_closing_a_document_stops_its_background_drawing():
-    doc = _doc()
-    draw_in_background(doc.figures, jobs=2)
-    doc.close()
-    assert mp.active_children() == []
-    assert all(b.pending is None for b in doc.figures)
 
 
 def test_an_interrupt_stops_the_workers_and_propagates():
