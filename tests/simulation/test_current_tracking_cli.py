@@ -64,16 +64,23 @@ def cmode(p, d, kp=KP_C, *more):
                                *more])
 
 
-def dlsim_loop(ps, r):
-    """x of the ZOH-sampled current-mode loop, by scipy.signal.dlsim."""
+def plant_ss(ps):
+    """(A, B) of the actuator on the spring K inside the PI current amplifier, states
+    [x, x', i, integral of the current error], written here from the thesis' model."""
     m, c, k, Bl, L, R, Gc = (ps[n] for n in ("m", "c_m", "k", "Bl", "L", "R", "G_c"))
     Ka, wi, kk = 2 * np.pi * F_IC * L - R, 2 * np.pi * F_IA, k + K
     A = np.array([[0, 1, 0, 0], [-kk / m, -c / m, Bl / m, 0],
                   [0, -Bl / L, -(R + Ka) / L, Ka * wi / L], [0, 0, -1.0, 0]])
-    B = np.array([[0], [0], [Ka * Gc / L], [Gc]])
+    return A, np.array([[0], [0], [Ka * Gc / L], [Gc]])
+
+
+def dlsim_loop(ps, r):
+    """x of the ZOH-sampled current-mode loop, by scipy.signal.dlsim."""
+    A, B = plant_ss(ps)
     Cx = np.array([[1.0, 0, 0, 0]])
     phi, gam, *_ = signal.cont2discrete((A, B, Cx, np.zeros((1, 1))), DT, method="zoh")
     _, y, _ = signal.dlsim((phi - KP_C * gam @ Cx, KP_C * gam, Cx, np.zeros((1, 1)), DT), r)
+    Bl, Gc, kk = ps["Bl"], ps["G_c"], ps["k"] + K
     return y[:, 0], KP_C * Bl * Gc / (kk + KP_C * Bl * Gc)
 
 
@@ -203,11 +210,7 @@ def test_a_design_with_feedforward_says_it_is_not_applied(files, tmp_path):
 
 def _dlsim_peaks(ps, r):
     """Peak |x| and |i| of the ZOH-sampled current-mode loop, by scipy.signal.dlsim."""
-    m, c, k, Bl, L, R, Gc = (ps[n] for n in ("m", "c_m", "k", "Bl", "L", "R", "G_c"))
-    Ka, wi, kk = 2 * np.pi * F_IC * L - R, 2 * np.pi * F_IA, k + K
-    A = np.array([[0, 1, 0, 0], [-kk / m, -c / m, Bl / m, 0],
-                  [0, -Bl / L, -(R + Ka) / L, Ka * wi / L], [0, 0, -1.0, 0]])
-    B = np.array([[0], [0], [Ka * Gc / L], [Gc]])
+    A, B = plant_ss(ps)
     C, D = np.eye(4), np.zeros((4, 1))
     phi, gam, *_ = signal.cont2discrete((A, B, C, D), DT, method="zoh")
     _, y, _ = signal.dlsim((phi - KP_C * gam @ C[:1], KP_C * gam, C, D, DT), r)
