@@ -125,13 +125,13 @@ class _State:
     def section(self, step: str) -> None:
         """Build the report section of a step that ran, as soon as it ends: in a forked
         process that also draws its figures while the next steps compute
-        (:mod:`hid.reports.section_worker`); with one process, here, its figures drawn
-        with the rest of the report."""
+        (:class:`hid.reports.demo_report.SectionInBackground`); with one process, here,
+        its figures drawn with the rest of the report."""
         if self.objects.get(step) is None:
             return
         t0 = time.perf_counter()
-        if _forks():        # built and drawn by a forked process (hid.reports.section_worker)
-            from hid.reports.section_worker import SectionInBackground
+        if _forks():        # built and drawn by a forked process (hid.reports.demo_report)
+            from hid.reports.demo_report import SectionInBackground
 
             self.built[step] = SectionInBackground(step, dict(self.objects),
                                                    self.result.skipped)

@@ -14,6 +14,7 @@ from typing import Any
 from hid.reports.document import Document, Section
 from hid.reports.format import fmt
 from hid.reports.report import new_document
+from hid.reports.section_worker import InBackground, draw_all
 
 OUTPUT = {"ingest": "session", "fit": "params", "design": "design", "simulate": "run"}
 
@@ -128,3 +129,25 @@ def _overview(doc: Document, files: Mapping[str, Path], cmds: Mapping[str, str],
                  f"{fmt(tr.get('peak_error', 0) * 1e3)} mm, delay "
                  f"{fmt(tr.get('delay', 0) * 1e3)} ms; energy error "
                  f"{fmt(sim.get('energy_error'))} J.", "ok" if sim.get("stable") else "warning")
+
+
+def build_and_draw(step: str, objects: Mapping[str, Any], skipped: Mapping[str, str]
+                   ) -> tuple[Section, dict[str, str]]:
+    """The demo's section of ``step`` (:func:`step_section`) with every figure drawn to
+    its PNG and replaced by a :class:`~hid.reports.section_worker.DrawnFigure`
+    (:func:`~hid.reports.section_worker.draw_all`)."""
+    sec, why = step_section(step, objects, skipped)
+    return draw_all(sec), why
+
+
+class SectionInBackground(InBackground[tuple[Section, dict[str, str]]]):
+    """:func:`build_and_draw` for the demo's ``step`` in a forked process, started now
+    (:class:`~hid.reports.section_worker.InBackground`)."""
+
+    def __init__(self, step: str, objects: Mapping[str, Any],
+                 skipped: Mapping[str, str]) -> None:
+        import hid.reports.plots  # noqa: F401  (matplotlib, imported once here, not in every fork)
+
+        self.step = step
+        skipped = dict(skipped)
+        super().__init__(lambda: build_and_draw(step, objects, skipped))

@@ -20,6 +20,7 @@ from hid.reports.document import Document, Section
 from hid.reports.inputs import InputFile, check_inputs, classify, read_data
 from hid.reports.render import check_output, write_document
 from hid.reports.results import is_result, result_section
+from hid.reports.section_worker import DrawnFigure
 from hid.version import __version__
 
 
@@ -72,14 +73,21 @@ def report(inputs: Sequence[Any], output: str | os.PathLike, force: bool = False
     mapping = as_mapping(mapping, fs)   # a bad item is refused before anything is read
     say = progress or (lambda fraction, text="": None)
     say(0.0, "reading the inputs")
-    doc = build_document(inputs, mapping)
+
+    def built(done: int, total: int) -> None:   # sections built in forked processes
+        say(DRAW_FROM + (DRAW_TO - DRAW_FROM) * done / max(total, 1),
+            f"building the sections and drawing the figures ({done}/{total})")
+
+    doc = build_document(inputs, mapping, jobs=jobs, progress=built)
+
+    at = DRAW_TO if any(isinstance(b.figure, DrawnFigure) for b in doc.figures) else DRAW_FROM
 
     def drawn(done: int, total: int) -> None:
-        say(min(DRAW_TO, DRAW_FROM + (DRAW_TO - DRAW_FROM) * done / max(total, 1)),
+        say(min(DRAW_TO, at + (DRAW_TO - at) * done / max(total, 1)),
             f"drawing the figures ({done}/{total})")
 
     try:
-        say(DRAW_FROM, "drawing the figures")
+        say(at, "drawing the figures")
         path = write_document(doc, output, force, jobs=jobs, progress=drawn)
         say(1.0, "done")
         return path
@@ -102,9 +110,16 @@ def new_document(title: str, inputs: Sequence[Any]) -> Document:
                                   ("written", datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))])
 
 
-def build_document(inputs: Sequence[Any], mapping: Any = None) -> Document:
+def build_document(inputs: Sequence[Any], mapping: Any = None, jobs: int | None = 1,
+                   progress: Callable[[int, int], None] | None = None) -> Document:
     """Classify the inputs and add one section per result and per parameter, design, run
-    and data file (the data files read with ``mapping``)."""
+    and data file (the data files read with ``mapping``).
+
+    With one process (``jobs``, default 1), the sections are built here and their figures
+    left to draw. With more (None: ``HID_JOBS``, else the usable cores), each file's
+    section is built and its figures drawn in a forked process of its own
+    (:class:`hid.reports.section_worker.InBackground`), at most ``jobs + 1`` at a time,
+    in the order of the document; ``progress(done, total)`` as each is ready."""
     from hid.io.fileio import as_path
 
     files = [classify(as_path(p, "inputs", "a file path or a FitResult, DesignResult or "
@@ -114,25 +129,91 @@ def build_document(inputs: Sequence[Any], mapping: Any = None) -> Document:
     doc = new_document("hid report", inputs)
     for r in (p for p in inputs if is_result(p)):
         doc.sections.append(result_section(r))
+    doc.sections += _built(_section_tasks(files), jobs, progress)
+    return doc
+
+
+def _section_tasks(files: list[InputFile]) -> list[tuple[str, Callable[[Section], None]]]:
+    """(title, build(section)) of every file's section, in the document's order."""
+    tasks: list[tuple[str, Callable[[Section], None]]] = []
     used: set[Path] = set()
-    for f in files:
-        if f.kind == "params":
-            used |= _params_section(doc.section(f"Identification: {f.path.name}"), f)
+    for f in (f for f in files if f.kind == "params"):
+        used |= _params_inputs(f)[1]
+        tasks.append((f"Identification: {f.path.name}", lambda sec, f=f: _params_section(sec, f)))
     for f in files:
         if f.kind == "design":
-            _design_section(doc.section(f"Controller design: {f.path.name}"), f, files)
+            tasks.append((f"Controller design: {f.path.name}",
+                          lambda sec, f=f: _design_section(sec, f, files)))
         elif f.kind == "run":
-            _run_section(doc.section(f"Hybrid simulation: {f.path.name}"), f, files)
+            tasks.append((f"Hybrid simulation: {f.path.name}",
+                          lambda sec, f=f: _run_section(sec, f, files)))
         elif f.kind == "structure":
-            _structure_section(doc.section(f"Structure: {f.path.name}"), f)
+            tasks.append((f"Structure: {f.path.name}",
+                          lambda sec, f=f: _structure_section(sec, f)))
         elif f.kind == "benchmark":
-            from hid.reports.benchmark_section import add_benchmark_file
-
-            add_benchmark_file(doc.section(f"Benchmark: {f.path.name}"), f.path)
+            tasks.append((f"Benchmark: {f.path.name}", lambda sec, f=f: _benchmark(sec, f)))
     for f in files:
         if f.kind in ("data", "session") and f.path.resolve() not in used:
-            _data_section(doc.section(f"Data: {f.path.name}"), f)
-    return doc
+            tasks.append((f"Data: {f.path.name}", lambda sec, f=f: _data_section(sec, f)))
+    return tasks
+
+
+def _built(tasks, jobs: int | None, progress) -> list[Section]:
+    """The sections of ``tasks``: here, one after the other, with one process; else each
+    in a forked process with its figures drawn, ``jobs + 1`` at most at a time."""
+    from hid.reports.prerender import _check_jobs
+    from hid.reports.section_worker import InBackground, draw_all
+
+    say = progress or (lambda done, total: None)
+    n = _check_jobs(jobs)
+    if n <= 1 or len(tasks) == 0:
+        return [_section(title, build) for title, build in tasks]
+    _import_for(tasks)
+    running: list = []
+    out: list[Section] = []
+    try:
+        for title, build in tasks:
+            if len(running) > n:
+                out.append(running.pop(0).result())
+                say(len(out), len(tasks))
+            running.append(InBackground(lambda t=title, b=build: draw_all(_section(t, b))))
+        while running:
+            out.append(running.pop(0).result())
+            say(len(out), len(tasks))
+    finally:
+        for job in running:
+            job.close()
+    return out
+
+
+#: the modules the sections of a kind import (by their titles' start): imported here once
+#: before the sections fork, not in every fork (hid.identification alone is 1 s of CPU)
+SECTION_MODULES = {"Identification": ("hid.reports.fit_section", "hid.identification.inputs"),
+                   "Controller design": ("hid.design.design", "hid.reports.design_section"),
+                   "Hybrid simulation": ("hid.reports.sim_section",),
+                   "Data": ("hid.reports.data_section", "hid.reports.fig_frf")}
+
+
+def _import_for(tasks) -> None:
+    import importlib
+
+    import hid.reports.plots  # noqa: F401  (matplotlib)
+
+    for title, _ in tasks:
+        for name in SECTION_MODULES.get(title.split(":")[0], ()):
+            importlib.import_module(name)
+
+
+def _section(title: str, build: Callable[[Section], None]) -> Section:
+    sec = Section(str(title))
+    build(sec)
+    return sec
+
+
+def _benchmark(sec: Section, f: InputFile) -> None:
+    from hid.reports.benchmark_section import add_benchmark_file
+
+    add_benchmark_file(sec, f.path)
 
 
 def _data_section(sec: Section, f: InputFile) -> None:
@@ -147,13 +228,20 @@ def _data_section(sec: Section, f: InputFile) -> None:
             sec.figure(frf_figure(frf), frf_title(frf), name)
 
 
-def _params_section(sec: Section, f: InputFile) -> set[Path]:
-    """Parameters with the data they came from (through the provenance)."""
+def _params_inputs(f: InputFile):
+    """(the parameter set, the data files of its provenance found, warnings)."""
     from hid.io.paramfile import read_params
-    from hid.reports.fit_section import add_fit
 
     ps = read_params(f.path)
     paths, warnings = check_inputs(ps.provenance, f.path)
+    return ps, {p.resolve() for p in paths}, paths, warnings
+
+
+def _params_section(sec: Section, f: InputFile) -> set[Path]:
+    """Parameters with the data they came from (through the provenance)."""
+    from hid.reports.fit_section import add_fit
+
+    ps, used, paths, warnings = _params_inputs(f)
     for w in warnings:
         sec.para(w, "warning")
     if not paths and not warnings:
@@ -167,7 +255,7 @@ def _params_section(sec: Section, f: InputFile) -> set[Path]:
                                               opts.get("added_mass"))
     problems += [str(p) for p in ps.diagnostics.get("problems", []) if str(p) not in problems]
     add_fit(sec, ps, frfs, decays, recs, problems, f.path.name, what="the file's")
-    return {p.resolve() for p in paths}
+    return used
 
 
 def prepare_fit_data(paths: list[Path], band=None, mapping=None,

@@ -68,6 +68,33 @@ def test_demo_outputs_feed_hid_report(demo_run):
     doc.close()
 
 
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork")
+def test_hid_report_built_in_forked_sections_is_the_one_built_here(demo_run):
+    """Each file's section built and drawn in its own forked process (jobs=2): the same
+    sections, blocks and PNG bytes, in the same order, as one process builds and draws."""
+    from hid.reports.document import FigureBlock
+    from hid.reports.plots import block_png
+    from hid.reports.section_worker import DrawnFigure
+
+    res, _ = demo_run
+    files = [res.files["params"], res.files["design"], res.files["run"]]
+    here = build_document(files, jobs=1)
+    for block in here.figures:
+        block_png(block)
+    there = build_document(files, jobs=2)
+
+    def blocks(doc):
+        return [[(b.caption, b.name, b.png, tuple(b.figure.get_size_inches()))
+                 if isinstance(b, FigureBlock) else b for b in sec.blocks]
+                for sec in doc.sections]
+
+    assert [s.title for s in there.sections] == [s.title for s in here.sections]
+    assert all(isinstance(b.figure, DrawnFigure) for b in there.figures)
+    assert len(there.figures) == len(here.figures) >= MIN_FIGURES
+    assert blocks(there) == blocks(here)
+    here.close()
+
+
 def test_demo_refuses_to_overwrite(demo_run):
     res, _ = demo_run
     before = res.html.stat().st_mtime_ns
