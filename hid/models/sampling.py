@@ -24,8 +24,24 @@ def zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]
     n, m = A.shape[-1], B.shape[-1]
     aug = np.zeros(np.broadcast_shapes(A.shape[:-2], B.shape[:-2]) + (n + m, n + m))
     aug[..., :n, :n], aug[..., :n, n:] = A, B
-    e = linalg.expm(aug * h)
+    e = expm(aug * h)
     return e[..., :n, :n], e[..., :n, n:]
+
+
+def expm(M: np.ndarray) -> np.ndarray:
+    """``scipy.linalg.expm`` of ``M`` (..., n, n), a batch one matrix at a time.
+
+    The same numbers, bit for bit (tests/models/test_sampling.py): scipy 1.17's batched
+    call spent 0.95 s on 200 4 x 4 matrices that its calls one by one take 10 ms for (the
+    design's 200-stiffness grids of the ZOH plant, :func:`hid.models.digital.zoh_plant_batch`)."""
+    M = np.asarray(M, dtype=float)
+    if M.ndim == 2:
+        return linalg.expm(M)
+    flat = M.reshape((-1,) + M.shape[-2:])
+    out = np.empty_like(flat)
+    for k, m in enumerate(flat):
+        out[k] = linalg.expm(m)
+    return out.reshape(M.shape)
 
 
 def balance(A: np.ndarray, B: np.ndarray,
