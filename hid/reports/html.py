@@ -11,7 +11,7 @@ from __future__ import annotations
 import html
 
 from hid.reports.document import Document, FigureBlock, Heading, Paragraph, Section, Table
-from hid.reports.plots import DISPLAY_DPI, png_data_uri
+from hid.reports.png import DISPLAY_DPI, png_data_uri
 
 CSS = """
 :root { color-scheme: light; }

@@ -16,7 +16,7 @@ import textwrap
 from hid.reports.document import Document, FigureBlock, Heading, Paragraph, Table
 from hid.reports.pdf_fonts import text_width
 from hid.reports.pdf_writer import Canvas, PdfFile
-from hid.reports.plots import block_png
+from hid.reports.png import block_png
 
 PT = 72.0                            # points per inch
 PAGE_W, PAGE_H = 595.28, 841.89      # A4 in points

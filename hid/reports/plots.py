@@ -7,18 +7,14 @@ siblings in :mod:`hid.reports` are the only places hid imports matplotlib.
 
 from __future__ import annotations
 
-import base64
-
 import numpy as np
 from matplotlib.figure import Figure
 
+# the PNG of a figure: in hid.reports.png (the HTML and the PDF need no matplotlib)
+from hid.reports.png import DISPLAY_DPI, PNG_DPI, block_png, png_bytes, png_data_uri  # noqa: F401
+
 #: width of a full-width figure in inches (fits A4 portrait with margins, and a laptop)
 WIDTH = 7.5
-#: resolution of the PNG rendered once per figure and embedded in HTML and PDF: sharp
-#: on a laptop screen and on paper (A4 width ~7 in -> ~1000 px), files stay a few MB
-PNG_DPI = 140
-#: CSS pixels per figure inch in the HTML (the browser scales the PNG down: crisp text)
-DISPLAY_DPI = 110
 #: colours: measured, model, third series, warning
 C_MEAS, C_MODEL, C_THIRD, C_WARN = "#1f5fa8", "#d0481a", "#2b8a3e", "#b00020"
 SCHEME_COLOURS = {"none": "#333333", "ff_r": "#1f5fa8", "ff_x": "#2b8a3e", "ff_if": "#d0481a"}
@@ -60,30 +56,6 @@ def legend(ax, **kw) -> None:
     handles, labels = ax.get_legend_handles_labels()
     if labels:
         ax.legend(fontsize=7.5, framealpha=0.85, **kw)
-
-
-def png_bytes(fig: Figure, dpi: int = PNG_DPI) -> bytes:
-    """The figure as an RGB PNG on white, drawn once (Agg renderer; no display needed:
-    :func:`hid.reports.raster.png_rgb`); log axes' minor ticks drawn as two artists each
-    (:func:`hid.reports.log_minor.lighten`)."""
-    from hid.reports.log_minor import lighten
-    from hid.reports.raster import png_rgb
-
-    lighten(fig)
-    return png_rgb(fig, dpi)
-
-
-def block_png(block) -> bytes:
-    """PNG of a :class:`~hid.reports.document.FigureBlock`, rendered once and cached (a
-    block drawn by a forked process, :mod:`hid.reports.section_worker`, has it already)."""
-    if block.png is None:
-        block.png = png_bytes(block.figure)
-    return block.png
-
-
-def png_data_uri(block) -> str:
-    """A figure block as a ``data:image/png;base64,...`` URI for inline embedding."""
-    return "data:image/png;base64," + base64.b64encode(block_png(block)).decode("ascii")
 
 
 def decimate(n: int, limit: int = 4000, keep=()) -> slice | np.ndarray:

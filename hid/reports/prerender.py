@@ -65,7 +65,7 @@ def render_figures(doc: Document, jobs: int | None = None,
                    progress: FigureProgress | None = None) -> int:
     """Draw every figure of ``doc`` not yet drawn to its cached PNG; returns the number
     of processes used."""
-    from hid.reports.plots import block_png
+    from hid.reports.png import block_png
 
     todo = [b for b in doc.figures if b.png is None]
     say = progress or (lambda done, total: None)
@@ -85,7 +85,7 @@ def _worker_init() -> None:
 
 
 def _draw(index: int) -> tuple[int, bytes]:
-    from hid.reports.plots import png_bytes
+    from hid.reports.png import png_bytes
 
     return index, png_bytes(_BLOCKS[index].figure)
 

@@ -22,7 +22,7 @@ each figure parsed its labels again; here every figure a process draws shares on
 processes fork would not be safe: a parse holds open fonts, see :data:`MATH`. The
 measured sizes of texts are shared likewise by every figure drawn at one dpi
 (:func:`_share_metrics`). Over the demo's 28 figures in one process, the time inside
-:func:`hid.reports.plots.png_bytes` fell from 8.5 s CPU (savefig) to 5.9 s.
+:func:`hid.reports.png.png_bytes` fell from 8.5 s CPU (savefig) to 5.9 s.
 """
 
 from __future__ import annotations

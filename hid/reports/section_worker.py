@@ -6,7 +6,7 @@ section (and importing matplotlib for it) sat on the demo's critical path while 
 core was still idle; `hid report` built every section, then drew every figure.
 :class:`InBackground` forks a process (:class:`hid.reports.forked.Forked`) that builds a
 section from the results as they are at the fork and draws every figure to its PNG
-(:func:`draw_all`: the same bytes as :func:`hid.reports.plots.png_bytes` in this
+(:func:`draw_all`: the same bytes as :func:`hid.reports.png.png_bytes` in this
 process), and hands the section back with each figure replaced by its size
 (:class:`DrawnFigure`): the HTML and the PDF need only the PNG and the size. A section of
 :data:`SPLIT_AT` figures or more shares them out to a second process. A process that
@@ -25,6 +25,10 @@ from hid.reports.forked import Forked, can_fork
 
 #: a section of this many figures to draw or more draws every second one in a second process
 SPLIT_AT = 8
+
+#: niceness of the processes that build sections (what the caller computes meanwhile,
+#: the demo's next steps, is on the critical path: the sections wait for its results)
+NICE = 5
 
 T = TypeVar("T")
 
@@ -45,7 +49,7 @@ class DrawnFigure:
 
 
 def _pngs(blocks: list[FigureBlock]) -> list[bytes]:
-    from hid.reports.plots import png_bytes
+    from hid.reports.png import png_bytes
 
     return [png_bytes(b.figure) for b in blocks]
 
@@ -77,11 +81,14 @@ def draw_all(sec: Section) -> Section:
 
 class InBackground(Generic[T]):
     """``build()`` in a forked process, started now (here, at :meth:`result`, where
-    nothing forks)."""
+    nothing forks); ``job``: the process already doing it (anything with ``result()``
+    and ``close()``, such as a :class:`~hid.reports.zygote.ZygoteJob`)."""
 
-    def __init__(self, build: Callable[[], T]) -> None:
+    def __init__(self, build: Callable[[], T], job=None) -> None:
         self.build = build
-        self.job: Forked | None = Forked(build) if can_fork() else None
+        if job is None and can_fork():
+            job = Forked(build, nice=NICE)
+        self.job = job
         self.done: tuple[T] | None = None
 
     def result(self) -> T:
