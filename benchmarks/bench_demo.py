@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -36,6 +37,8 @@ from pathlib import Path
 OUT = Path(__file__).resolve().parent / "results"
 ROOT = Path(__file__).resolve().parent.parent
 TARGET_S = 8.0
+#: the cases the target is for (issue 21: the demo, and `hid report` for the demo)
+TARGETED = ("demo", "report html", "report pdf")
 BASE_FIGURES = 8    # small: on a machine at load 17 the loop of 28 ran for over 12 min
 BASELINE = f"""
 import io
@@ -97,9 +100,12 @@ def one_round(tree: Path, tmp: Path, k: int, cases: list[str],
     for suffix in ("html", "pdf"):
         if f"report {suffix}" not in cases:
             continue
-        wall, _, load, cpu = _run(["-m", "hid", "report", *inputs, "-o",
-                              str(tmp / f"r{k}.{suffix}"), "--force"], tree)
-        out[f"report {suffix}"] = {"wall_s": wall, "load1": load[0], "cpu_s": cpu}
+        codes = [("before ", before), ("", tree)] if before is not None else [("", tree)]
+        for prefix, code in codes:   # the same inputs, alternately
+            wall, _, load, cpu = _run(["-m", "hid", "report", *inputs, "-o",
+                                  str(tmp / f"r{k}.{suffix}"), "--force"], code)
+            out[f"{prefix}report {suffix}"] = {"wall_s": wall, "load1": load[0],
+                                               "cpu_s": cpu}
     return out
 
 
@@ -129,7 +135,11 @@ def main(argv: list[str] | None = None) -> dict:
               "before_tree": str(a.before) if a.before else None,
               "best_wall_s": best, "ratio_to_baseline": ratio,
               "best_cpu_s": cpu, "cpu_ratio_to_baseline": cpu_ratio,
-              "demo_meets_target": best["demo"] < TARGET_S, "rounds": rounds,
+              "demo_meets_target": best["demo"] < TARGET_S,
+              "meets_target": {c: best[c] < TARGET_S for c in TARGETED if c in best},
+              "median_wall_s": {c: statistics.median(r[c]["wall_s"] for r in rounds)
+                                for c in rounds[0]},
+              "rounds": rounds,
               "run_utc": datetime.now(UTC).isoformat(timespec="seconds"),
               "wall_s": time.perf_counter() - t0,
               "machine": {"cpus": os.cpu_count(), "loadavg_1_5_15_at_start": list(load0),
@@ -145,18 +155,23 @@ def main(argv: list[str] | None = None) -> dict:
 def _markdown(r: dict) -> str:
     cases = list(r["best_wall_s"])
     label = f" ({r['label']})" if r["label"] else ""
+    met = r.get("meets_target", {"demo": r["demo_meets_target"]})
+    verdicts = "; ".join(f"`hid {c}` **{r['best_wall_s'][c]:.1f} s** "
+                         f"({'meets' if ok else 'MISSES'})" for c, ok in met.items())
     lines = [f"# hid demo and hid report vs a bare matplotlib loop{label}", "",
-             f"Target: `hid demo` under {TARGET_S:.0f} s on this 2-core machine; best of "
-             f"{len(r['rounds'])} alternated rounds: **{r['best_wall_s']['demo']:.1f} s** "
-             f"({'meets' if r['demo_meets_target'] else 'MISSES'} it at this load). The "
-             f"baseline draws {BASE_FIGURES} figures in one matplotlib loop.", "",
+             f"Target: `hid demo` and `hid report` of the demo under {TARGET_S:.0f} s on "
+             f"this 2-core machine; best of {len(r['rounds'])} alternated rounds: "
+             f"{verdicts}, at this load. The baseline draws {BASE_FIGURES} figures in one "
+             "matplotlib loop.", "",
              "CPU time (user + system of the process and its drawing workers) is the "
              "measure least disturbed by the other jobs on a shared machine.", "",
-             "| case | best wall [s] | ratio to baseline | best CPU [s] | CPU ratio |",
-             "| --- | ---: | ---: | ---: | ---: |"]
-    lines += [f"| {c} | {r['best_wall_s'][c]:.1f} | {r['ratio_to_baseline'][c]:.2f} | "
-              f"{r['best_cpu_s'][c]:.1f} | {r['cpu_ratio_to_baseline'][c]:.2f} |"
-              for c in cases]
+             "| case | best wall [s] | median wall [s] | ratio to baseline | best CPU [s] "
+             "| CPU ratio |",
+             "| --- | ---: | ---: | ---: | ---: | ---: |"]
+    median = r.get("median_wall_s", r["best_wall_s"])
+    lines += [f"| {c} | {r['best_wall_s'][c]:.1f} | {median[c]:.1f} | "
+              f"{r['ratio_to_baseline'][c]:.2f} | {r['best_cpu_s'][c]:.1f} | "
+              f"{r['cpu_ratio_to_baseline'][c]:.2f} |" for c in cases]
     lines += ["", "Every run (wall s @ 1-minute load average when it started):", "",
               "| round | " + " | ".join(cases) + " |", "|---|" + "---|" * len(cases)]
     for i, rd in enumerate(r["rounds"], 1):
