@@ -11,7 +11,7 @@ also needs its internal state (the hysteretic variable z, m), so it declares
   ``x1`` at constant velocity over ``dt`` s.
 
 Each loop (:class:`hid.simulation.hybrid.HybridLoop`,
-:func:`hid.simulation.tracking.run_tracking`) keeps the state in its own step state and,
+:class:`hid.simulation.tracking_engine.TrackingStep`) keeps the state in its own step state and,
 per controller step: drives the actuator with the specimen ``at`` the state of the step's
 start, advances the state along the step's displacement, and records the force ``at`` the
 new state. The recorded force is then the hysteresis evaluated along the (piecewise

@@ -4,8 +4,9 @@ I-modification, extrapolation and a time-varying Kp, at 10^6 steps/s and more.
 The step is :meth:`hid.simulation.hybrid.HybridLoop.step`, line for line, on the same flat
 state vector (:class:`~hid.simulation.hybrid.Layout`), so the recorded histories are the
 same columns; it is :mod:`hid.simulation.em_step`'s, which the single run (the flat-state
-step of the one engine, :mod:`hid.simulation.loop_kernel`) and the Monte-Carlo batch
-(:mod:`hid.simulation.batch_kernel`) share: both take :func:`stack`'s arguments, a single
+step of the one engine, :mod:`hid.simulation.loop_kernel`; the tracking test runs the
+same step in tracking mode, :mod:`hid.simulation.tracking_compiled`) and the Monte-Carlo
+batch (:mod:`hid.simulation.batch_kernel`) share: both take :func:`stack`'s arguments, a single
 run being the batch of one draw. What is linear in the step is taken from the Python
 objects by probing them with unit vectors (as :meth:`HybridLoop.lti` does): the
 integrator's predictor ``u~ = P s`` and corrector ``s' = C_s s + C_u u~ + c_F F_fb + c_g
@@ -39,6 +40,9 @@ SCHEME_CODES = {"none": 0, "ff_r": 1, "ff_x": 2, "ff_if": 3}
 PROGRESS_STEPS = 1 << 16
 #: arguments of :func:`arguments` that are the same for every draw of a batch (integers,
 #: flags and the layout); :func:`stack` stacks the others along a leading draw axis
+#: the kernel's amplifier block of a tracking run (:mod:`hid.simulation.tracking_step`):
+#: empty for the hybrid loop
+NO_TRACKING = np.zeros(0)
 SHARED = {7: "p", 8: "ideal", 9: "linear", 18: "code", 20: "h", 21: "lay", 22: "n"}
 
 
@@ -96,16 +100,22 @@ def _layout(loop: HybridLoop) -> np.ndarray:
     return np.array([L.sl[k].start for k in names] + [L.idx(r) for r in REGISTERS], np.int64)
 
 
+def controller_array(c, R: float, Bl: float) -> np.ndarray:
+    """The kernel's controller: scheme, Ki, Kd, K_I, u_max and the feedforward gains of
+    the ControllerSpec ``c`` (read off coil_voltage)."""
+    gains = [coil_voltage(c.scheme, 0.0, 1.0, 0.0, 0.0, c.k_ff, R, Bl),
+             coil_voltage(c.scheme, 0.0, 0.0, 1.0, 0.0, c.k_ff, R, Bl),
+             coil_voltage(c.scheme, 0.0, 0.0, 0.0, 1.0, c.k_ff, R, Bl)]
+    return np.array([SCHEME_CODES[c.scheme], c.ki, c.kd, c.k_i,
+                     np.inf if c.u_max is None else c.u_max, *gains], float)
+
+
 def arguments(loop: HybridLoop) -> tuple:
     """The kernel's arrays and scalars for ``loop`` (everything but the run's inputs)."""
-    c, d = loop.ctrl, loop.dact
+    d = loop.dact
     P, Cs, Cu, cF, cg = _integrator_maps(loop)
     code, sp = _specimen_params(loop.spec)
-    gains = np.array([coil_voltage(c.scheme, 0.0, 1.0, 0.0, 0.0, c.k_ff, loop.R, loop.Bl),
-                      coil_voltage(c.scheme, 0.0, 0.0, 1.0, 0.0, c.k_ff, loop.R, loop.Bl),
-                      coil_voltage(c.scheme, 0.0, 0.0, 0.0, 1.0, c.k_ff, loop.R, loop.Bl)])
-    ctrl = np.array([SCHEME_CODES[c.scheme], c.ki, c.kd, c.k_i,
-                     np.inf if c.u_max is None else c.u_max, *gains], float)
+    ctrl = controller_array(loop.ctrl, loop.R, loop.Bl)
     if d is None:
         act = (np.zeros((3, 3)), np.zeros(3), np.zeros(3), np.zeros((3, 3)), np.zeros(3),
                np.zeros(3), np.array([0.0, 0.0, 1.0, 1.0]))
@@ -185,8 +195,8 @@ def run_compiled(loop: HybridLoop, ag: np.ndarray, W: np.ndarray, limit: float,
     step = N if progress is None else PROGRESS_STEPS
     for n0 in range(1, N, step):
         n1 = min(N, n0 + step)
-        k = kernel(no_modal(), (z, W, kps, *args), False, n0, n1, float(limit), 1, check,
-                   keep, Z)
+        k = kernel(no_modal(), (z, W, kps, NO_TRACKING, *args), False, n0, n1, float(limit),
+                   1, check, keep, Z)
         if k >= 0:
             return Z[:k + 1], int(k)
         if progress is not None:

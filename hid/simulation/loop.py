@@ -12,7 +12,9 @@ stepping form, and the loop's one stability analysis.
   :mod:`hid.simulation.transfer_engine`;
 * no substructure (a tracking test) with the electromagnetic actuator: a
   :class:`TrackingLoop` (the actuator discretised with the specimen folded in, and the
-  controller), run by :func:`hid.simulation.tracking.run_tracking`.
+  controller), run by :func:`hid.simulation.tracking_engine.run_tracking` on the same
+  flat-state step (its command from the reference, the amplifier's clamps a block of
+  the step).
 
 The linear fast path is one for all of them: the blocked LTI kernel
 :func:`hid.simulation.hybrid.run_lti` runs the electromagnetic loop with a linear specimen
@@ -21,8 +23,10 @@ without converters. The per-step engine is one, compiled by numba:
 :func:`hid.simulation.loop_kernel.kernel`, whose step the loop selects: the flat-state step
 of :class:`~hid.simulation.hybrid.HybridLoop` (:mod:`hid.simulation.em_step`, driven by
 :mod:`hid.simulation.compiled`) for the Newmark-family loop with the electromagnetic
-actuator, or the modal step (:mod:`hid.simulation.modal_step`, driven by
-:mod:`hid.simulation.transfer_engine`) for the RK4 loop with a state-space transfer system,
+actuator and, in tracking mode (:mod:`hid.simulation.tracking_step`, driven by
+:mod:`hid.simulation.tracking_compiled`), for the tracking test, or the modal step
+(:mod:`hid.simulation.modal_step`, driven by :mod:`hid.simulation.transfer_engine`) for
+the RK4 loop with a state-space transfer system,
 converters and quantisation. The Monte-Carlo batch of the electromagnetic loop
 (:mod:`hid.simulation.batch_kernel`) steps its draws in lockstep with the same step
 functions; a batch of transfer-system runs is the engine once per run. Each step keeps

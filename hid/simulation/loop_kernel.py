@@ -1,10 +1,12 @@
 """The one stepping engine of the hybrid loop: every per-step single run of the
-electromagnetic loop and every run of the transfer-system loop (its batches too) is a call
-of :func:`kernel`, one compiled function (numba; compiled once, cached on disk) with one
-loop over the samples. The linear fast paths (:mod:`hid.simulation.loop`), the Monte-Carlo
-batch of the electromagnetic loop (:mod:`hid.simulation.batch_kernel`, its own compiled
-loop with the draws in lockstep, on the same step functions) and the tracking test's
-per-step loop (:func:`hid.simulation.tracking.run_tracking`, Python) do not run it.
+electromagnetic loop, every compiled tracking test and every run of the transfer-system
+loop (its batches too) is a call of :func:`kernel`, one compiled function (numba; compiled
+once, cached on disk) with one loop over the samples. The linear fast paths
+(:mod:`hid.simulation.loop`) and the Monte-Carlo batch of the electromagnetic loop
+(:mod:`hid.simulation.batch_kernel`, its own compiled loop with the draws in lockstep, on
+the same step functions) do not run it; nor do the Python steps of the cases the compiled
+step does not take (:meth:`hid.simulation.hybrid.HybridLoop.step`,
+:class:`hid.simulation.tracking_engine.TrackingStep`).
 
 The loop description (:func:`hid.simulation.loop.assemble`) selects the step that the loop
 takes at every sample:
@@ -15,7 +17,11 @@ takes at every sample:
   ideal) with its delay line, the specimen law, measurement noise and force feedback:
   :mod:`hid.simulation.em_step`, on the arguments of :func:`hid.simulation.compiled.stack`
   (the Monte-Carlo batch, :mod:`hid.simulation.batch_kernel`, steps its draws in lockstep
-  with the same functions);
+  with the same functions); in tracking mode (the amplifier block ``trk`` of the flat
+  arguments not empty: :mod:`hid.simulation.tracking_compiled`) the same step without a
+  substructure, its command from the reference input and the tracking amplifier's
+  voltage and current clamp applied to the delayed samples
+  (:func:`hid.simulation.tracking_step.track`);
 * the modal step (``modal`` True): a substructure integrated by RK4, the pre-compensator,
   a designed controller (feedback, feedforward), a state-space transfer system with the
   specimen inside, converters (saturation, quantisation), noise and the force fed back
@@ -65,6 +71,7 @@ from hid.simulation.em_step import (
     _store_plant,
 )
 from hid.simulation.modal_step import constants, sample
+from hid.simulation.tracking_step import track
 
 
 @njit(cache=True)
@@ -73,7 +80,9 @@ def kernel(tr, em, modal, n0, n1, limit, every, check, keep, Z):
     first step at which the loop diverged, -1 when none.
 
     ``modal`` selects the step (module doc): the flat state's (``em``: the state z of
-    shape (1, size), the step inputs W, Kp per step, then the stacked arguments; Z[k]
+    shape (1, size), the step inputs W, Kp per step, the tracking amplifier's block
+    (empty: the hybrid step; :data:`hid.simulation.compiled.NO_TRACKING`), then the
+    stacked arguments; Z[k]
     gets z[0, keep]; diverged when a ``check`` state passes ``limit`` or is not finite)
     or the modal one (``tr``: the modal state, force history and
     :class:`~hid.simulation.transfer_engine.ModalLoop`'s arrays with the inputs; Z[:, k]
@@ -81,8 +90,8 @@ def kernel(tr, em, modal, n0, n1, limit, every, check, keep, Z):
     Divergence is checked at the end of every ``every`` steps and at the last. The other
     tuple is a placeholder of the same types (:func:`no_modal`, :func:`no_flat`).
     """
-    (z, W, kps, P, Cs, Cu, cF, cg, b, wts, p, ideal, linear, ctrl, Phi, G0, G1, A, Bs, BF,
-     dpar, code, sp, h, lay, n) = em
+    (z, W, kps, trk, P, Cs, Cu, cF, cg, b, wts, p, ideal, linear, ctrl, Phi, G0, G1, A, Bs,
+     BF, dpar, code, sp, h, lay, n) = em
     zr, zi, hist, lr, li, cx, Wm, offs, dgain, ff, xag, nx, nf, mm, fpar, conv, cpar = tr
     o, cv = constants(offs, fpar, cpar) if modal else _NO_CONSTANTS
     dl, f, substeps, q0 = 0, 0.0, 0, 0
@@ -90,6 +99,7 @@ def kernel(tr, em, modal, n0, n1, limit, every, check, keep, Z):
         dl, f, substeps, q0 = int(dpar[0, 0]), dpar[0, 1], int(dpar[0, 3]), lay[_Q]
     s, ut = np.empty((1, 3 * n + 2)), np.empty((1, n))
     z1, full, q = np.zeros_like(z), np.empty((1, dl + 2)), np.empty((1, 3))
+    tracking, sent = trk.shape[0] > 0, np.empty((1, dl + 2))
     for m in range(n0, n1):
         if modal:
             xm = sample(m, zr, zi, hist, lr, li, cx, Wm, o, dgain, ff, xag, nx, nf, mm, cv,
@@ -98,23 +108,27 @@ def kernel(tr, em, modal, n0, n1, limit, every, check, keep, Z):
         else:
             w = W[m - 1]
             z1[0, :] = 0.0
-            r1, r_s = _predict(z, 0, P, b, wts, p, lay, n, s, ut)
-            u_c = e_int = e = 0.0
-            if ideal:
-                x1, v1, i1, F1 = _ideal(z, z1, 0, r_s, h, code, sp, lay)
+            if tracking:     # the command from the reference, the amplifier's block
+                track(z, z1, w, kps[m], trk, ctrl, Phi, G0, G1, A, Bs, BF, dpar, code, sp, h,
+                      lay, linear, full, sent, q)
             else:
-                u_c, e_int, e = _command(z, 0, r_s, kps[m], ctrl, dpar, h, lay, full)
-                if linear:
-                    F1 = _exact(z, 0, Phi, G0, G1, A, BF, dl, code, sp, lay, full, q)
+                r1, r_s = _predict(z, 0, P, b, wts, p, lay, n, s, ut)
+                u_c = e_int = e = 0.0
+                if ideal:
+                    x1, v1, i1, F1 = _ideal(z, z1, 0, r_s, h, code, sp, lay)
                 else:
-                    q[0, 0], q[0, 1], q[0, 2] = _rk4(0, A, Bs, BF, z[0, q0], z[0, q0 + 1],
-                                                     z[0, q0 + 2], f, h, substeps,
-                                                     full[0, dl + 1], full[0, dl], code, sp)
-                    F1 = _force(code, sp[0], q[0, 0], q[0, 1], 0.0)
-                x1, v1, i1 = q[0, 0], q[0, 1], q[0, 2]
-                _store_plant(z1, 0, q, full, dl, lay)
-            _correct(z, z1, 0, w, r1, r_s, x1, v1, i1, F1, u_c, e_int, e, Cs, Cu, cF, cg,
-                     ctrl, p, lay, n, s, ut)
+                    u_c, e_int, e = _command(z, 0, r_s, kps[m], ctrl, dpar, h, lay, full)
+                    if linear:
+                        F1 = _exact(z, 0, Phi, G0, G1, A, BF, dl, code, sp, lay, full, q)
+                    else:
+                        q[0, 0], q[0, 1], q[0, 2] = _rk4(0, A, Bs, BF, z[0, q0], z[0, q0 + 1],
+                                                         z[0, q0 + 2], f, h, substeps,
+                                                         full[0, dl + 1], full[0, dl], code, sp)
+                        F1 = _force(code, sp[0], q[0, 0], q[0, 1], 0.0)
+                    x1, v1, i1 = q[0, 0], q[0, 1], q[0, 2]
+                    _store_plant(z1, 0, q, full, dl, lay)
+                _correct(z, z1, 0, w, r1, r_s, x1, v1, i1, F1, u_c, e_int, e, Cs, Cu, cF, cg,
+                         ctrl, p, lay, n, s, ut)
             for j in range(keep.shape[0]):
                 Z[m, j] = z[0, keep[j]]
             past = _diverged(z, 0, check, limit)
@@ -133,7 +147,7 @@ def no_flat() -> tuple:
     arrays of the types of :func:`hid.simulation.compiled.stack`'s (one compilation)."""
     if not _PLACEHOLDERS.get("flat"):
         e1, e2, e3 = np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0, 0))
-        _PLACEHOLDERS["flat"] = (e2, e2, e1, e3, e3, e3, e2, e2, e2, e2, 0, False, False,
+        _PLACEHOLDERS["flat"] = (e2, e2, e1, e1, e3, e3, e3, e2, e2, e2, e2, 0, False, False,
                                  e2, e3, e2, e2, e3, e2, e2, e2, 0, e2, 0.0,
                                  np.zeros(0, np.int64), 0)
     return _PLACEHOLDERS["flat"]

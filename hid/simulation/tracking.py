@@ -12,6 +12,12 @@ chirp or a file. One controller step from t_n to t_n+1::
     the amplifier applies u delayed by tau, saturated (below)
     q_n+1 = Phi q_n + G1 u_old / G_v + G0 u_new / G_v       (exact for a linear specimen)
 
+The loop is the one hybrid loop's description without a substructure
+(:func:`hid.simulation.loop_builders.tracking_description`), stepped by the one engine
+(:mod:`hid.simulation.tracking_engine`: compiled, or its Python step for memory
+specimens, a lossy coil, end stops and the dynamic feedforward); this module sets it up
+and builds the result.
+
 **Amplifier saturation** (where the hardware saturates, after the delay, i.e. at the
 amplifier): the coil voltage is clipped at the voltage limit (and at
 ``ActuatorOptions.u_max``); with a current limit I the voltage is held within
@@ -25,7 +31,6 @@ is listed (LIMIT), the amplifier's with the demanded peak.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 
@@ -38,9 +43,10 @@ from hid.models.electromagnetic import EMActuator
 from hid.models.hardware import HardwareLimits, exceedances
 from hid.models.hysteresis import dissipated_per_cycle, n_state
 from hid.models.nonlinear import LinearSpecimen, make_specimen
+from hid.simulation import tracking_engine
 from hid.simulation.actuator import discretize
 from hid.simulation.common import Warnings
-from hid.simulation.controller import ControllerSpec, actuator_loop_radius
+from hid.simulation.controller import actuator_loop_radius
 from hid.simulation.dynamic_ff_sim import comparison, make_dynamic_ff
 from hid.simulation.histories import Histories
 from hid.simulation.hwlimits import limits_of
@@ -49,6 +55,7 @@ from hid.simulation.loop_builders import tracking_description
 from hid.simulation.options import ActuatorOptions, Gains, RunOptions, SensorNoise, as_options
 from hid.simulation.reference import Reference, displacement_channel, reference
 from hid.simulation.saturation import Saturation
+from hid.simulation.tracking_engine import Amplifier
 from hid.simulation.tracking_metrics import prediction_error, tracking_metrics
 from hid.simulation.tracking_result import TrackingConfig, TrackingResult, empirical_frf
 
@@ -91,67 +98,6 @@ def _measured(measured):
             raise SimulationError("measured: (t, x) must be two 1-D arrays of one length")
         return t, x
     return displacement_channel(measured, command=False)
-
-
-class _Amplifier:
-    """Coil-voltage saturation: voltage limit, and the current limit against back EMF."""
-
-    def __init__(self, u_max: float | None, limits: HardwareLimits, R: float, Bl: float):
-        caps = [v for v in (u_max, limits.voltage) if v is not None]
-        self.u_max = min(caps) if caps else math.inf
-        self.iR = math.inf if limits.current is None else limits.current * R
-        self.Bl = Bl
-        self.stop = None    # the stroke's end stops (hid.simulation.saturation) or None
-
-    def apply(self, u: float, v: float) -> float:
-        if self.iR < math.inf:
-            emf = self.Bl * v
-            u = min(max(u, emf - self.iR), emf + self.iR)
-        return min(max(u, -self.u_max), self.u_max)
-
-
-def run_tracking(dact, spec_obj, ctrl: ControllerSpec, r: np.ndarray, amp: _Amplifier,
-                 R: float, Bl: float, noise_x=None, noise_F=None, limit: float = math.inf,
-                 dff=None) -> tuple[dict[str, np.ndarray], int | None]:
-    """The per-step tracking loop (module doc); returns the histories and the index at
-    which |x| passed ``limit`` (None if it did not). ``dff``: the dynamic force
-    feedforward's filter (:mod:`hid.simulation.dynamic_ff_sim`) or None."""
-    N, h, d, G_v = len(r), dact.h, dact.d, dact.G_v
-    out = {k: np.zeros(N) for k in ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil",
-                                    "u_demand", "i_demand")}
-    linear = spec_obj.linear() is not None
-    mem = n_state(spec_obj)            # a specimen with memory (hid.models.hysteresis)
-    state = spec_obj.initial_state() if mem else None
-    q = np.zeros(dact.n)        # [x, x', i] and a lossy coil's branch states
-    line = [0.0] * (d + 2)          # demanded coil voltages u_n, u_n-1, ..., u_n-d-1
-    e_int = e_prev = 0.0
-    w = None if dff is None else np.zeros(dff.n)
-    for n in range(N):
-        x, v, i = float(q[0]), float(q[1]), float(q[2])
-        a = dact.accel(q) if linear else 0.0
-        spec = spec_obj.at(state) if mem else spec_obj
-        F = spec.force(x, v, a)
-        xm = x + (noise_x[n] if noise_x is not None else 0.0)
-        Fm = F + (noise_F[n] if noise_F is not None else 0.0)
-        u, e_int, e_prev = ctrl.coil(float(r[n]), xm, Fm, e_int, e_prev, h, R, Bl)
-        if dff is not None:
-            u, w = dff.apply(u, w, Fm, None)     # the amplifier limits the sum below
-        line = [u, *line[:-1]]
-        u_new, u_old = amp.apply(line[d], v), amp.apply(line[d + 1], v)
-        for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F), ("x_meas", xm),
-                         ("F_meas", Fm), ("u_coil", u_new), ("u_demand", line[d]),
-                         ("i_demand", (line[d] - Bl * v) / R)):
-            out[key][n] = val
-        if not abs(x) <= limit:
-            return {k: val[:n + 1] for k, val in out.items()}, n
-        if n + 1 < N and amp.stop is not None:     # the end stops (near them: RK4)
-            q = amp.stop.step(dact, q, u_old / G_v, u_new / G_v, linear, spec.force)
-        elif n + 1 < N:
-            q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if linear else
-                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
-        if mem and n + 1 < N:     # the memory advanced along the step, stops or not
-            state = spec_obj.advance(state, x, float(q[0]), h)
-    return out, None
 
 
 def _histories(H: dict[str, np.ndarray], r: np.ndarray) -> Histories:
@@ -228,17 +174,18 @@ def simulate_tracking(params, design=None, reference_spec=None, *,
     lim = limits_of(ps, limits)
     ref = reference(reference_spec, dt)
     r = ref.r if run.duration is None else ref.r[:int(np.floor(run.duration / dt + 1e-9)) + 1]
-    dact, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
+    loop, ctrl, radius = _tracking_loop(act, spec_obj, des, gains, dt, act_opts.delay, warnings)
+    dact = loop.dact
     nx, nF = _noises(noise, len(r))
     limit = max(DIVERGENCE_FLOOR, DIVERGENCE_FACTOR * float(np.max(np.abs(r), initial=0.0)))
     amp = _amplifier(act_opts.u_max, lim if saturate else HardwareLimits(), act, dact, spec_obj)
     dff = make_dynamic_ff(gains.dynamic_ff, ctrl.scheme, act, spec_obj.initial_stiffness,
                           ctrl.kp, dt, act_opts.delay, ps)
-    args = (dact, spec_obj, ctrl, r, amp, act.R, act.Bl, nx, nF, limit)
-    H, k = run_tracking(*args, dff)
+    args = (loop, amp, r, nx, nF, limit)
+    H, k = tracking_engine.run_tracking(*args, dff=dff)
     res = _result(H, k, r, ref, _config(sha, ref, dt, ctrl, spec_obj, dact, act_opts, lim,
                                         noise), lim, radius, limit, warnings)
-    _extras(res, spec_obj, ref, (r, H), dff, lambda: run_tracking(*args)[0],
+    _extras(res, spec_obj, ref, (r, H), dff, lambda: tracking_engine.run_tracking(*args)[0],
             _measured(measured))
     res.elapsed_s = time.perf_counter() - t0
     return res
@@ -260,9 +207,9 @@ def _noises(noise, n: int):
             rng.normal(0, noise.F, n) if noise.F else None)
 
 
-def _amplifier(u_max, limits: HardwareLimits, act, dact, spec_obj) -> _Amplifier:
+def _amplifier(u_max, limits: HardwareLimits, act, dact, spec_obj) -> Amplifier:
     """The amplifier's saturation and the stroke's end stops (none without limits)."""
-    amp = _Amplifier(u_max, limits, act.R, act.Bl)
+    amp = Amplifier(u_max, limits, act.R, act.Bl)
     folded = spec_obj.linear() is not None     # a linear specimen is inside dact
     amp.stop = Saturation.of(HardwareLimits(stroke=limits.stroke), dact,
                              0.0 if folded else spec_obj.initial_stiffness)
@@ -283,17 +230,17 @@ def _extras(res, spec_obj, ref, rH, dff, without, meas) -> None:
 
 
 def _tracking_loop(act, spec_obj, des, gains, dt: float, delay, warnings):
-    """(discretised actuator, controller, spectral radius of the sampled P loop or None
-    with PID terms): the controller is checked on the actuator with the specimen's
+    """(the assembled TrackingLoop, controller, spectral radius of the sampled P loop or
+    None with PID terms): the controller is checked on the actuator with the specimen's
     initial stiffness, the loop is the description's (hid.simulation.loop)."""
     from hid.simulation.em_setup import _controller
 
     probe = discretize(act, dt, delay, K=spec_obj.initial_stiffness)
     ctrl = _controller(act, probe, spec_obj, des, gains, None, warnings)
-    dact = assemble(tracking_description(act, spec_obj, ctrl, dt, delay)).dact
+    loop = assemble(tracking_description(act, spec_obj, ctrl, dt, delay))
     radius = actuator_loop_radius(probe, ctrl.scheme, ctrl.kp, ctrl.k_ff, act.R, act.Bl,
                                   spec_obj.initial_stiffness) if not (ctrl.ki or ctrl.kd) else None
-    return dact, ctrl, radius
+    return loop, ctrl, radius
 
 
 def _result(H: dict[str, np.ndarray], k: int | None, r: np.ndarray, ref: Reference,
@@ -369,4 +316,4 @@ def _verdict(res: TrackingResult, k: int | None, radius: float | None, limit: fl
     res.warnings[:0] = ([res.message] if res.message.startswith("UNSTABLE") else []) + msgs
 
 
-__all__ = ["simulate_tracking", "run_tracking", "TrackingResult", "Reference"]
+__all__ = ["simulate_tracking", "TrackingResult", "Reference"]
