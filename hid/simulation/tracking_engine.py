@@ -14,17 +14,20 @@ step from t_m-1 to t_m (the step into sample m, input ``w = (r_m-1, noise on x_m
     q_m = actuator step with u_old / G_v, u_new / G_v (exact, RK4, the end stops)
     memory advanced along the step; F_m at the new state; x_meas_m, F_meas_m
 
-Registers of the tracking state (the hybrid's names): ``u``, ``v``, ``a`` of the one DOF and
+Registers of the flat state (the hybrid's names): ``u``, ``v``, ``a`` of the one DOF and
 ``x``, ``v_act``, ``i``, ``F``, ``x_meas``, ``F_meas`` (= ``F_fb``) at t_m; ``r`` the
 reference of the step, ``r_sent`` the voltage demanded at the amplifier (line[d]) and
 ``u_coil`` the coil voltage (u_new). The histories at index n are those of the old loop:
 the state at t_n and the voltages of the step out of t_n (row n + 1), so a run of N samples
-takes N steps; it stops at the first n with |x_n| past the limit (the histories up to n).
+takes N steps (the last one's plant unused); it stops at the first n with |x_n| past the
+limit (the histories up to n).
 
-Two runs of the one step: :class:`TrackingStep` (Python; memory specimens, a lossy coil's
-branch states, end stops, the dynamic feedforward) and the compiled engine
-:func:`hid.simulation.loop_kernel.kernel` (its flat-state step in tracking mode, on
-:func:`arguments`) for the rest (:func:`supported`).
+Two runs of the one step: the compiled engine :func:`hid.simulation.loop_kernel.kernel`
+(its flat-state step in tracking mode, :mod:`hid.simulation.tracking_compiled`) wherever
+:func:`supported`, and :class:`TrackingStep` in Python for the rest (memory specimens, a
+lossy coil's branch states, end stops, the dynamic feedforward): the same step in its two
+blocks, command and plant, on the same quantities held as Python values (a flat numpy
+state cost the Python step 23 % (Bouc-Wen) to 68 % (a spring) more time per step).
 """
 
 from __future__ import annotations
@@ -63,88 +66,82 @@ class Amplifier:
 
 
 class TrackingStep:
-    """The tracking loop's flat-state step (module doc) in Python."""
+    """The tracking loop's step (module doc) in Python, in its two blocks: the command
+    (controller, dynamic feedforward, delay line, amplifier) and the plant (actuator,
+    end stops, specimen, its memory, sensors). Its state holds what the flat state's
+    slots hold, as Python values (the per-step cost of the old loop)."""
 
     def __init__(self, loop, amp: Amplifier, dff=None) -> None:
         self.dact, self.ctrl, self.spec = loop.dact, loop.ctrl, loop.specimen
         self.R, self.Bl, self.amp, self.dff = loop.R, loop.Bl, amp, dff
         self.linear = self.spec.linear() is not None
-        self.lay = Layout(1, 0, self.dact.d, False, nq=self.dact.n, s=n_state(self.spec),
+        self.mem = n_state(self.spec)
+        self.lay = Layout(1, 0, self.dact.d, False, nq=self.dact.n, s=self.mem,
                           f=0 if dff is None else dff.n)
 
     def initial(self, nx0: float = 0.0, nF0: float = 0.0) -> np.ndarray:
-        """The state at t_0: at rest, the specimen's memory at its start."""
+        """The flat state at t_0 (the compiled step's): at rest."""
         L, z = self.lay, np.zeros(self.lay.size)
-        spec = self.spec
-        if L.s:
-            z[L.sl["ss"]] = self.spec.initial_state()
-            spec = self.spec.at(z[L.sl["ss"]])
-        F = spec.force(0.0, 0.0, 0.0)
+        F = self.spec.force(0.0, 0.0, 0.0)
         z[L.idx("F")] = F
         z[L.idx("x_meas")], z[L.idx("F_meas")] = 0.0 + nx0, F + nF0
         z[L.idx("F_fb")] = z[L.idx("F_meas")]
         return z
 
-    def step(self, z: np.ndarray, w, plant: bool = True) -> np.ndarray:
-        """The state at t_m from the state at t_m-1; ``plant`` False: the voltages only
-        (the last step of a run, whose state is not recorded)."""
-        L, sl, d, dact = self.lay, self.lay.sl, self.dact.d, self.dact
-        r, nx, nF = float(w[0]), float(w[1]), float(w[2])
-        z1 = z.copy()
-        q = z[sl["q"]]
-        v = float(q[1])
-        xm, Fm = float(z[L.idx("x_meas")]), float(z[L.idx("F_meas")])
-        u, e_int, e = self.ctrl.coil(r, xm, Fm, float(z[L.idx("eint")]),
-                                     float(z[L.idx("eprev")]), dact.h, self.R, self.Bl)
+    def command(self, r: float, xm: float, Fm: float, v: float, line: list, pid: tuple,
+                w):
+        """The command block: (line, pid memory, filter state, u_new, u_old) from the
+        reference r, the measurements and the present velocity v."""
+        u, e_int, e = self.ctrl.coil(r, xm, Fm, pid[0], pid[1], self.dact.h, self.R,
+                                     self.Bl)
         if self.dff is not None:     # the amplifier limits the sum below
-            u, z1[sl["fs"]] = self.dff.apply(u, z[sl["fs"]], Fm, None)
-        line = [u, *z[sl["sh"]].tolist()]
-        u_new, u_old = self.amp.apply(line[d], v), self.amp.apply(line[d + 1], v)
-        z1[sl["sh"]] = line[:d + 1]
-        z1[L.idx("eint")], z1[L.idx("eprev")] = e_int, e
-        for name, val in (("r", r), ("r_sent", line[d]), ("u_coil", u_new)):
-            z1[L.idx(name)] = val
-        if plant:
-            self._plant(z, z1, u_old / dact.G_v, u_new / dact.G_v, nx, nF)
-        return z1
+            u, w = self.dff.apply(u, w, Fm, None)
+        line = [u, *line[:-1]]
+        d, amp = self.dact.d, self.amp
+        return line, (e_int, e), w, amp.apply(line[d], v), amp.apply(line[d + 1], v)
 
-    def _plant(self, z, z1, s_old: float, s_new: float, nx: float, nF: float) -> None:
-        """The actuator and specimen over the step, the memory, the measurements."""
-        L, sl, dact, spec_obj = self.lay, self.lay.sl, self.dact, self.spec
-        spec = spec_obj.at(z[sl["ss"]]) if L.s else spec_obj    # memory: frozen over h
-        q = z[sl["q"]]
+    def plant(self, q, state, spec, x: float, u_old: float, u_new: float):
+        """The plant block over the step from q (``spec`` the specimen at its memory
+        ``state``, frozen over the step; the memory then advanced from x): (q1, state1,
+        the specimen at state1)."""
+        dact, spec_obj, G_v = self.dact, self.spec, self.dact.G_v
         if self.amp.stop is not None:     # the end stops (near them: RK4)
-            q1 = self.amp.stop.step(dact, q, s_old, s_new, self.linear, spec.force)
+            q = self.amp.stop.step(dact, q, u_old / G_v, u_new / G_v, self.linear,
+                                   spec.force)
         else:
-            q1 = (dact.step_linear(q, s_old, s_new) if self.linear else
-                  dact.step_nonlinear(q, s_old, s_new, spec.force))
-        x1, v1, i1 = float(q1[0]), float(q1[1]), float(q1[2])
-        if L.s:     # the memory advanced along the step, stops or not
-            z1[sl["ss"]] = spec_obj.advance(z[sl["ss"]], float(z[L.idx("x")]), x1, dact.h)
-            spec = spec_obj.at(z1[sl["ss"]])
-        a1 = dact.accel(q1) if self.linear else 0.0
-        F1 = spec.force(x1, v1, a1)
-        z1[sl["q"]] = q1
-        xm1, Fm1 = x1 + nx, F1 + nF
-        for name, val in (("u", x1), ("v", v1), ("a", a1), ("x", x1), ("v_act", v1),
-                          ("i", i1), ("F", F1), ("x_meas", xm1), ("F_meas", Fm1),
-                          ("F_fb", Fm1)):
-            z1[L.idx(name)] = val
+            q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if self.linear else
+                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
+        if self.mem:     # the memory advanced along the step, stops or not
+            state = spec_obj.advance(state, x, float(q[0]), dact.h)
+            spec = spec_obj.at(state)
+        return q, state, spec
 
-    def run(self, W: np.ndarray, z0: np.ndarray, limit: float) -> tuple[np.ndarray, int]:
-        """(states at t_0 .. t_k+1, k): k the first index with |x_k| past ``limit`` (the
-        last sample when none); W holds the N steps' inputs."""
-        N, ix = len(W), self.lay.idx("x")
-        Z = np.empty((N + 1, self.lay.size))
-        Z[0] = z = z0
-        k = N - 1
-        for m in range(1, N):
-            Z[m] = z = self.step(z, W[m - 1])
-            if not abs(z[ix]) <= limit:
-                k = m
-                break
-        Z[k + 1] = self.step(z, W[k], plant=False)
-        return Z[:k + 2], k
+    def run(self, r: np.ndarray, noise_x=None, noise_F=None, limit: float = math.inf
+            ) -> tuple[dict[str, np.ndarray], int | None]:
+        """The run of the two blocks over the reference r (module doc)."""
+        N, dact = len(r), self.dact
+        out = {k: np.zeros(N) for k in KEYS}
+        state = self.spec.initial_state() if self.mem else None
+        spec = self.spec.at(state) if self.mem else self.spec
+        q, line, pid = np.zeros(dact.n), [0.0] * (dact.d + 2), (0.0, 0.0)
+        w = None if self.dff is None else np.zeros(self.dff.n)
+        for n in range(N):
+            x, v, i = float(q[0]), float(q[1]), float(q[2])
+            a = dact.accel(q) if self.linear else 0.0
+            F = spec.force(x, v, a)
+            xm = x + (noise_x[n] if noise_x is not None else 0.0)
+            Fm = F + (noise_F[n] if noise_F is not None else 0.0)
+            line, pid, w, u_new, u_old = self.command(float(r[n]), xm, Fm, v, line, pid, w)
+            u_dem = line[dact.d]
+            for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F),
+                             ("x_meas", xm), ("F_meas", Fm), ("u_coil", u_new),
+                             ("u_demand", u_dem), ("i_demand", (u_dem - self.Bl * v) / self.R)):
+                out[key][n] = val
+            if not abs(x) <= limit:
+                return {k: val[:n + 1] for k, val in out.items()}, n
+            if n + 1 < N:
+                q, state, spec = self.plant(q, state, spec, x, u_old, u_new)
+        return out, None
 
 
 def supported(step: TrackingStep) -> bool:
@@ -196,17 +193,16 @@ def run_tracking(loop, amp: Amplifier, r: np.ndarray, noise_x=None, noise_F=None
     reference ``r``: (histories, index at which |x| passed ``limit`` or None). Compiled
     where :func:`supported` unless ``fast`` is False (the Python step)."""
     step = TrackingStep(loop, amp, dff)
-    W = inputs(np.asarray(r, float), noise_x, noise_F)
+    r = np.asarray(r, float)
+    if fast is False or not supported(step):
+        return step.run(r, noise_x, noise_F, limit)
+    from hid.simulation.tracking_compiled import run_compiled
+
     z0 = step.initial(0.0 if noise_x is None else float(noise_x[0]),
                       0.0 if noise_F is None else float(noise_F[0]))
-    if fast is not False and supported(step):
-        from hid.simulation.tracking_compiled import run_compiled
-
-        Z, k = run_compiled(step, W, z0, limit)
-    else:
-        Z, k = step.run(W, z0, limit)
-    return histories(step, Z, k), (None if k == len(r) - 1 and abs(Z[k, step.lay.idx("x")])
-                                   <= limit else k)
+    Z, k = run_compiled(step, inputs(r, noise_x, noise_F), z0, limit)
+    diverged = k < len(r) - 1 or not abs(Z[k, step.lay.idx("x")]) <= limit
+    return histories(step, Z, k), (k if diverged else None)
 
 
 __all__ = ["Amplifier", "TrackingStep", "run_tracking", "supported", "inputs", "histories"]
