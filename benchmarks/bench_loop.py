@@ -281,10 +281,11 @@ the transfer loop's, hid.simulation.transfer_kernel, two compiled loops in two m
 engine is ONE compiled function, hid.simulation.loop_kernel.kernel, with one loop over the
 samples whose step the loop selects: em_stiffening, em_kernel_*, vrths_case1,
 vrths_batch24 and transfer_sample run it. em_linear and vrths_case1_no_converters (the
-linear fast paths), mc_batch_stiffening (the Monte-Carlo batch kernel, the same step
-functions) and tracking (the tracking loop's own per-step Python loop,
-hid.simulation.tracking.run_tracking) are the same code in both trees, so their ratios are
-the machine's noise. Of each tree's {out["repeats"]} processes all but the old tree's first
+linear fast paths) and mc_batch_stiffening (the Monte-Carlo batch kernel, the same step
+functions) are the same code in both trees, so their ratios are the machine's noise;
+tracking ran the tracking loop's own per-step Python loop up to 8ed7eb8 and runs the
+kernel's flat-state step in tracking mode since (benchmarks/results/tracking.md).
+Of each tree's {out["repeats"]} processes all but the old tree's first
 load the compiled functions from numba's disk cache, which is how users run it (freshly
 compiled and cache-loaded, the engine runs equally fast: hid.simulation.loop_kernel's
 docstring). The ratios scatter by a few per cent from run to run on the shared cores.
