@@ -107,8 +107,7 @@ def write_md(out: dict) -> str:
     """tracking.md from the results ``out`` (tracking.json's content)."""
     results, (load0, load1) = out["cases"], out["load_average_before_after"]
     rows = "\n".join(f"| {c} | {r['old_commit']} | {r['samples']} | {r['old_cpu_s']:.3f} | "
-                     f"{r['new_cpu_s']:.3f} | {r['old_steps_per_cpu_s']:.4g} | "
-                     f"{r['new_steps_per_cpu_s']:.4g} | {r['new_over_old_speed_cpu']:.2f} | "
+                     f"{r['new_cpu_s']:.3f} | {r['new_over_old_speed_cpu']:.2f} | "
                      f"{r['new_over_old_speed_wall']:.2f} |" for c, r in results.items())
     md = f"""# bench_tracking
 
@@ -118,8 +117,8 @@ interpreter of each tree in turn, best of {out["repeats"]}, after a warm-up run
 (benchmarks/bench_tracking.py's docstring). spring and stiffening run the compiled step
 in the new tree; bouc_wen (a specimen with memory) the Python step in both.
 
-| case | old | samples | old CPU s | new CPU s | old steps/CPU s | new steps/CPU s | new/old speed (CPU) | new/old speed (wall) |
-| --- | --- | --- | --- | --- | --- | --- | --- | --- |
+| case | old | samples | old CPU s | new CPU s | speed new/old (CPU) | (wall) |
+| --- | --- | --- | --- | --- | --- | --- |
 {rows}
 
 Load average before/after: {load0:.2f} / {load1:.2f} on {out["cores"]} cores shared with

@@ -78,6 +78,7 @@ class TrackingStep:
         self.mem = n_state(self.spec)
         self.lay = Layout(1, 0, self.dact.d, False, nq=self.dact.n, s=self.mem,
                           f=0 if dff is None else dff.n)
+        self._h, self._d, self._G_v = self.dact.h, self.dact.d, self.dact.G_v
 
     def initial(self, nx0: float = 0.0, nF0: float = 0.0) -> np.ndarray:
         """The flat state at t_0 (the compiled step's): at rest."""
@@ -92,19 +93,18 @@ class TrackingStep:
                 w):
         """The command block: (line, pid memory, filter state, u_new, u_old) from the
         reference r, the measurements and the present velocity v."""
-        u, e_int, e = self.ctrl.coil(r, xm, Fm, pid[0], pid[1], self.dact.h, self.R,
-                                     self.Bl)
+        u, e_int, e = self.ctrl.coil(r, xm, Fm, pid[0], pid[1], self._h, self.R, self.Bl)
         if self.dff is not None:     # the amplifier limits the sum below
             u, w = self.dff.apply(u, w, Fm, None)
         line = [u, *line[:-1]]
-        d, amp = self.dact.d, self.amp
+        d, amp = self._d, self.amp
         return line, (e_int, e), w, amp.apply(line[d], v), amp.apply(line[d + 1], v)
 
     def plant(self, q, state, spec, x: float, u_old: float, u_new: float):
         """The plant block over the step from q (``spec`` the specimen at its memory
         ``state``, frozen over the step; the memory then advanced from x): (q1, state1,
         the specimen at state1)."""
-        dact, spec_obj, G_v = self.dact, self.spec, self.dact.G_v
+        dact, spec_obj, G_v = self.dact, self.spec, self._G_v
         if self.amp.stop is not None:     # the end stops (near them: RK4)
             q = self.amp.stop.step(dact, q, u_old / G_v, u_new / G_v, self.linear,
                                    spec.force)
@@ -112,14 +112,15 @@ class TrackingStep:
             q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if self.linear else
                  dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
         if self.mem:     # the memory advanced along the step, stops or not
-            state = spec_obj.advance(state, x, float(q[0]), dact.h)
+            state = spec_obj.advance(state, x, float(q[0]), self._h)
             spec = spec_obj.at(state)
         return q, state, spec
 
     def run(self, r: np.ndarray, noise_x=None, noise_F=None, limit: float = math.inf
             ) -> tuple[dict[str, np.ndarray], int | None]:
         """The run of the two blocks over the reference r (module doc)."""
-        N, dact = len(r), self.dact
+        N, dact, linear, Bl, R, d = len(r), self.dact, self.linear, self.Bl, self.R, self._d
+        command, plant, accel = self.command, self.plant, self.dact.accel
         out = {k: np.zeros(N) for k in KEYS}
         state = self.spec.initial_state() if self.mem else None
         spec = self.spec.at(state) if self.mem else self.spec
@@ -127,20 +128,20 @@ class TrackingStep:
         w = None if self.dff is None else np.zeros(self.dff.n)
         for n in range(N):
             x, v, i = float(q[0]), float(q[1]), float(q[2])
-            a = dact.accel(q) if self.linear else 0.0
+            a = accel(q) if linear else 0.0
             F = spec.force(x, v, a)
             xm = x + (noise_x[n] if noise_x is not None else 0.0)
             Fm = F + (noise_F[n] if noise_F is not None else 0.0)
-            line, pid, w, u_new, u_old = self.command(float(r[n]), xm, Fm, v, line, pid, w)
-            u_dem = line[dact.d]
+            line, pid, w, u_new, u_old = command(float(r[n]), xm, Fm, v, line, pid, w)
+            u_dem = line[d]
             for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F),
                              ("x_meas", xm), ("F_meas", Fm), ("u_coil", u_new),
-                             ("u_demand", u_dem), ("i_demand", (u_dem - self.Bl * v) / self.R)):
+                             ("u_demand", u_dem), ("i_demand", (u_dem - Bl * v) / R)):
                 out[key][n] = val
             if not abs(x) <= limit:
                 return {k: val[:n + 1] for k, val in out.items()}, n
             if n + 1 < N:
-                q, state, spec = self.plant(q, state, spec, x, u_old, u_new)
+                q, state, spec = plant(q, state, spec, x, u_old, u_new)
         return out, None
 
 
