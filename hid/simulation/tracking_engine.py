@@ -66,10 +66,11 @@ class Amplifier:
 
 
 class TrackingStep:
-    """The tracking loop's step (module doc) in Python, in its two blocks: the command
-    (controller, dynamic feedforward, delay line, amplifier) and the plant (actuator,
-    end stops, specimen, its memory, sensors). Its state holds what the flat state's
-    slots hold, as Python values (the per-step cost of the old loop)."""
+    """The tracking loop's step (module doc) in Python, in its two blocks, command
+    (controller, dynamic feedforward, delay line, amplifier) and plant (actuator, end
+    stops, specimen, its memory), written out in :meth:`run` on the quantities of the
+    flat state's slots held as Python values: method calls per step cost the Bouc-Wen
+    run 3 % (the time of the old loop is the bound)."""
 
     def __init__(self, loop, amp: Amplifier, dff=None) -> None:
         self.dact, self.ctrl, self.spec = loop.dact, loop.ctrl, loop.specimen
@@ -89,42 +90,16 @@ class TrackingStep:
         z[L.idx("F_fb")] = z[L.idx("F_meas")]
         return z
 
-    def command(self, r: float, xm: float, Fm: float, v: float, line: list, pid: tuple,
-                w):
-        """The command block: (line, pid memory, filter state, u_new, u_old) from the
-        reference r, the measurements and the present velocity v."""
-        u, e_int, e = self.ctrl.coil(r, xm, Fm, pid[0], pid[1], self._h, self.R, self.Bl)
-        if self.dff is not None:     # the amplifier limits the sum below
-            u, w = self.dff.apply(u, w, Fm, None)
-        line = [u, *line[:-1]]
-        d, amp = self._d, self.amp
-        return line, (e_int, e), w, amp.apply(line[d], v), amp.apply(line[d + 1], v)
-
-    def plant(self, q, state, spec, x: float, u_old: float, u_new: float):
-        """The plant block over the step from q (``spec`` the specimen at its memory
-        ``state``, frozen over the step; the memory then advanced from x): (q1, state1,
-        the specimen at state1)."""
-        dact, spec_obj, G_v = self.dact, self.spec, self._G_v
-        if self.amp.stop is not None:     # the end stops (near them: RK4)
-            q = self.amp.stop.step(dact, q, u_old / G_v, u_new / G_v, self.linear,
-                                   spec.force)
-        else:
-            q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if self.linear else
-                 dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
-        if self.mem:     # the memory advanced along the step, stops or not
-            state = spec_obj.advance(state, x, float(q[0]), self._h)
-            spec = spec_obj.at(state)
-        return q, state, spec
-
     def run(self, r: np.ndarray, noise_x=None, noise_F=None, limit: float = math.inf
             ) -> tuple[dict[str, np.ndarray], int | None]:
-        """The run of the two blocks over the reference r (module doc)."""
+        """The step over the reference r, the histories recorded (module doc)."""
         N, dact, linear, Bl, R, d = len(r), self.dact, self.linear, self.Bl, self.R, self._d
-        command, plant, accel = self.command, self.plant, self.dact.accel
+        coil, ff, amp, accel, h = self.ctrl.coil, self.dff, self.amp.apply, dact.accel, self._h
+        stop, mem, spec_obj, G_v = self.amp.stop, self.mem, self.spec, self._G_v
         out = {k: np.zeros(N) for k in KEYS}
-        state = self.spec.initial_state() if self.mem else None
-        spec = self.spec.at(state) if self.mem else self.spec
-        q, line, pid = np.zeros(dact.n), [0.0] * (dact.d + 2), (0.0, 0.0)
+        state = spec_obj.initial_state() if mem else None
+        spec = spec_obj.at(state) if mem else spec_obj
+        q, line, e_int, e_prev = np.zeros(dact.n), [0.0] * (d + 2), 0.0, 0.0
         w = None if self.dff is None else np.zeros(self.dff.n)
         for n in range(N):
             x, v, i = float(q[0]), float(q[1]), float(q[2])
@@ -132,16 +107,30 @@ class TrackingStep:
             F = spec.force(x, v, a)
             xm = x + (noise_x[n] if noise_x is not None else 0.0)
             Fm = F + (noise_F[n] if noise_F is not None else 0.0)
-            line, pid, w, u_new, u_old = command(float(r[n]), xm, Fm, v, line, pid, w)
+            # the command block: controller, dynamic feedforward, delay line, amplifier
+            u, e_int, e_prev = coil(float(r[n]), xm, Fm, e_int, e_prev, h, R, Bl)
+            if ff is not None:     # the amplifier limits the sum below
+                u, w = ff.apply(u, w, Fm, None)
+            line = [u, *line[:-1]]
             u_dem = line[d]
+            u_new, u_old = amp(u_dem, v), amp(line[d + 1], v)
             for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F),
                              ("x_meas", xm), ("F_meas", Fm), ("u_coil", u_new),
                              ("u_demand", u_dem), ("i_demand", (u_dem - Bl * v) / R)):
                 out[key][n] = val
             if not abs(x) <= limit:
                 return {k: val[:n + 1] for k, val in out.items()}, n
-            if n + 1 < N:
-                q, state, spec = plant(q, state, spec, x, u_old, u_new)
+            if n + 1 == N:
+                break
+            # the plant block: actuator (end stops), the specimen frozen over the step
+            if stop is not None:     # the end stops (near them: RK4)
+                q = stop.step(dact, q, u_old / G_v, u_new / G_v, linear, spec.force)
+            else:
+                q = (dact.step_linear(q, u_old / G_v, u_new / G_v) if linear else
+                     dact.step_nonlinear(q, u_old / G_v, u_new / G_v, spec.force))
+            if mem:     # the memory advanced along the step, stops or not
+                state = spec_obj.advance(state, x, float(q[0]), h)
+                spec = spec_obj.at(state)
         return out, None
 
 
