@@ -104,6 +104,7 @@ CASES = {
                                     True),
     "current_limit": (dict(limits={"current": 0.1}), True),
     "voltage_limit": (dict(limits={"voltage": 0.3}), True),
+    "controller_u_max": (dict(actuator={"u_max": 0.4}), True),
     "voltage_and_current_stiffening": (dict(limits={"voltage": 0.5, "current": 0.15},
                                             specimen="stiffening"), True),
     "dynamic_ff": (dict(design={**DESIGN, "scheme": "ff_if"},
