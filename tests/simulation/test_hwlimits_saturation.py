@@ -24,6 +24,9 @@ ACT = {"delay": 0.0}        # the coil sees u_coil[n+1] over [t_n, t_n+1)
 #: the hybrid run's RK4 (clamp and stop inside its substeps) against solve_ivp, as a
 #: fraction of each trace's peak
 TRACE_RTOL = 1e-3
+#: the compiled and the Python tracking step agree to this fraction of the peak
+#: (tests/simulation/test_tracking_engine.py)
+ENGINES_RTOL = 1e-12
 
 
 def _oracle(res, I, X, K=None, shift=1):
@@ -144,4 +147,7 @@ def test_tracking_end_stop_matches_an_independent_integration():
     assert [e.quantity for e in res.limits_exceeded] == ["stroke"]
     high = simulate(ps, design=design, reference=ref, limits={"stroke": 1.1 * X / 0.8})
     assert high.limits_exceeded == []
-    np.testing.assert_array_equal(high.histories.x, free.histories.x)
+    # stops never reached change nothing: the run with them steps in Python, the free one
+    # compiled (hid.simulation.tracking_engine), equal to the rounding of the 3x3 sums
+    np.testing.assert_allclose(high.histories.x, free.histories.x, rtol=0,
+                               atol=ENGINES_RTOL * float(np.max(np.abs(free.histories.x))))
