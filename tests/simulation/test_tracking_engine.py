@@ -1,16 +1,18 @@
 """The tracking test on the one loop's engine (issue 20) against the per-step loop it
 replaced, frozen here: ``old_run_tracking`` is hid.simulation.tracking.run_tracking of
-8ed7eb8, verbatim but for its amplifier call (``_Amplifier.apply`` of 8ed7eb8, copied as
-``old_amp``).
+8ed7eb8, verbatim but for its comments and its amplifier call (``_Amplifier.apply`` of
+8ed7eb8, copied as ``old_amp``).
 
 Each case runs ``simulate`` with ``reference`` (the whole tracking setup); the engine call is
 wrapped so that the same loop, amplifier, command, noise and limit also go through the
 frozen loop, and through the new Python step (``fast=False``). Every history must equal the
 old one to TOL of its peak and the divergence index exactly. TOL = 1e-12: the compiled
 step sums the actuator's 3x3 step and the acceleration left to right where numpy's
-``Phi @ q`` may not, a rounding (1e-16) per step that the stable loops do not amplify
-beyond ~1e-14 of the peak over 10^4 steps; the Python step is the old arithmetic and is
-held to the same bound.
+``Phi @ q`` may not, a rounding of 1e-16 per step; measured over these 1001-sample runs
+(the diverging ones too: the error grows with the run, relative to it) the compiled step
+is within 3.3e-15 of the peak and the Python step equal bit for bit, so TOL leaves
+two decades and more for other dt and durations, while a lost block moves the histories
+by far more (dropping the current clamp: 2.5 times a history's peak, the last test).
 """
 
 from __future__ import annotations
