@@ -3,7 +3,8 @@ flat-state step in tracking mode (:mod:`hid.simulation.tracking_step`) on the ar
 a :class:`~hid.simulation.tracking_engine.TrackingStep`, the types of
 :func:`hid.simulation.compiled.arguments` (one compiled signature for the hybrid loop and
 the tracking test). The tracking loop has no substructure: its predictor and corrector are
-zero maps of one DOF, which the tracking step does not read.
+zero maps of one DOF, which the tracking step does not read. Only the histories' slots
+are recorded (nine columns; :data:`NOW`, :data:`OUT`), not the whole flat state.
 """
 
 from __future__ import annotations
@@ -29,21 +30,58 @@ def arguments(step) -> tuple:
             *act, code, sp, d.h, _layout(step), n)
 
 
-def run_compiled(step, W: np.ndarray, z0: np.ndarray, limit: float
-                 ) -> tuple[np.ndarray, int]:
-    """As :meth:`TrackingStep.run`, compiled: (states at t_0 .. t_k+1, k)."""
+def inputs(r: np.ndarray, noise_x=None, noise_F=None) -> np.ndarray:
+    """The N steps' inputs: (r_m-1, noise on x_m, noise on F_m), m = 1..N."""
+    N = len(r)
+    W = np.zeros((N, 3))
+    W[:, 0] = r
+    if noise_x is not None:
+        W[:N - 1, 1] = noise_x[1:]
+    if noise_F is not None:
+        W[:N - 1, 2] = noise_F[1:]
+    return W
+
+
+def initial(step, nx0: float = 0.0, nF0: float = 0.0) -> np.ndarray:
+    """The flat state at t_0: at rest (the compiled step's specimens have no memory)."""
+    L, z = step.lay, np.zeros(step.lay.size)
+    F = step.spec.force(0.0, 0.0, 0.0)
+    z[L.idx("F")] = F
+    z[L.idx("x_meas")], z[L.idx("F_meas")] = 0.0 + nx0, F + nF0
+    z[L.idx("F_fb")] = z[L.idx("F_meas")]
+    return z
+
+
+#: the histories of a tracking run
+KEYS = ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil", "u_demand", "i_demand")
+#: the recorded slots: the state at t_n (row n), the voltages of the step out of it (row
+#: n + 1); tracking_engine's module doc
+NOW = (("x", "x"), ("v", "v_act"), ("a", "a"), ("i", "i"), ("F", "F"), ("x_meas", "x_meas"),
+       ("F_meas", "F_meas"))
+OUT = (("u_coil", "u_coil"), ("u_demand", "r_sent"))
+
+
+def run_compiled(step, r: np.ndarray, noise_x=None, noise_F=None, limit: float = math.inf
+                 ) -> tuple[dict[str, np.ndarray], int | None]:
+    """As :meth:`TrackingStep.run`, compiled: (histories, index of divergence or None)."""
     from hid.simulation.loop_kernel import kernel, no_modal
 
-    N, size = len(W), step.lay.size
-    kps = np.full(N + 1, float(step.ctrl.kp))
-    keep = np.arange(size, dtype=np.int64)
-    check = np.array([step.lay.idx("x")], np.int64)
-    Z = np.empty((N + 1, size))
+    L, N = step.lay, len(r)
+    W = inputs(r, noise_x, noise_F)
+    z0 = initial(step, 0.0 if noise_x is None else float(noise_x[0]),
+                 0.0 if noise_F is None else float(noise_F[0]))
+    keep = np.array([L.idx(name) for _, name in NOW + OUT], np.int64)
+    check = np.array([L.idx("x")], np.int64)
+    Z = np.empty((N + 1, len(keep)))
     z = z0[None, :].copy()
-    Z[0] = z0
-    em = (z, np.ascontiguousarray(W, float), kps, step.amp.params(step.dact.G_v),
+    Z[0] = z0[keep]
+    em = (z, W, np.full(N + 1, float(step.ctrl.kp)), step.amp.params(step.dact.G_v),
           *stack([arguments(step)]))
     k = int(kernel(no_modal(), em, False, 1, N, float(limit), 1, check, keep, Z))
+    diverged = k >= 0    # every sample checked (x_0 = 0 is never past the limit)
     k = N - 1 if k < 0 else k
     kernel(no_modal(), em, False, k + 1, k + 2, math.inf, 1, check, keep, Z)
-    return Z[:k + 2], k
+    H = {key: Z[:k + 1, j].copy() for j, (key, _) in enumerate(NOW)}
+    H.update({key: Z[1:k + 2, len(NOW) + j].copy() for j, (key, _) in enumerate(OUT)})
+    H["i_demand"] = (H["u_demand"] - step.Bl * H["v"]) / step.R
+    return {key: H[key] for key in KEYS}, (k if diverged else None)

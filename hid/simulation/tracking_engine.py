@@ -39,9 +39,7 @@ import numpy as np
 from hid.models.hardware import HardwareLimits
 from hid.models.hysteresis import n_state
 from hid.simulation.hybrid import Layout
-
-#: the histories of a tracking run
-KEYS = ("x", "v", "a", "i", "F", "x_meas", "F_meas", "u_coil", "u_demand", "i_demand")
+from hid.simulation.tracking_compiled import KEYS, run_compiled
 
 
 class Amplifier:
@@ -80,15 +78,6 @@ class TrackingStep:
         self.lay = Layout(1, 0, self.dact.d, False, nq=self.dact.n, s=self.mem,
                           f=0 if dff is None else dff.n)
         self._h, self._d, self._G_v = self.dact.h, self.dact.d, self.dact.G_v
-
-    def initial(self, nx0: float = 0.0, nF0: float = 0.0) -> np.ndarray:
-        """The flat state at t_0 (the compiled step's): at rest."""
-        L, z = self.lay, np.zeros(self.lay.size)
-        F = self.spec.force(0.0, 0.0, 0.0)
-        z[L.idx("F")] = F
-        z[L.idx("x_meas")], z[L.idx("F_meas")] = 0.0 + nx0, F + nF0
-        z[L.idx("F_fb")] = z[L.idx("F_meas")]
-        return z
 
     def run(self, r: np.ndarray, noise_x=None, noise_F=None, limit: float = math.inf
             ) -> tuple[dict[str, np.ndarray], int | None]:
@@ -148,34 +137,6 @@ def supported(step: TrackingStep) -> bool:
             and step.amp.stop is None and step.dff is None)
 
 
-def inputs(r: np.ndarray, noise_x=None, noise_F=None) -> np.ndarray:
-    """The N steps' inputs: (r_m-1, noise on x_m, noise on F_m), m = 1..N."""
-    N = len(r)
-    W = np.zeros((N, 3))
-    W[:, 0] = r
-    if noise_x is not None:
-        W[:N - 1, 1] = noise_x[1:]
-    if noise_F is not None:
-        W[:N - 1, 2] = noise_F[1:]
-    return W
-
-
-def histories(step: TrackingStep, Z: np.ndarray, k: int) -> dict[str, np.ndarray]:
-    """The run's histories at t_0 .. t_k from its states (module doc)."""
-    L = step.lay
-
-    def col(name, rows):
-        return Z[rows, L.idx(name)]
-
-    now, out = slice(0, k + 1), slice(1, k + 2)
-    H = {key: col(name, now) for key, name in
-         (("x", "x"), ("v", "v_act"), ("a", "a"), ("i", "i"), ("F", "F"),
-          ("x_meas", "x_meas"), ("F_meas", "F_meas"))}
-    H["u_coil"], H["u_demand"] = col("u_coil", out), col("r_sent", out)
-    H["i_demand"] = (H["u_demand"] - step.Bl * H["v"]) / step.R
-    return {key: np.ascontiguousarray(H[key]) for key in KEYS}
-
-
 def run_tracking(loop, amp: Amplifier, r: np.ndarray, noise_x=None, noise_F=None,
                  limit: float = math.inf, dff=None, fast: bool | None = None
                  ) -> tuple[dict[str, np.ndarray], int | None]:
@@ -186,13 +147,7 @@ def run_tracking(loop, amp: Amplifier, r: np.ndarray, noise_x=None, noise_F=None
     r = np.asarray(r, float)
     if fast is False or not supported(step):
         return step.run(r, noise_x, noise_F, limit)
-    from hid.simulation.tracking_compiled import run_compiled
-
-    z0 = step.initial(0.0 if noise_x is None else float(noise_x[0]),
-                      0.0 if noise_F is None else float(noise_F[0]))
-    Z, k = run_compiled(step, inputs(r, noise_x, noise_F), z0, limit)
-    diverged = k < len(r) - 1 or not abs(Z[k, step.lay.idx("x")]) <= limit
-    return histories(step, Z, k), (k if diverged else None)
+    return run_compiled(step, r, noise_x, noise_F, limit)
 
 
-__all__ = ["Amplifier", "TrackingStep", "run_tracking", "supported", "inputs", "histories"]
+__all__ = ["Amplifier", "TrackingStep", "run_tracking", "supported", "KEYS"]
