@@ -54,7 +54,7 @@ tuple last, 27 ms with it first). The tracking mode (one more tuple element, a b
 sample) left the hybrid and vRTHS cases within the machine's scatter (best of 6-12
 alternated rounds: 0.985-1.086 of 8ed7eb8's speed; bench_loop's best of 5 under a load of
 5.4: 0.89-1.04 by CPU time, with wall-time ratios that disagree;
-benchmarks/results/loop_tracking_vs_8ed7eb8.md) and runs the tracking test 10-30 times
+benchmarks/results/loop_tracking_vs_8ed7eb8.md) and runs the tracking test 10-40 times
 faster than its Python loop did (benchmarks/results/tracking.md); compiling the kernel
 afresh (no disk cache) takes about 1.5 s longer (16.2-17.6 s against 11.8-16.9 s, four
 runs each on the shared cores).
