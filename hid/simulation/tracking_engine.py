@@ -86,6 +86,7 @@ class TrackingStep:
         coil, ff, amp, accel, h = self.ctrl.coil, self.dff, self.amp.apply, dact.accel, self._h
         stop, mem, spec_obj, G_v = self.amp.stop, self.mem, self.spec, self._G_v
         out = {k: np.zeros(N) for k in KEYS}
+        X, V, A, I, Fs, XM, FM, UC, UD, ID = (out[k] for k in KEYS)
         state = spec_obj.initial_state() if mem else None
         spec = spec_obj.at(state) if mem else spec_obj
         q, line, e_int, e_prev = np.zeros(dact.n), [0.0] * (d + 2), 0.0, 0.0
@@ -103,10 +104,8 @@ class TrackingStep:
             line = [u, *line[:-1]]
             u_dem = line[d]
             u_new, u_old = amp(u_dem, v), amp(line[d + 1], v)
-            for key, val in (("x", x), ("v", v), ("a", a), ("i", i), ("F", F),
-                             ("x_meas", xm), ("F_meas", Fm), ("u_coil", u_new),
-                             ("u_demand", u_dem), ("i_demand", (u_dem - Bl * v) / R)):
-                out[key][n] = val
+            X[n], V[n], A[n], I[n], Fs[n] = x, v, a, i, F
+            XM[n], FM[n], UC[n], UD[n], ID[n] = xm, Fm, u_new, u_dem, (u_dem - Bl * v) / R
             if not abs(x) <= limit:
                 return {k: val[:n + 1] for k, val in out.items()}, n
             if n + 1 == N:
