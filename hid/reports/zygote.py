@@ -22,6 +22,7 @@ import os
 import pickle
 import signal
 import tempfile
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -119,14 +120,15 @@ class Zygote:
         return ZygoteJob(self.free.pop())
 
     def close(self) -> None:
-        """End the zygote and its workers (and reap the zygote)."""
+        """End the zygote and its workers (and reap the zygote): it leaves by itself
+        when its workers are done (:data:`GRACE_S`), else it and they are stopped."""
         if self.jobs is not None:
             os.close(self.jobs)
             self.jobs = None
         for fd in self.free:
             os.close(fd)
         self.free = []
-        if self.pid is not None:
+        if self.pid is not None and not _exited(self.pid, GRACE_S):
             for sig in (signal.SIGTERM, signal.SIGCONT):   # a stopped one wakes to die
                 try:
                     os.killpg(self.pid, sig)
@@ -136,13 +138,33 @@ class Zygote:
                 os.waitpid(self.pid, 0)
             except ChildProcessError:
                 pass
-            self.pid = None
+        self.pid = None
         for path in self.paths:        # the jobs no worker took
             try:
                 os.unlink(path)
             except FileNotFoundError:
                 pass
         self.paths = []
+
+
+#: how long :meth:`Zygote.close` lets the zygote leave by itself (its workers done, it reaps
+#: them and exits at once on the closed job pipe, their CPU time counted) before ending it
+GRACE_S = 0.05
+
+
+def _exited(pid: int, within: float) -> bool:
+    """Whether the child ``pid`` exited (and is reaped) within ``within`` seconds."""
+    deadline = time.monotonic() + within
+    while True:
+        try:
+            done, _ = os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:
+            return True
+        if done:
+            return True
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.002)
 
 
 def _tmp_dir() -> str | None:
