@@ -106,8 +106,6 @@ class _State:
     built: dict[str, Any] = field(default_factory=dict)
     #: time spent building those sections (counted in the report step), s
     early: float = 0.0
-    #: the warm process that forks the section workers (hid.reports.zygote) or None
-    zygote: Any = None
 
     def run(self, step: str, func: Callable[[], Any]) -> Any:
         """Run one step, timing it; a hid error skips it visibly (anything else is a bug
@@ -135,8 +133,7 @@ class _State:
         if _forks():        # built and drawn by a forked process (hid.reports.demo_report)
             from hid.reports.demo_report import SectionInBackground
 
-            self.built[step] = SectionInBackground(step, self.objects, self.result.skipped,
-                                                   self.zygote)
+            self.built[step] = SectionInBackground(step, self.objects, self.result.skipped)
         else:
             from hid.reports.demo_report import step_section
 
@@ -149,13 +146,10 @@ class _State:
 
     def stop_drawing(self) -> None:
         """Stop the background drawing of figures nobody waited for (an interrupt, an
-        error), and the zygote."""
+        error)."""
         for built in self.built.values():
             if hasattr(built, "close"):
                 built.close()
-        if self.zygote is not None:
-            self.zygote.close()
-            self.zygote = None
 
 
 def _forks() -> bool:
@@ -215,7 +209,6 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     # pool only costs here (a 1500 x 12 SVD took 0.3 s instead of 1 ms on a loaded machine)
     with threadpool_limits(1):
         try:
-            st.zygote = _zygote()
             st.run("ingest", lambda: _ingest(st))
             st.run("fit", lambda: _fit(st) if st.objects["ingest"] else _skip("ingest"))
             st.section("fit")
@@ -230,19 +223,6 @@ def demo(out_dir: str | os.PathLike = "hid-demo", force: bool = False,
     st.result.timings["report"] += st.early
     st.say(1.0, "done")
     return st.result
-
-
-def _zygote():
-    """A warm process for the section workers (:class:`hid.reports.zygote.Zygote`: it
-    imports matplotlib and the section builders while the demo reads and fits); None
-    with one process or no fork."""
-    if not _forks():
-        return None
-    from hid.reports.demo_report import warm
-    from hid.reports.section_worker import NICE
-    from hid.reports.zygote import Zygote
-
-    return Zygote(warm, slots=3, nice=NICE)   # the fit, design and simulate sections
 
 
 def _commands(files: dict[str, Path]) -> dict[str, str]:

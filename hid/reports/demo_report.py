@@ -142,30 +142,12 @@ def build_and_draw(step: str, objects: Mapping[str, Any], skipped: Mapping[str, 
 
 class SectionInBackground(InBackground[tuple[Section, dict[str, str]]]):
     """:func:`build_and_draw` for the demo's ``step`` in a forked process, started now
-    (:class:`~hid.reports.section_worker.InBackground`): a worker of ``zygote``
-    (:func:`warm`, :class:`~hid.reports.zygote.Zygote`) if given and it takes the job,
-    else a fork of this process."""
+    (:class:`~hid.reports.section_worker.InBackground`)."""
 
-    def __init__(self, step: str, objects: Mapping[str, Any], skipped: Mapping[str, str],
-                 zygote=None) -> None:
+    def __init__(self, step: str, objects: Mapping[str, Any],
+                 skipped: Mapping[str, str]) -> None:
+        import hid.reports.plots  # noqa: F401  (matplotlib: imported once here, not per fork)
+
         self.step = step
         objects, skipped = dict(objects), dict(skipped)
-        job = None if zygote is None else zygote.submit(build_and_draw, step, objects,
-                                                        skipped)
-        if job is None:
-            import hid.reports.plots  # noqa: F401  (matplotlib: imported once, not per fork)
-        super().__init__(lambda: build_and_draw(step, objects, skipped), job)
-
-
-def warm() -> None:
-    """Import what building and drawing the demo's sections needs (what a
-    :class:`~hid.reports.zygote.Zygote` does while the demo reads and fits)."""
-    import PIL.PngImagePlugin  # noqa: F401
-
-    import hid.reports.design_section  # noqa: F401
-    import hid.reports.fit_section  # noqa: F401
-    import hid.reports.log_minor  # noqa: F401
-    import hid.reports.params_section  # noqa: F401
-    import hid.reports.plots  # noqa: F401
-    import hid.reports.raster  # noqa: F401
-    import hid.reports.sim_section  # noqa: F401
+        super().__init__(lambda: build_and_draw(step, objects, skipped))

@@ -35,11 +35,9 @@ class ForkedError(RuntimeError):
 
 
 class Forked:
-    """``fn(*args)`` started now in a forked process; :meth:`result` waits for it.
+    """``fn(*args)`` started now in a forked process; :meth:`result` waits for it."""
 
-    ``nice``: the child's niceness added to this process' (0: the same priority)."""
-
-    def __init__(self, fn: Callable[..., Any], *args: Any, nice: int = 0) -> None:
+    def __init__(self, fn: Callable[..., Any], *args: Any) -> None:
         read, write = os.pipe()
         gc.freeze()
         try:
@@ -51,7 +49,7 @@ class Forked:
             raise
         if pid == 0:            # the child: it never returns from here
             os.close(read)
-            _child(write, fn, args, nice)
+            _child(write, fn, args)
         gc.unfreeze()           # the parent collects its objects as before
         os.close(write)
         self.pid: int | None = pid
@@ -97,12 +95,10 @@ class Forked:
             self.pid = None
 
 
-def _child(fd: int, fn: Callable[..., Any], args: tuple, nice: int) -> None:
+def _child(fd: int, fn: Callable[..., Any], args: tuple) -> None:
     """Run ``fn(*args)`` and write (ok, value) pickled to ``fd``; then leave at once."""
     code = 0
     try:
-        if nice:
-            os.nice(nice)
         signal.signal(signal.SIGINT, signal.SIG_IGN)     # the parent decides; it stops us
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
         try:

@@ -26,10 +26,6 @@ from hid.reports.forked import Forked, can_fork
 #: a section of this many figures to draw or more draws every second one in a second process
 SPLIT_AT = 8
 
-#: niceness of the processes that build sections (what the caller computes meanwhile,
-#: the demo's next steps, is on the critical path: the sections wait for its results)
-NICE = 5
-
 T = TypeVar("T")
 
 
@@ -81,14 +77,11 @@ def draw_all(sec: Section) -> Section:
 
 class InBackground(Generic[T]):
     """``build()`` in a forked process, started now (here, at :meth:`result`, where
-    nothing forks); ``job``: the process already doing it (anything with ``result()``
-    and ``close()``, such as a :class:`~hid.reports.zygote.ZygoteJob`)."""
+    nothing forks)."""
 
-    def __init__(self, build: Callable[[], T], job=None) -> None:
+    def __init__(self, build: Callable[[], T]) -> None:
         self.build = build
-        if job is None and can_fork():
-            job = Forked(build, nice=NICE)
-        self.job = job
+        self.job: Forked | None = Forked(build) if can_fork() else None
         self.done: tuple[T] | None = None
 
     def result(self) -> T:

@@ -120,30 +120,3 @@ def test_an_error_of_hids_in_the_worker_is_raised_here_without_building_again():
     with pytest.raises(DataFormatError, match="x.csv: line 3"):
         job.result()
     assert calls == []          # the parent's list: the build ran in the fork only
-
-
-@forks
-def test_a_section_built_by_a_worker_of_the_zygote_is_the_one_built_here(objects):
-    """The demo's path: the results pickled to a worker of the warm zygote."""
-    from types import SimpleNamespace
-
-    from hid.reports.demo_report import step_section, warm
-    from hid.reports.plots import block_png
-    from hid.reports.zygote import Zygote, ZygoteJob
-
-    objs = {"ingest": SimpleNamespace(session=objects["ingest"].session),
-            "fit": objects["fit"]}                      # picklable, as the demo's are
-    here, _ = step_section("fit", objs, {})
-    for b in here.figures:
-        block_png(b)
-    z = Zygote(warm, slots=1)
-    try:
-        job = SectionInBackground("fit", objs, {}, zygote=z)
-        assert isinstance(job.job, ZygoteJob)           # the zygote took it
-        there, why = job.result()
-    finally:
-        z.close()
-    assert why == {} and all(isinstance(b.figure, DrawnFigure) for b in there.figures)
-    got, want = _blocks(there), _blocks(here)
-    assert [g[:4] if isinstance(g, tuple) else g for g in got] == \
-        [w[:4] if isinstance(w, tuple) else w for w in want]
