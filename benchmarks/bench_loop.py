@@ -199,22 +199,28 @@ def _old_tree(tmp: Path, commit: str) -> Path:
     return tmp
 
 
-def _time(tree: Path, case: str) -> tuple[int, float, float]:
+def time_code(tree: Path, code: str) -> tuple[int, float, float]:
+    """(samples, wall s, CPU s) of ``code`` (defining ``run()``) + :data:`TIMER` in a
+    fresh interpreter with ``tree`` first on the path and BLAS on one thread."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1",
            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    out = subprocess.run([sys.executable, "-c", CASE_CODE[case] + TIMER], env=env,
+    out = subprocess.run([sys.executable, "-c", code + TIMER], env=env,
                          check=True, capture_output=True, text=True, cwd=tree).stdout
     n, wall, cpu = out.split()[-3:]
     return int(n), float(wall), float(cpu)
 
 
-def bench(case: str, old: Path, old_commit: str) -> dict:
+def bench(case: str, old: Path, old_commit: str, code: str | None = None,
+          repeats: int = REPEATS) -> dict:
+    """Best of ``repeats`` alternated runs of the case's code (``code``, else
+    :data:`CASE_CODE`'s) in the old tree and in this one."""
+    code = CASE_CODE[case] if code is None else code
     wall = {"old": float("inf"), "new": float("inf")}
     cpu = dict(wall)
     n = 0
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         for name, tree in (("old", old), ("new", ROOT)):
-            n, w, c = _time(tree, case)
+            n, w, c = time_code(tree, code)
             wall[name], cpu[name] = min(wall[name], w), min(cpu[name], c)
     return {"old_commit": old_commit, "samples": n, "old_wall_s": wall["old"],
             "new_wall_s": wall["new"],
@@ -295,11 +301,15 @@ docstring). The ratios scatter by a few per cent from run to run on the shared c
     return md
 
 
-if __name__ == "__main__":
-    args = sys.argv[1:]
-    rev = OLD_COMMIT
+def cases_and_old(argv: list[str], default: str) -> tuple[list[str], str]:
+    """(the case names, the old commit) of a command line ``[CASE ...] [--old REV]``."""
+    args, rev = list(argv), default
     if "--old" in args:
         i = args.index("--old")
         rev = args[i + 1]
         args = args[:i] + args[i + 2:]
-    main(args, rev)
+    return args, rev
+
+
+if __name__ == "__main__":
+    main(*cases_and_old(sys.argv[1:], OLD_COMMIT))

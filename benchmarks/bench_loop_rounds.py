@@ -25,7 +25,7 @@ def rounds(cases: list[str], old: Path, n: int) -> dict:
         order = (("old", old), ("new", B.ROOT))
         for c in cases:
             for name, tree in (order if k % 2 == 0 else order[::-1]):
-                res[c][name].append(B._time(tree, c)[2])
+                res[c][name].append(B.time_code(tree, B.CASE_CODE[c])[2])
     return res
 
 

@@ -23,12 +23,14 @@ from __future__ import annotations
 import json
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_loop import _old_tree, bench, cases_and_old  # noqa: E402  (the same timing)
+
 OUT = ROOT / "benchmarks" / "results"
 #: the last commit with the tracking test's own Python loop (hid.simulation.tracking)
 OLD_COMMIT = "8ed7eb8"
@@ -47,54 +49,13 @@ def run():
 """
 CASES = {"spring": None, "stiffening": "stiffening", "bouc_wen": "bouc_wen"}
 
-TIMER = """
-import time
-run()                                   # warm-up: imports, numba compilation
-t0, c0 = time.perf_counter(), time.process_time()
-n = run()
-print(n, time.perf_counter() - t0, time.process_time() - c0)
-"""
-
-
-def _old_tree(tmp: Path, commit: str) -> Path:
-    """The old commit's hid/ unpacked into tmp."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", commit, "hid"],
-                             check=True, capture_output=True).stdout
-    subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
-    return tmp
-
-
-def _time(tree: Path, case: str) -> tuple[int, float, float]:
-    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1",
-           "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    code = CASE.format(specimen=CASES[case]) + TIMER
-    out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                         capture_output=True, text=True, cwd=tree).stdout
-    n, wall, cpu = out.split()[-3:]
-    return int(n), float(wall), float(cpu)
-
-
-def bench(case: str, old: Path, old_commit: str) -> dict:
-    wall = {"old": float("inf"), "new": float("inf")}
-    cpu = dict(wall)
-    n = 0
-    for _ in range(REPEATS):
-        for name, tree in (("old", old), ("new", ROOT)):
-            n, w, c = _time(tree, case)
-            wall[name], cpu[name] = min(wall[name], w), min(cpu[name], c)
-    return {"old_commit": old_commit, "samples": n, "old_wall_s": wall["old"],
-            "new_wall_s": wall["new"], "old_cpu_s": cpu["old"], "new_cpu_s": cpu["new"],
-            "old_steps_per_cpu_s": n / cpu["old"], "new_steps_per_cpu_s": n / cpu["new"],
-            "new_over_old_speed_cpu": cpu["old"] / cpu["new"],
-            "new_over_old_speed_wall": wall["old"] / wall["new"]}
-
-
 def main(only: list[str], old_commit: str = OLD_COMMIT) -> None:
     """Every case, or only the named ones."""
     load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         old = _old_tree(Path(tmp), old_commit)
-        results = {case: bench(case, old, old_commit) for case in (only or CASES)}
+        results = {case: bench(case, old, old_commit, CASE.format(specimen=CASES[case]),
+                                 REPEATS) for case in (only or CASES)}
     out = {"old_commit": old_commit, "repeats": REPEATS, "cases": results,
            "load_average_before_after": [load0, os.getloadavg()[0]], "cores": os.cpu_count(),
            "python": sys.version.split()[0], "machine": platform.machine()}
@@ -132,10 +93,4 @@ the work outside the loop.
 
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    rev = OLD_COMMIT
-    if "--old" in args:
-        i = args.index("--old")
-        rev = args[i + 1]
-        args = args[:i] + args[i + 2:]
-    main(args, rev)
+    main(*cases_and_old(sys.argv[1:], OLD_COMMIT))
