@@ -10,9 +10,6 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-# the PNG of a figure: in hid.reports.png (the HTML and the PDF need no matplotlib)
-from hid.reports.png import DISPLAY_DPI, PNG_DPI, block_png, png_bytes, png_data_uri  # noqa: F401
-
 #: width of a full-width figure in inches (fits A4 portrait with margins, and a laptop)
 WIDTH = 7.5
 #: colours: measured, model, third series, warning

@@ -133,28 +133,30 @@ def build_document(inputs: Sequence[Any], mapping: Any = None, jobs: int | None 
     return doc
 
 
-def _section_tasks(files: list[InputFile]) -> list[tuple[str, Callable[[Section], None]]]:
-    """(title, build(section)) of every file's section, in the document's order."""
-    tasks: list[tuple[str, Callable[[Section], None]]] = []
+#: a file's section: (the file's kind, the section's title, build(section))
+Task = tuple[str, str, Callable[[Section], None]]
+
+
+def _section_tasks(files: list[InputFile]) -> list[Task]:
+    """Every file's section task, in the document's order."""
+    tasks: list[Task] = []
     used: set[Path] = set()
     for f in (f for f in files if f.kind == "params"):
-        used |= _params_inputs(f)[1]
-        tasks.append((f"Identification: {f.path.name}", lambda sec, f=f: _params_section(sec, f)))
-    for f in files:
-        if f.kind == "design":
-            tasks.append((f"Controller design: {f.path.name}",
-                          lambda sec, f=f: _design_section(sec, f, files)))
-        elif f.kind == "run":
-            tasks.append((f"Hybrid simulation: {f.path.name}",
-                          lambda sec, f=f: _run_section(sec, f, files)))
-        elif f.kind == "structure":
-            tasks.append((f"Structure: {f.path.name}",
-                          lambda sec, f=f: _structure_section(sec, f)))
-        elif f.kind == "benchmark":
-            tasks.append((f"Benchmark: {f.path.name}", lambda sec, f=f: _benchmark(sec, f)))
+        read = _params_inputs(f)           # read once: for ``used`` and for the section
+        used |= {p.resolve() for p in read[1]}
+        tasks.append(("params", f"Identification: {f.path.name}",
+                      lambda sec, f=f, read=read: _params_section(sec, f, read)))
+    builders = {"design": ("Controller design", lambda sec, f: _design_section(sec, f, files)),
+                "run": ("Hybrid simulation", lambda sec, f: _run_section(sec, f, files)),
+                "structure": ("Structure", _structure_section),
+                "benchmark": ("Benchmark", _benchmark)}
+    for f in (f for f in files if f.kind in builders):
+        name, build = builders[f.kind]
+        tasks.append((f.kind, f"{name}: {f.path.name}", lambda sec, f=f, b=build: b(sec, f)))
     for f in files:
         if f.kind in ("data", "session") and f.path.resolve() not in used:
-            tasks.append((f"Data: {f.path.name}", lambda sec, f=f: _data_section(sec, f)))
+            tasks.append((f.kind, f"Data: {f.path.name}",
+                          lambda sec, f=f: _data_section(sec, f)))
     return tasks
 
 
@@ -167,12 +169,12 @@ def _built(tasks, jobs: int | None, progress) -> list[Section]:
     say = progress or (lambda done, total: None)
     n = _check_jobs(jobs)
     if n <= 1 or len(tasks) == 0:
-        return [_section(title, build) for title, build in tasks]
+        return [_section(title, build) for _, title, build in tasks]
     _import_for(tasks)
     running: list = []
     out: list[Section] = []
     try:
-        for title, build in tasks:
+        for _, title, build in tasks:
             if len(running) > n:
                 out.append(running.pop(0).result())
                 say(len(out), len(tasks))
@@ -186,12 +188,13 @@ def _built(tasks, jobs: int | None, progress) -> list[Section]:
     return out
 
 
-#: the modules the sections of a kind import (by their titles' start): imported here once
-#: before the sections fork, not in every fork (hid.identification alone is 1 s of CPU)
-SECTION_MODULES = {"Identification": ("hid.reports.fit_section", "hid.identification.inputs"),
-                   "Controller design": ("hid.design.design", "hid.reports.design_section"),
-                   "Hybrid simulation": ("hid.reports.sim_section",),
-                   "Data": ("hid.reports.data_section", "hid.reports.fig_frf")}
+#: the modules the sections of a file kind import: imported here once before the
+#: sections fork, not in every fork (hid.identification alone is 1 s of CPU)
+SECTION_MODULES = {"params": ("hid.reports.fit_section", "hid.identification.inputs"),
+                   "design": ("hid.design.design", "hid.reports.design_section"),
+                   "run": ("hid.reports.sim_section",),
+                   "data": ("hid.reports.data_section", "hid.reports.fig_frf"),
+                   "session": ("hid.reports.data_section", "hid.reports.fig_frf")}
 
 
 def _import_for(tasks) -> None:
@@ -199,8 +202,8 @@ def _import_for(tasks) -> None:
 
     import hid.reports.plots  # noqa: F401  (matplotlib)
 
-    for title, _ in tasks:
-        for name in SECTION_MODULES.get(title.split(":")[0], ()):
+    for kind, _, _ in tasks:
+        for name in SECTION_MODULES.get(kind, ()):
             importlib.import_module(name)
 
 
@@ -234,14 +237,15 @@ def _params_inputs(f: InputFile):
 
     ps = read_params(f.path)
     paths, warnings = check_inputs(ps.provenance, f.path)
-    return ps, {p.resolve() for p in paths}, paths, warnings
+    return ps, paths, warnings
 
 
-def _params_section(sec: Section, f: InputFile) -> set[Path]:
-    """Parameters with the data they came from (through the provenance)."""
+def _params_section(sec: Section, f: InputFile, read=None) -> set[Path]:
+    """Parameters with the data they came from (through the provenance); ``read``: the
+    file's :func:`_params_inputs`, if read already."""
     from hid.reports.fit_section import add_fit
 
-    ps, used, paths, warnings = _params_inputs(f)
+    ps, paths, warnings = read or _params_inputs(f)
     for w in warnings:
         sec.para(w, "warning")
     if not paths and not warnings:
@@ -255,7 +259,7 @@ def _params_section(sec: Section, f: InputFile) -> set[Path]:
                                               opts.get("added_mass"))
     problems += [str(p) for p in ps.diagnostics.get("problems", []) if str(p) not in problems]
     add_fit(sec, ps, frfs, decays, recs, problems, f.path.name, what="the file's")
-    return used
+    return {p.resolve() for p in paths}
 
 
 def prepare_fit_data(paths: list[Path], band=None, mapping=None,

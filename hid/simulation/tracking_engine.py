@@ -125,13 +125,10 @@ class TrackingStep:
 def supported(step: TrackingStep) -> bool:
     """Whether the compiled step takes the loop: a specimen with a compiled law
     (:data:`hid.simulation.compiled.SPECIMEN_CODES`), the plain coil's three states, no
-    end stops and no dynamic feedforward (and numba installed)."""
+    end stops and no dynamic feedforward (numba, a dependency, is imported with
+    :mod:`hid.simulation.tracking_compiled`)."""
     from hid.simulation.compiled import SPECIMEN_CODES
 
-    try:
-        import numba  # noqa: F401
-    except ImportError:  # pragma: no cover - numba is a dependency
-        return False
     return (type(step.spec) in SPECIMEN_CODES and step.dact.n == 3
             and step.amp.stop is None and step.dff is None)
 

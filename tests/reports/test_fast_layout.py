@@ -13,7 +13,8 @@ from matplotlib.ticker import LogLocator
 
 from hid.reports.layout import MeasuredLayout
 from hid.reports.log_minor import lighten
-from hid.reports.plots import new_figure, png_bytes, style_axes
+from hid.reports.plots import new_figure, style_axes
+from hid.reports.png import png_bytes
 
 
 def _busy(fig):

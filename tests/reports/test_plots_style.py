@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from hid.reports.plots import new_figure, png_bytes, style_axes
+from hid.reports.plots import new_figure, style_axes
+from hid.reports.png import png_bytes
 
 #: style_axes' tick label size [pt]
 LABEL_PT = 8

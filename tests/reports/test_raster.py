@@ -14,7 +14,8 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from hid.reports.document import Document
-from hid.reports.plots import PNG_DPI, legend, new_figure, png_bytes, style_axes
+from hid.reports.plots import legend, new_figure, style_axes
+from hid.reports.png import PNG_DPI, png_bytes
 from hid.reports.prerender import render_figures
 from hid.reports.raster import MATH, render_rgb
 

@@ -73,7 +73,7 @@ def test_hid_report_built_in_forked_sections_is_the_one_built_here(demo_run):
     """Each file's section built and drawn in its own forked process (jobs=2): the same
     sections, blocks and PNG bytes, in the same order, as one process builds and draws."""
     from hid.reports.document import FigureBlock
-    from hid.reports.plots import block_png
+    from hid.reports.png import block_png
     from hid.reports.section_worker import DrawnFigure
 
     res, _ = demo_run

@@ -38,7 +38,7 @@ def _blocks(sec):
 @forks
 def test_the_forked_section_is_the_one_built_here(objects):
     from hid.reports.demo_report import step_section
-    from hid.reports.plots import block_png
+    from hid.reports.png import block_png
 
     here, why_here = step_section("fit", objects, {})
     for b in here.figures:
@@ -85,7 +85,7 @@ def test_built_and_drawn_here_figures_keep_their_size(objects):
 def test_a_section_of_many_figures_is_shared_out_and_keeps_its_order(objects, monkeypatch):
     import hid.reports.section_worker as sw
     from hid.reports.demo_report import step_section
-    from hid.reports.plots import png_bytes
+    from hid.reports.png import png_bytes
 
     sec, _ = step_section("fit", objects, {})
     want = [png_bytes(b.figure) for b in sec.figures]
