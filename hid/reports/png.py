@@ -18,11 +18,14 @@ DISPLAY_DPI = 110
 
 def png_bytes(fig, dpi: int = PNG_DPI) -> bytes:
     """The figure as an RGB PNG on white, drawn once (Agg renderer; no display needed:
-    :func:`hid.reports.raster.png_rgb`); log axes' minor ticks drawn as two artists each
-    (:func:`hid.reports.log_minor.lighten`)."""
+    :func:`hid.reports.raster.png_rgb`); log axes labelled in plain text
+    (:func:`hid.reports.log_labels.plain_log_labels`) and their minor ticks drawn as two
+    artists each (:func:`hid.reports.log_minor.lighten`)."""
+    from hid.reports.log_labels import plain_log_labels
     from hid.reports.log_minor import lighten
     from hid.reports.raster import png_rgb
 
+    plain_log_labels(fig)
     lighten(fig)
     return png_rgb(fig, dpi)
 

@@ -10,19 +10,19 @@ layout engine itself with the Agg renderer at the output resolution and then dra
 once, with the same pixels as ``savefig`` (tests/reports/test_raster.py).
 
 The figures are drawn on white, so the PNG is RGB (no alpha channel: a quarter less to
-compress, and a PDF can embed an RGB PNG as it is), written with zlib level
-:data:`COMPRESS_LEVEL`: the demo's 28 figures encode in half the CPU time of
-matplotlib's RGBA at PIL's default level 6 (0.53 s against 1.04 s) and are 3 % smaller
-(2.85 MB against 2.94 MB).
+compress, and a PDF can embed an RGB PNG as it is), encoded by
+:func:`hid.reports.png_encode.encode_rgb`: the demo's 28 figures encode in a fifth of the CPU
+time of matplotlib's RGBA at PIL's default level 6 (0.21 s against 1.04 s).
 
-Mathtext (a log axis' tick labels such as ``10^{2}``) is parsed by pyparsing, about 20 ms
-a string. Matplotlib caches the parses per renderer, and every figure has its own, so
-each figure parsed its labels again; here every figure a process draws shares one parser
-(:data:`MATH`, with a larger cache). Parsing them in the parent before the drawing
-processes fork would not be safe: a parse holds open fonts, see :data:`MATH`. The
-measured sizes of texts are shared likewise by every figure drawn at one dpi
-(:func:`_share_metrics`). Over the demo's 28 figures in one process, the time inside
-:func:`hid.reports.png.png_bytes` fell from 8.5 s CPU (savefig) to 5.9 s.
+Mathtext is parsed by pyparsing, about 20 ms a string (hid's log axes are labelled in
+plain text instead: :mod:`hid.reports.log_labels`). Matplotlib caches the parses per
+renderer, and every figure has its own, so each figure parsed its labels again; here
+every figure a process draws shares one parser (:data:`MATH`, with a larger cache).
+Parsing them in the parent before the drawing processes fork would not be safe: a parse
+holds open fonts, see :data:`MATH`. The measured sizes of texts are shared likewise by
+every figure drawn at one dpi (:func:`_share_metrics`). Over the demo's 28 figures in
+one process, the time inside :func:`hid.reports.png.png_bytes` fell from 8.5 s CPU
+(savefig) to 5.9 s.
 """
 
 from __future__ import annotations
@@ -37,8 +37,7 @@ from matplotlib import cbook
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.mathtext import MathTextParser
 
-#: zlib level of the PNGs (1 fastest .. 9 smallest; PIL's default is 6)
-COMPRESS_LEVEL = 3
+from hid.reports.png_encode import COMPRESS_LEVEL, encode_rgb
 
 
 class _SharedMath(MathTextParser):
@@ -130,11 +129,8 @@ def _drawn_once(fig, dpi: float) -> np.ndarray:
     return rgb
 
 
-def png_rgb(fig, dpi: float, compress_level: int = COMPRESS_LEVEL) -> bytes:
-    """``fig`` as an RGB PNG drawn once (:func:`render_rgb`)."""
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(render_rgb(fig, dpi), "RGB").save(buf, format="png",
-                                                       compress_level=compress_level)
-    return buf.getvalue()
+def png_rgb(fig, dpi: float, compress_level: int | None = None) -> bytes:
+    """``fig`` as an RGB PNG drawn once (:func:`render_rgb`; encoded by
+    :func:`hid.reports.png_encode.encode_rgb`, at its level unless ``compress_level``)."""
+    return encode_rgb(render_rgb(fig, dpi), COMPRESS_LEVEL if compress_level is None
+                      else compress_level)

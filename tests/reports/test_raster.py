@@ -21,7 +21,7 @@ from hid.reports.raster import MATH, render_rgb
 
 
 def _figure(layout="measured"):
-    """A report-like figure: log axes with mathtext labels, legend, title, 2 x 2 grid."""
+    """A report-like figure: log axes, legend, title, 2 x 2 grid."""
     fig = new_figure(4.0) if layout == "measured" else Figure(figsize=(7.5, 4.0),
                                                               layout="constrained")
     f = np.logspace(0, 3, 400)
@@ -39,9 +39,11 @@ def _pixels(png: bytes) -> tuple[str, np.ndarray]:
 
 
 def _savefig_pixels(fig) -> np.ndarray:
+    from hid.reports.log_labels import plain_log_labels
     from hid.reports.log_minor import lighten
 
-    lighten(fig)                 # as png_bytes does before drawing
+    plain_log_labels(fig)        # as png_bytes does before drawing
+    lighten(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=PNG_DPI, facecolor="white")
     mode, px = _pixels(buf.getvalue())
@@ -94,10 +96,18 @@ def test_the_figure_keeps_its_canvas_layout_and_dpi():
     assert fig.canvas is canvas and fig.get_layout_engine() is engine and fig.dpi == dpi
 
 
-def test_figures_share_parsed_log_labels_and_a_fork_starts_without_them():
-    png_bytes(_figure())                   # 10^0 .. 10^3 at the tick size, parsed
+def _math_figure():
+    """A report-like figure with a mathtext label (log tick labels are plain text:
+    hid.reports.log_labels)."""
+    fig = _figure()
+    fig.axes[0].set_ylabel(r"$\omega_n\,\zeta$ [rad/s]")
+    return fig
+
+
+def test_figures_share_parsed_mathtext_and_a_fork_starts_without_it():
+    png_bytes(_math_figure())
     before = MATH._parse_cached.cache_info()
-    png_bytes(_figure())
+    png_bytes(_math_figure())
     after = MATH._parse_cached.cache_info()
     assert before.currsize > 0
     assert after.misses == before.misses and after.hits > before.hits   # parsed once
