@@ -42,9 +42,11 @@ def max_real(act: EMActuator, structure: Structure, kp: float, scheme: str, k_i:
                          true_stiffness, delay).max_real()
 
 
-def _intervals(f, grid: np.ndarray) -> tuple[list[tuple[float, float]], np.ndarray]:
-    """Intervals of grid where f < 0, edges refined by Brent, and f on the grid."""
-    vals = np.array([f(g) for g in grid])
+def _intervals(f, grid: np.ndarray, on_grid=None
+               ) -> tuple[list[tuple[float, float]], np.ndarray]:
+    """Intervals of grid where f < 0, edges refined by Brent, and f on the grid
+    (``on_grid(grid)``, f of every point at once, when given)."""
+    vals = on_grid(grid) if on_grid is not None else np.array([f(g) for g in grid])
     out: list[tuple[float, float]] = []
     start = grid[0] if vals[0] < 0 else None
     span = grid[-1] - grid[0]
@@ -130,7 +132,7 @@ def kp_bounds(act: EMActuator, structure: Structure, scheme: str = "ff_if", k_i:
     def f(kp):
         return loop.system(kp, k_i, delay).max_real()
 
-    iv, vals = _intervals(f, grid)
+    iv, vals = _intervals(f, grid, lambda g: loop.max_real_many(g, k_i, delay))
     return iv, grid, vals
 
 
@@ -147,7 +149,7 @@ def ki_bounds(act: EMActuator, structure: Structure, kp: float, scheme: str = "f
     def f(ki):
         return loop.system(kp, ki, delay).max_real()
 
-    iv, vals = _intervals(f, grid)
+    iv, vals = _intervals(f, grid, lambda g: loop.max_real_many(kp, g, delay))
     return iv, grid, vals
 
 

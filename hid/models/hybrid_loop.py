@@ -185,6 +185,67 @@ class HybridLoop:
             return base
         return self._with_delay(base, kp, delay)
 
+    def max_real_many(self, kp, k_i=0.0, delay: float = 0.0) -> np.ndarray:
+        """``system(kp[j], k_i[j], delay).max_real()`` for every j (``kp`` and ``k_i``
+        broadcast against each other): a gain scan's matrices built as one stack, the
+        same arithmetic as :meth:`system`, and their eigenvalues found in one call per
+        matrix size (the delay's Pade sections depend on the gain)."""
+        kp, k_i = (np.atleast_1d(v).astype(float) for v in
+                   np.broadcast_arrays(np.asarray(kp, float), np.asarray(k_i, float)))
+        A = self._undelayed_stack(kp, k_i)
+        if not delay > 0:
+            return np.linalg.eigvals(A).real.max(axis=1) if len(kp) else np.zeros(0)
+        sections = [delay_sections(delay, w) for w in _omega_max_stack(A)]
+        out = np.empty(len(kp))
+        for m in sorted(set(sections)):
+            idx = np.flatnonzero(np.array(sections) == m)
+            out[idx] = np.linalg.eigvals(self._delayed_stack(A[idx], kp[idx], delay, m)
+                                         ).real.max(axis=1)
+        return out
+
+    def _undelayed_stack(self, kp: np.ndarray, k_i: np.ndarray) -> np.ndarray:
+        """The state matrices of :meth:`_undelayed` for each (kp[j], k_i[j])."""
+        n, b, ss, Minv = self.n, self.b, self.ss, self.Minv
+        ky = self._feedback_stack(kp)
+        na = ss.A.shape[0]
+        A = np.zeros((len(kp), 2 * n + na, 2 * n + na))
+        A[:, :n, n:2 * n] = np.eye(n)
+        f_act = ss.C[1][None, :] - k_i[:, None] * ss.C[0][None, :]
+        f_num = k_i[:, None] * b[None, :]
+        A[:, n:2 * n, :n] = -Minv @ (self.Kn[None] + b[None, :, None] * f_num[:, None, :])
+        A[:, n:2 * n, n:2 * n] = self.damp
+        A[:, n:2 * n, 2 * n:] = -Minv @ (b[None, :, None] * f_act[:, None, :])
+        A[:, 2 * n:, 2 * n:] = ss.A[None] + ss.B[None] @ (ky @ ss.C)[:, None, :]
+        A[:, 2 * n:, :n] = ((kp + self.g.g_r)[:, None, None] * ss.B[None]) @ b[None, None, :]
+        return A
+
+    def _delayed_stack(self, base: np.ndarray, kp: np.ndarray, delay: float,
+                       sections: int) -> np.ndarray:
+        """The state matrices of :meth:`_with_delay` for undelayed ``base`` (a stack at
+        gains ``kp``), all with the same number of Pade ``sections``."""
+        n, ss = self.n, self.ss
+        ky = self._feedback_stack(kp)
+        k, N = base.shape[0], base.shape[1]
+        U = np.zeros((k, N))
+        U[:, :n] = (kp + self.g.g_r)[:, None] * self.b[None, :]
+        U[:, 2 * n:] = ky @ ss.C
+        Bu = np.zeros(N)
+        Bu[2 * n:] = ss.B[:, 0]
+        BuU = Bu[None, :, None] * U[:, None, :]
+        A0 = base - BuU
+        Ap, Bp, Cp, Dp = pade_chain(delay, sections)
+        m = Ap.shape[0]
+        A = np.zeros((k, N + m, N + m))
+        A[:, :N, :N] = A0 + Dp[0, 0] * BuU
+        A[:, :N, N:] = np.outer(Bu, Cp[0])
+        A[:, N:, :N] = Bp[None, :, :1] @ U[:, None, :]
+        A[:, N:, N:] = Ap
+        return A
+
+    def _feedback_stack(self, kp: np.ndarray) -> np.ndarray:
+        """:meth:`_feedback` for each kp: (len(kp), 2)."""
+        return np.stack([-kp + self.g.g_x, np.full_like(kp, self.g.g_F)], axis=1)
+
     def _feedback(self, kp: float) -> np.ndarray:
         """K_y of :func:`hid.models.loop.feedback_row` with the prepared gains."""
         return np.array([-kp + self.g.g_x, self.g.g_F])
@@ -234,6 +295,11 @@ class HybridLoop:
         B = np.vstack([base.B, np.zeros((m, base.B.shape[1]))])
         C = np.hstack([base.C, np.zeros((base.C.shape[0], m))])
         return HybridSystem(A, B, C, n)
+
+
+def _omega_max_stack(A: np.ndarray) -> np.ndarray:
+    """:func:`_omega_max` of each matrix of a stack."""
+    return np.abs(np.linalg.eigvals(A)).max(axis=1) if A.shape[1] else np.zeros(len(A))
 
 
 def _omega_max(A: np.ndarray) -> float:
