@@ -25,10 +25,23 @@ def recording_rows(recs: list[Recording]) -> list[list[str]]:
     return rows
 
 
+def mean_coherence(f: FRF) -> float | None:
+    """The mean coherence of the lines an FRF measured. A line without input power (a
+    band-limited random test's lines above its band) has no coherence, stored as 0
+    (:mod:`hid.identification.spectra`); it is left out here as the low-coherence
+    check leaves it out. None without coherence."""
+    if f.coherence is None:
+        return None
+    coh = np.asarray(f.coherence, dtype=float)
+    measured = coh[coh > 0]
+    return float(np.mean(measured)) if measured.size else 0.0
+
+
 def frf_rows(frfs: list[FRF]) -> list[list[str]]:
     rows = []
     for f in frfs:
-        coh = "–" if f.coherence is None else fmt(float(np.mean(f.coherence)), 3)
+        mean = mean_coherence(f)
+        coh = "–" if mean is None else fmt(mean, 3)
         band = f"{fmt(f.freq_hz.min())} … {fmt(f.freq_hz.max())}" if f.freq_hz.size else "–"
         rows.append([f.name or f.path, f.path, Path(f.source).name if f.source else "–",
                      str(f.freq_hz.size), band, frf_unit(f), coh])
@@ -82,7 +95,8 @@ def add_data(sec: Section, recs: list[Recording], frfs: list[FRF],
                    "channels (role, unit in file)"], recording_rows(recs),
                   caption=f"{len(recs)} recording(s)", align="llllrrl")
     if frfs:
-        sec.table(["FRF", "path", "file", "lines", "band [Hz]", "unit", "mean coherence"],
+        sec.table(["FRF", "path", "file", "lines", "band [Hz]", "unit",
+                   "mean coherence (excited lines)"],
                   frf_rows(frfs), caption=f"{len(frfs)} FRF(s)", align="lllrrlr")
     if not recs and not frfs:
         sec.para("no recordings or FRFs were available for this report", "skipped")
