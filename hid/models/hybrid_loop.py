@@ -195,12 +195,12 @@ class HybridLoop:
         A = self._undelayed_stack(kp, k_i)
         if not delay > 0:
             return np.linalg.eigvals(A).real.max(axis=1) if len(kp) else np.zeros(0)
-        sections = [delay_sections(delay, w) for w in _omega_max_stack(A)]
+        sections = np.array([delay_sections(delay, w) for w in _omega_max_stack(A)])
         out = np.empty(len(kp))
-        for m in sorted(set(sections)):
-            idx = np.flatnonzero(np.array(sections) == m)
-            out[idx] = np.linalg.eigvals(self._delayed_stack(A[idx], kp[idx], delay, m)
-                                         ).real.max(axis=1)
+        for m in np.unique(sections):
+            idx = np.flatnonzero(sections == m)
+            out[idx] = np.linalg.eigvals(self._delayed_stack(A[idx], kp[idx], delay,
+                                                             int(m))).real.max(axis=1)
         return out
 
     def _undelayed_stack(self, kp: np.ndarray, k_i: np.ndarray) -> np.ndarray:

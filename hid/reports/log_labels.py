@@ -49,17 +49,14 @@ class PlainLogFormatter(LogFormatterSciNotation):
 
 
 def plain_log_labels(fig) -> None:
-    """Give every log axis of ``fig`` whose labels matplotlib's default formatter writes a
-    :class:`PlainLogFormatter` with the same settings (major and minor ticks)."""
+    """Make every log-axis formatter of ``fig`` that is matplotlib's default (major and
+    minor ticks) a :class:`PlainLogFormatter`: the same object, so every setting and
+    the state matplotlib keeps in it stay (the subclass adds none)."""
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            for which in ("major", "minor"):
-                fmt = getattr(axis, which).formatter
-                if type(fmt) is LogFormatterSciNotation:
-                    new = PlainLogFormatter(fmt._base, labelOnlyBase=fmt.labelOnlyBase,
-                                            minor_thresholds=fmt.minor_thresholds,
-                                            linthresh=fmt._linthresh)
-                    getattr(axis, f"set_{which}_formatter")(new)
+            for ticker in (axis.major, axis.minor):
+                if type(ticker.formatter) is LogFormatterSciNotation:
+                    ticker.formatter.__class__ = PlainLogFormatter
 
 
 __all__ = ["PlainLogFormatter", "plain", "plain_log_labels"]

@@ -129,8 +129,7 @@ def _drawn_once(fig, dpi: float) -> np.ndarray:
     return rgb
 
 
-def png_rgb(fig, dpi: float, compress_level: int | None = None) -> bytes:
+def png_rgb(fig, dpi: float, compress_level: int = COMPRESS_LEVEL) -> bytes:
     """``fig`` as an RGB PNG drawn once (:func:`render_rgb`; encoded by
-    :func:`hid.reports.png_encode.encode_rgb`, at its level unless ``compress_level``)."""
-    return encode_rgb(render_rgb(fig, dpi), COMPRESS_LEVEL if compress_level is None
-                      else compress_level)
+    :func:`hid.reports.png_encode.encode_rgb`)."""
+    return encode_rgb(render_rgb(fig, dpi), compress_level)
